@@ -67,9 +67,24 @@ settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
 _used_domains: set[int] = set()
 
 
+def _domain_range() -> range:
+    """
+    Return the DDS domain ids this run may use: ``IGWO_TEST_DOMAINS=LO-HI``, else 1-100.
+
+    Two test runs on one machine (two checkouts, or CI beside a developer) must not share a
+    domain: give each its own band, e.g. ``IGWO_TEST_DOMAINS=1-50`` and ``51-100``.
+    """
+    text = os.environ.get('IGWO_TEST_DOMAINS', '1-100')
+    low, _, high = text.partition('-')
+    domains = range(int(low), int(high or low) + 1)
+    if not domains or domains.start < 0 or domains.stop > 102:
+        raise ValueError(f'IGWO_TEST_DOMAINS must be LO-HI within 0-101, got {text!r}')
+    return domains
+
+
 def _fresh_domain() -> int:
     """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(range(1, 101)) - _used_domains)
+    choices = sorted(set(_domain_range()) - _used_domains)
     domain = random.SystemRandom().choice(choices)
     _used_domains.add(domain)
     return domain
