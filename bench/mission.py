@@ -16,10 +16,10 @@
 Mission upload + verify time against the MAVSDK autopilot, over loopback and a lossy link.
 
 The issue's targets: a 200-waypoint mission uploads and verifies over loopback in under
-1 s; with 20 % loss each way (tools/lossy_relay.py, seeded, 2 % of datagrams reordered)
-the time is reported, aiming under 30 s. The autopilot is MAVSDK 4.1 in its own process
-(tools/mavsdk_autopilot.py). During an upload the *vehicle* re-requests what it did not
-get, so on a lossy link the time is set mostly by the vehicle's re-request timeout: the
+1 s; with 20 % loss each way (the harness's lossy relay, seeded, 2 % of datagrams
+reordered) the time is reported, aiming under 30 s. The autopilot is MAVSDK 4.1 in its own
+process (igwo_planner.testing.autopilot). During an upload the *vehicle* re-requests what
+it did not get, so on a lossy link the time is set mostly by the vehicle's re-request timeout: the
 lossy cases run with MAVSDK's default (0.5 s) and with the MAVLink spec's recommended
 item timeout (0.25 s, set through MAVSDK's C API).
 
@@ -31,7 +31,6 @@ be 0). Prints a table and writes ``<out>/mission.json``.
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 from pathlib import Path
 import statistics
@@ -40,26 +39,15 @@ import time
 from typing import Any
 
 from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.convert import MissionItem
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
-import numpy as np
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.lossy_relay import LossyRelay
+from igwo_planner.testing.missions import random_mission
 
 ROOT = Path(__file__).resolve().parents[1]
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 LOOPBACK_TARGET_S = 1.0
 LOSSY_TARGET_S = 30.0
-
-
-sys.path.insert(0, str(ROOT / 'tools'))  # tools/ is a folder of scripts, not a package
-autopilot_tool = importlib.import_module('mavsdk_autopilot')
-relay_tool = importlib.import_module('lossy_relay')
-
-
-def mission(waypoints: int, seed: int = 0) -> list[MissionItem]:
-    """Return a mission of ``waypoints`` NAV_WAYPOINTs on a random walk (no simplification)."""
-    rng = np.random.default_rng(seed)
-    path = np.cumsum(rng.uniform(-20.0, 20.0, (waypoints, 2)), axis=0)
-    return convert.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
 
 
 def run_once(items: list[MissionItem], loss: float, seed: int,
@@ -68,15 +56,15 @@ def run_once(items: list[MissionItem], loss: float, seed: int,
     """Upload + verify once against a fresh autopilot; return the figures of the run."""
     record: dict[str, Any] = {'loss': loss, 'seed': seed, 'latency_s': latency,
                               'vehicle_timeout_s': transfer_timeout, 'adaptive': adaptive}
-    autopilot = autopilot_tool.AutopilotProcess(transfer_timeout=transfer_timeout)
+    autopilot = AutopilotProcess(transfer_timeout=transfer_timeout)
     relay = None
     try:
         autopilot.start()
         connection = autopilot.connection
         if loss > 0 or latency > 0:
-            relay = relay_tool.LossyRelay(('127.0.0.1', autopilot.port), loss,
-                                          reorder=0.02 if loss > 0 else 0.0,
-                                          latency=latency, seed=seed).start()
+            relay = LossyRelay(('127.0.0.1', autopilot.port), loss,
+                               reorder=0.02 if loss > 0 else 0.0, latency=latency,
+                               seed=seed).start()
             connection = f'udpout:127.0.0.1:{relay.port}'
         with MissionClient(LinkConfig(connection, adaptive_timeouts=adaptive)) as client:
             client.wait_heartbeat()
@@ -140,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         args.loopback_runs, args.lossy_runs = 1, 1
-    items = mission(args.waypoints)
+    items = random_mission(args.waypoints, seed=0)
     cases: list[tuple[str, dict[str, Any], int, float | None]] = [
         ('loopback', {'loss': 0.0, 'transfer_timeout': None}, args.loopback_runs,
          LOOPBACK_TARGET_S),

@@ -16,8 +16,8 @@
 Fault matrix of mission uploads: MAVSDK autopilot behind the lossy relay.
 
 For each cell (datagram loss each way x added latency each way) the same number of
-missions is uploaded through tools/lossy_relay.py to a MAVSDK 4.x autopilot process
-(tools/mavsdk_autopilot.py), each by a fresh :class:`MissionClient` with the default link
+missions is uploaded through the harness's lossy relay to a MAVSDK 4.x autopilot process
+(igwo_planner.testing), each by a fresh :class:`MissionClient` with the default link
 settings (the spec's timeouts and retries, adaptive timeouts, verify on), as the bridge
 node and the CLI do. Every upload ends in one of:
 
@@ -39,43 +39,30 @@ Prints a table, writes ``<out>/mission_faults.json`` and, with ``--report``, the
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import os
 from pathlib import Path
 import sys
 import time
-from types import ModuleType
 from typing import Any
 
 from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.convert import MissionItem
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.lossy_relay import LossyRelay
+from igwo_planner.testing.missions import random_mission
 import numpy as np
 from reliability_report import rerender, write_report
 from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
-
-
-def load_tool(name: str) -> ModuleType:
-    """Import tools/NAME.py (tools/ is not a package) once, as module NAME."""
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, ROOT / 'tools' / f'{name}.py')
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
 
 
 def mission(waypoints: int, seed: int) -> list[MissionItem]:
-    """Return a seeded random mission: takeoff, `waypoints` waypoints, RTL."""
-    rng = np.random.default_rng(seed)
-    path = np.cumsum(rng.uniform(-25.0, 25.0, (waypoints, 2)), axis=0)
-    config = MissionConfig(ORIGIN, simplify=False, takeoff=True, end='rtl')
-    return convert.path_to_items(path, config)
+    """Return a seeded random mission: takeoff, `waypoints` waypoints (25 m steps), RTL."""
+    return random_mission(waypoints, seed, step=25.0, takeoff=True, end='rtl')
 
 
 def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
@@ -119,18 +106,16 @@ def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
 def run_cell(args: argparse.Namespace, loss: float, latency: float,
              cell_index: int, bar: Any) -> dict[str, Any]:
     """Run args.uploads uploads through one relay configuration; return the cell's figures."""
-    lossy_relay = load_tool('lossy_relay')
-    autopilot_tool = load_tool('mavsdk_autopilot')
     log = args.out / f'mission_faults_autopilot_{cell_index}.log'
-    autopilot = autopilot_tool.AutopilotProcess(log_path=log).start()
+    autopilot = AutopilotProcess(log_path=log).start()
     outcomes = []
     try:
-        relay = lossy_relay.LossyRelay(('127.0.0.1', autopilot.port), loss, latency=latency,
-                                       reorder=args.reorder, seed=args.seed + cell_index)
+        relay = LossyRelay(('127.0.0.1', autopilot.port), loss, latency=latency,
+                           reorder=args.reorder, seed=args.seed + cell_index)
         with relay:
             connection = f'udpout:127.0.0.1:{relay.port}'
             for k in range(args.uploads):
-                items = mission(args.waypoints, seed=args.seed * 1000 + cell_index * 100 + k)
+                items = mission(args.waypoints, args.seed * 1000 + cell_index * 100 + k)
                 outcomes.append(upload_once(autopilot, connection, items,
                                             {'heartbeat_timeout': args.heartbeat_timeout}))
                 bar.update(1)

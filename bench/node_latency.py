@@ -28,7 +28,6 @@ Prints the figures and writes them to `<out>/node_latency.json`.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 from pathlib import Path
@@ -41,23 +40,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from igwo_planner.experiments import paper_maps
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import DIAGNOSTICS_QOS
+from igwo_planner.testing.messages import load_map_msg
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.planner_client import PlannerClient
+from igwo_planner.testing.timing import time_stats
 import numpy as np
 from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MEDIAN_S = 0.150
-
-
-def _load_demo() -> Any:
-    """Import demo/demo.py (not a package) for its map, planner process and client."""
-    spec = importlib.util.spec_from_file_location('igwo_demo', ROOT / 'demo' / 'demo.py')
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up here
-    spec.loader.exec_module(module)
-    return module
-
-
-demo = _load_demo()
 
 
 Point = tuple[float, float]
@@ -66,7 +57,7 @@ Point = tuple[float, float]
 def scenario(args: argparse.Namespace) -> tuple[Any, Point, Point, str]:
     """Return the map message, start, goal and a name for the chosen map."""
     if args.map is not None:
-        return (demo.load_demo_map(args.map), tuple(args.start or (1.0, 1.0)),
+        return (load_map_msg(args.map), tuple(args.start or (1.0, 1.0)),
                 tuple(args.goal or (19.0, 19.0)), str(args.map))
     m = paper_maps.paper_map(args.paper_map)
     data = np.where(m.occupied, 100, 0).astype(np.int8).reshape(-1)
@@ -74,19 +65,6 @@ def scenario(args: argparse.Namespace) -> tuple[Any, Point, Point, str]:
                                      m.resolution)
     return (msg, tuple(args.start or m.start), tuple(args.goal or m.goal),
             f'paper_maps.{m.name}')
-
-
-def percentile(values: list[float], q: float) -> float:
-    """Return the q-th percentile, or NaN for no values."""
-    return float(np.percentile(values, q)) if values else float('nan')
-
-
-def stats(values: list[float]) -> dict[str, float]:
-    """Summarise a list of seconds."""
-    return {'median_s': percentile(values, 50), 'p10_s': percentile(values, 10),
-            'p90_s': percentile(values, 90), 'mean_s': float(np.mean(values)) if values
-            else float('nan'), 'min_s': min(values, default=float('nan')),
-            'max_s': max(values, default=float('nan')), 'n': len(values)}
 
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
@@ -97,7 +75,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     params = {'algorithm': args.algorithm, 'agents': args.agents,
               'iterations': args.iterations, 'waypoints': args.waypoints,
               'seed': args.seed}
-    client = demo.DemoClient()
+    client = PlannerClient('igwo_demo')
     plan_times: dict[int, float] = {}  # diagnostics 'plan' counter -> planning time
     lock = threading.Lock()
 
@@ -114,7 +92,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     latencies, planning, overheads, failures = [], [], [], 0
     try:
         client.map_pub.publish(map_msg)
-        process = demo.start_planner(params, out / 'node_latency_planner.log')
+        process = NodeProcess('planner', params, log_path=out / 'node_latency_planner.log')
         client.wait_for_planner(args.timeout, process)
         client.start_pub.publish(client.pose(*start))
         time.sleep(0.5)
@@ -123,7 +101,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                 seen = max(plan_times, default=0)
             try:
                 received = client.wait_plan(goal, client.send_goal(goal), args.timeout)
-            except demo.DemoError:
+            except TimeoutError:
                 failures += index >= args.warmup
                 continue
             plan_time = None
@@ -142,9 +120,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
             time.sleep(args.pause)
     finally:
         if process is not None:
-            demo.stop_planner(process)
+            process.stop(grace=5.0)
         client.close()
-    latency = stats(latencies)
+    latency = time_stats(latencies)
     return {
         'benchmark': 'node_latency',
         'description': 'goal_pose published -> plan received over DDS (separate processes)',
@@ -157,8 +135,8 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         'trials': args.trials,
         'failures': failures,
         'latency': latency,
-        'planning_time': stats(planning),
-        'node_and_dds_overhead': stats(overheads),
+        'planning_time': time_stats(planning),
+        'node_and_dds_overhead': time_stats(overheads),
         'target_median_s': TARGET_MEDIAN_S,
         'meets_target': bool(latency['median_s'] < TARGET_MEDIAN_S),
         'cpu_count': os.cpu_count(),
@@ -201,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     Path(os.environ['ROS_LOG_DIR']).mkdir(parents=True, exist_ok=True)
     try:
         result = measure(args)
-    except (demo.DemoError, OSError, ValueError) as exc:
+    except (RuntimeError, OSError, ValueError) as exc:  # MapFileError is a ValueError
         print(f'node_latency: error: {exc}', file=sys.stderr)
         return 1
     path = Path(args.out) / 'node_latency.json'

@@ -39,15 +39,12 @@ Prints the figures, writes ``<out>/node_load.json`` and, with ``--report``, the
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
 from pathlib import Path
 import random
 import re
-import signal
-import subprocess
 import sys
 import threading
 import time
@@ -59,15 +56,14 @@ from igwo_planner import collision
 from igwo_planner.experiments import paper_maps
 from igwo_planner.grid import Grid
 from igwo_planner.ros import convert
-from igwo_planner.ros.entry import installed_executable
 from igwo_planner.ros.planner_node import DIAGNOSTICS_QOS, MAP_QOS, PATH_QOS, POSE_QOS
+from igwo_planner.testing.messages import pose
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
+from igwo_planner.testing.timing import percentile
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 from nav_msgs.srv import GetPlan
 import numpy as np
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
-from rclpy.node import Node
 from reliability_report import rerender, write_report
 from scipy import ndimage
 from tqdm import tqdm
@@ -87,10 +83,6 @@ def proc_status(pid: int) -> tuple[int, float] | None:
     threads = int(re.search(r'^Threads:\s+(\d+)', text, re.M).group(1))
     rss_kb = int(re.search(r'^VmRSS:\s+(\d+)', text, re.M).group(1))
     return threads, rss_kb / 1024.0
-
-
-def percentile(values: list[float], q: float) -> float:
-    return float(np.percentile(values, q)) if values else math.nan
 
 
 def map_messages(name: str) -> tuple[list[OccupancyGrid], Grid, tuple[float, float],
@@ -116,23 +108,11 @@ def map_messages(name: str) -> tuple[list[OccupancyGrid], Grid, tuple[float, flo
     return messages, grid, tuple(m.start), goals
 
 
-def pose(x: float, y: float) -> PoseStamped:
-    msg = PoseStamped()
-    msg.header.frame_id = 'map'
-    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-    msg.pose.orientation.w = 1.0
-    return msg
-
-
-class Peer:
-    """This process's ROS side (private context, its own executor thread)."""
+class Peer(ProbeNode):
+    """This process's ROS side: map_server, RViz and a make_plan client in one probe node."""
 
     def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = Node('node_load_bench', context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('node_load_bench', threads=2)
         self.map_pub = self.node.create_publisher(OccupancyGrid, 'map', MAP_QOS)
         self.goal_pub = self.node.create_publisher(PoseStamped, 'goal_pose', POSE_QOS)
         self.start_pub = self.node.create_publisher(PoseStamped, 'start_pose', POSE_QOS)
@@ -143,12 +123,6 @@ class Peer:
         self.node.create_subscription(PathMsg, 'plan', self._on_plan, PATH_QOS)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag,
                                       DIAGNOSTICS_QOS)
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
 
     def _on_plan(self, msg: PathMsg) -> None:
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -161,19 +135,9 @@ class Peer:
                 self.diagnostics.append({v.key: v.value for v in status.values})
 
     def make_plan(self, start: tuple, goal: tuple, timeout: float) -> np.ndarray | None:
-        future = self.client.call_async(GetPlan.Request(start=pose(*start), goal=pose(*goal)))
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
-            self.client.remove_pending_request(future)
-            return None
-        return convert.path_to_array(future.result().plan)
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        self.thread.join(timeout=2.0)
+        answer = self.call_service(
+            self.client, GetPlan.Request(start=pose(*start), goal=pose(*goal)), timeout)
+        return None if answer is None else convert.path_to_array(answer.plan)
 
 
 # ------------------------------------------------------------------ one phase
@@ -191,14 +155,11 @@ def run_phase(args: argparse.Namespace, mode: str, env: dict[str, str],
     calls: list[tuple[float, float, str]] = []  # (time, answer s, 'ok'|'empty'|'collides'|...)
     try:
         peer.map_pub.publish(messages[0])
-        with open(log, 'wb') as out:
-            process = subprocess.Popen([installed_executable('planner')], stdout=out,
-                                       stderr=subprocess.STDOUT, env=env,
-                                       start_new_session=True)
+        process = NodeProcess('planner', env=env, log_path=log)
         deadline = time.monotonic() + args.startup
         while not (peer.goal_pub.get_subscription_count() and peer.client.service_is_ready()
                    and peer.start_pub.get_subscription_count()):
-            if process.poll() is not None or time.monotonic() > deadline:
+            if not process.alive() or time.monotonic() > deadline:
                 raise SystemExit(f'node_load: the planner did not come up (see {log})')
             time.sleep(0.05)
         while (answer := peer.make_plan(start, goals[0], args.startup)) is None or not len(
@@ -275,17 +236,11 @@ def run_phase(args: argparse.Namespace, mode: str, env: dict[str, str],
             time.sleep(0.1)
         stop.set()
         watcher.join(timeout=2.0)
-        alive = process.poll() is None
+        alive = process.alive()
     finally:
         stop.set()
-        if process is not None and process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signal.SIGINT)
-            try:
-                process.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
+        if process is not None:
+            process.stop(grace=10.0)
         peer.close()
     return summarize(args, mode, samples, sent, calls, peer.plans, last_goal, warm_end,
                      alive, grid, process.returncode if process else None)

@@ -20,40 +20,29 @@ planner` executes), then plays the parts of nav2_map_server and RViz: publishes 
 (reliable + transient local, before the planner has even started), a start pose and a
 goal pose, waits for the `plan` topic, prints a short summary and draws map + path.
 
-Each step is a function (load_demo_map, start_planner, DemoClient.plan, summarize, draw) so
-that further steps, such as uploading the path as a MAVLink mission, can be appended.
+Each step is a function or a harness part (load_demo_map; the planner as a harness
+NodeProcess; PlannerClient.plan; summarize; draw; upload_mission), so that further steps can
+be appended.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-from dataclasses import dataclass
-import importlib
 import os
 from pathlib import Path
-import signal
-import subprocess
 import sys
-import threading
-import time
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision, mapfile
 from igwo_planner.grid import Grid
 from igwo_planner.ros import convert
-from igwo_planner.ros.entry import installed_executable
-from igwo_planner.ros.qos import MAP_QOS, PATH_QOS, POSE_QOS
+from igwo_planner.testing.messages import load_map_msg
+from igwo_planner.testing.mission_demo import run_mission_demo
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.planner_client import PlannerClient, PlanReceived
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-from nav_msgs.srv import GetPlan
 import numpy as np
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MAP = ROOT / 'maps' / 'demo.yaml'
@@ -103,145 +92,9 @@ def write_demo_map(directory: Path) -> Path:
 def load_demo_map(yaml_path: Path) -> Any:
     """Return the OccupancyGrid nav2_map_server would publish for `yaml_path`."""
     try:
-        m = mapfile.load_map(yaml_path)
+        return load_map_msg(yaml_path)
     except mapfile.MapFileError as exc:
         raise DemoError(f'cannot load map: {exc}') from None
-    return convert.occupancy_grid_msg(m.data, m.width, m.height, m.resolution,
-                                      m.origin_x, m.origin_y, m.origin_yaw, m.frame_id)
-
-
-# --------------------------------------------------------------------------- the planner
-
-def start_planner(parameters: dict[str, Any], log_path: Path, namespace: str = '',
-                  env: dict[str, str] | None = None) -> subprocess.Popen:
-    """Start the planner node as its own process, its output going to `log_path`."""
-    args = [installed_executable('planner'), '--ros-args']
-    if namespace:
-        args += ['-r', f'__ns:=/{namespace.strip("/")}']
-    for name, value in parameters.items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        args += ['-p', f'{name}:={text}']
-    log_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(log_path, 'wb') as log:
-        return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT,
-                                env=env if env is not None else dict(os.environ))
-
-
-def stop_planner(process: subprocess.Popen, timeout: float = 5.0) -> int:
-    """Stop the planner as Ctrl+C would (SIGINT), killing it only if it does not exit."""
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-    return process.returncode
-
-
-# --------------------------------------------------------------------------- the client
-
-@dataclass
-class PlanReceived:
-    """A `plan` message as the demo received it."""
-
-    path: Any            # (k, 2) ndarray
-    frame_id: str
-    latency_s: float     # goal published -> path received
-
-
-class DemoClient:
-    """
-    The map server and RViz of the demo: one rclpy node in a private context.
-
-    A private context (rather than rclpy's default one) keeps the demo usable as a library:
-    it never touches a caller's rclpy state and installs no signal handlers.
-    """
-
-    def __init__(self, namespace: str = '') -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = Node('igwo_demo', namespace=namespace, context=self.context)
-        self._plans: list[tuple[float, Any]] = []
-        self._cond = threading.Condition()
-        self.map_pub = self.node.create_publisher(OccupancyGrid, 'map', MAP_QOS)
-        self.start_pub = self.node.create_publisher(PoseStamped, 'start_pose', POSE_QOS)
-        self.goal_pub = self.node.create_publisher(PoseStamped, 'goal_pose', POSE_QOS)
-        self.node.create_subscription(PathMsg, 'plan', self._on_plan, PATH_QOS)
-        self.make_plan = self.node.create_client(GetPlan, 'make_plan')
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._spinner = threading.Thread(target=self._spin, daemon=True)
-        self._spinner.start()
-
-    def _spin(self) -> None:
-        with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
-
-    def _on_plan(self, msg: Any) -> None:
-        with self._cond:
-            self._plans.append((time.monotonic(), msg))
-            self._cond.notify_all()
-
-    def pose(self, x: float, y: float, frame_id: str = 'map') -> Any:
-        """Return a stamped pose at (x, y) with identity orientation."""
-        msg = PoseStamped()
-        msg.header.frame_id = frame_id
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-        return msg
-
-    def wait_for_planner(self, timeout: float,
-                         process: subprocess.Popen | None = None) -> None:
-        """Wait until the planner's subscriptions, publisher and service match ours."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if process is not None and process.poll() is not None:
-                raise DemoError(f'the planner exited with code {process.returncode} '
-                                'before it came up (see its log)')
-            if (self.goal_pub.get_subscription_count() and self.start_pub.get_subscription_count()
-                    and self.node.count_publishers(self.node.resolve_topic_name('plan'))
-                    and self.make_plan.service_is_ready()):
-                return
-            time.sleep(0.05)
-        raise DemoError(f'the planner node did not come up within {timeout:g} s')
-
-    def send_goal(self, goal: tuple[float, float]) -> float:
-        """Publish a goal pose; return the monotonic time it was sent."""
-        sent = time.monotonic()
-        self.goal_pub.publish(self.pose(*goal))
-        return sent
-
-    def wait_plan(self, goal: tuple[float, float], sent: float,
-                  timeout: float) -> PlanReceived:
-        """Return the first `plan` received after `sent` that ends at `goal`."""
-        deadline = sent + timeout
-        with self._cond:
-            while True:
-                for received, msg in self._plans:
-                    path = convert.path_to_array(msg)
-                    if received >= sent and len(path) and np.allclose(path[-1], goal,
-                                                                      atol=1e-6):
-                        return PlanReceived(path, msg.header.frame_id, received - sent)
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise DemoError(f'no plan to ({goal[0]:g}, {goal[1]:g}) within '
-                                    f'{timeout:g} s (see the planner log)')
-                self._cond.wait(left)
-
-    def plan(self, start: tuple[float, float], goal: tuple[float, float],
-             timeout: float) -> PlanReceived:
-        """Publish start then goal and return the `plan` for that goal."""
-        self.start_pub.publish(self.pose(*start))
-        time.sleep(0.05)  # two topics: let the start arrive before the goal
-        return self.wait_plan(goal, self.send_goal(goal), timeout)
-
-    def close(self) -> None:
-        """Shut the private context down and stop spinning."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        self._spinner.join(timeout=2.0)
 
 
 # --------------------------------------------------------------------------- results
@@ -296,15 +149,15 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     parameters = {'algorithm': args.algorithm, 'seed': args.seed,
                   'inflation_radius': args.inflation_radius}
-    client = DemoClient()
+    client = PlannerClient('igwo_demo')
     process = None
     try:
         client.map_pub.publish(map_msg)  # latched: the planner gets it when it joins
-        process = start_planner(parameters, out / 'planner.log')
+        process = NodeProcess('planner', parameters, log_path=out / 'planner.log')
         client.wait_for_planner(args.timeout, process)
         received = client.plan(tuple(args.start), tuple(args.goal), args.timeout)
     finally:
-        code = stop_planner(process) if process is not None else 0
+        code = process.stop(grace=5.0) if process is not None else 0
         client.close()
     summary = summarize(received, map_msg, args.inflation_radius)
     summary['planner_exit_code'] = code
@@ -319,14 +172,12 @@ def upload_mission(path: np.ndarray, out: Path, timeout: float) -> dict[str, Any
     """
     Fly the plan, as far as a ground station can: path -> mission_bridge -> MAVSDK autopilot.
 
-    tools/mavsdk_autopilot.py starts a MAVSDK vehicle-side autopilot and the installed
+    The harness's run_mission_demo starts a MAVSDK vehicle-side autopilot and the installed
     ``mission_bridge`` node, publishes the path on ``plan`` and calls ``upload_mission``;
     the bridge answers success only when the autopilot accepted the mission and it read back
     identical.
     """
-    sys.path.insert(0, str(ROOT / 'tools'))  # tools/ is a folder of scripts, not a package
-    autopilot = importlib.import_module('mavsdk_autopilot')
-    outcome = autopilot.run_mission_demo(path, log_dir=out, timeout=timeout)
+    outcome = run_mission_demo(path, log_dir=out, timeout=timeout)
     if not outcome['success']:
         raise DemoError(f"mission upload failed: {outcome['message']}")
     return outcome
@@ -374,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     Path(os.environ['ROS_LOG_DIR']).mkdir(parents=True, exist_ok=True)
     try:
         summary = run(args)
-    except (DemoError, OSError, ValueError) as exc:
+    except (RuntimeError, OSError, ValueError) as exc:  # DemoError, TimeoutError among them
         print(f'demo: error: {exc}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:

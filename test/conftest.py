@@ -13,49 +13,41 @@
 # limitations under the License.
 
 """
-Shared test fixtures: ROS isolation, the installed entry points and the tools.
+Shared test fixtures: ROS isolation, the installed entry points, the maps, hypothesis.
 
 Every ROS test gets its own DDS domain so that nodes left over from another test (or another
 developer's run on the same machine) never answer; discovery stays on localhost and ROS logs go
 under build/, which rclpy.init needs to be writable.
 
-tools/ is a folder of scripts, not a package: it goes on ``sys.path`` here, so a test imports
-a tool by its file name (``from mavsdk_autopilot import AutopilotProcess``).
+The harness itself (the MAVSDK autopilot, the lossy relay, the fake vehicle, node processes,
+the probe node, test messages) is the package :mod:`igwo_planner.testing`; test modules import
+it by name. ``ProbeNode``, ``make_map`` and ``pose`` are re-exported here for the tests that
+import them ``from conftest``.
 
-The node tests share their side of the graph (:class:`ProbeNode`) and their test inputs
-(:func:`make_map`, :func:`pose`); a test module imports them with ``from conftest import``.
+``make test`` sets ``IGWO_TEST_DIE_WITH_PARENT=1``: the pytest process then dies with make, as
+every child it starts dies with it, so a killed ``make test`` leaves nothing running. A pytest
+started by hand (``nohup pytest &``) does not opt in and outlives its shell as usual.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-import contextlib
 import os
 from pathlib import Path
 import random
-import sys
-import threading
-import time
-from typing import Any
 
-from geometry_msgs.msg import PoseStamped
 from hypothesis import HealthCheck, settings
-from igwo_planner.ros import convert
 # `ros2 run`'s lookup of an entry point; test modules import it from here.
 from igwo_planner.ros.entry import installed_executable as executable  # noqa: F401
-from nav_msgs.msg import OccupancyGrid
-import numpy as np
+from igwo_planner.testing.messages import make_map, pose  # noqa: F401
+from igwo_planner.testing.probe import ProbeNode  # noqa: F401
+from igwo_planner.testing.processes import die_with_parent
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Nav2 map_server maps: the bundled demo map and depot / tb3_sandbox from navigation2.
 MAPS = ROOT / 'maps'
-TOOLS = ROOT / 'tools'
-sys.path.insert(0, str(TOOLS))
+if os.environ.get('IGWO_TEST_DIE_WITH_PARENT') == '1':
+    die_with_parent()
 
 # Property-based tests: a few hundred examples in `make test`, thousands in `make bench`
 # (HYPOTHESIS_PROFILE=bench). Deadlines are off because the machine is shared and slow.
@@ -64,7 +56,7 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
-_used_domains: set[int] = set()
+_used_domains: list[int] = []
 
 
 def _domain_range() -> range:
@@ -83,10 +75,19 @@ def _domain_range() -> range:
 
 
 def _fresh_domain() -> int:
-    """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(_domain_range()) - _used_domains)
+    """
+    Pick a DDS domain id of this run's band that no recent test of this run used.
+
+    Every id of the band is used once before any is used again; a band smaller than the
+    run's ROS tests then starts over, never with the id the previous test had. Reuse is
+    safe by then: each test stops its nodes in teardown, and nodes die with a killed run.
+    """
+    band = set(_domain_range())
+    if not band - set(_used_domains):
+        del _used_domains[:-1]
+    choices = sorted(band - set(_used_domains)) or sorted(band)
     domain = random.SystemRandom().choice(choices)
-    _used_domains.add(domain)
+    _used_domains.append(domain)
     return domain
 
 
@@ -109,77 +110,3 @@ def ros_env(monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
     for key, value in settings.items():
         monkeypatch.setenv(key, value)
     return dict(os.environ)
-
-
-def make_map(blocks: list[tuple[float, float, float, float]] | None = None,
-             frame_id: str = 'map') -> OccupancyGrid:
-    """
-    Return a 20 m x 20 m map at 0.2 m, by default with a 6 m block across the diagonal.
-
-    ``blocks`` are (x0, x1, y0, y1) rectangles in metres, occupied (100); the rest is free.
-    """
-    n, res = 100, 0.2
-    centres = (np.arange(n) + 0.5) * res
-    x, y = np.meshgrid(centres, centres)
-    occupied = np.zeros((n, n), dtype=bool)
-    for x0, x1, y0, y1 in blocks if blocks is not None else [(7.0, 13.0, 7.0, 13.0)]:
-        occupied |= (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
-    data = np.where(occupied, 100, 0).astype(np.int8).reshape(-1)
-    return convert.occupancy_grid_msg(data, n, n, res, frame_id=frame_id)
-
-
-def pose(x: float, y: float, frame_id: str = 'map', yaw: float = 0.0) -> PoseStamped:
-    """Return a PoseStamped at (x, y), z = 0, facing ``yaw``."""
-    msg = PoseStamped()
-    msg.header.frame_id = frame_id
-    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-    msg.pose.orientation = convert.quaternion_from_yaw(yaw)
-    return msg
-
-
-class ProbeNode:
-    """
-    The test's side of a ROS graph: an rclpy node in a private context, spun on a thread.
-
-    A private context is its own DDS participant, so the nodes under test see it as a peer
-    process would, and a test's rclpy state never leaks into the next test. Subclasses add
-    their publishers and subscriptions and notify ``self._cond`` when a message arrives, so
-    that :meth:`wait_for` re-checks at once instead of at its next poll.
-    """
-
-    def __init__(self, name: str) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = Node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._cond = threading.Condition()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
-
-    def wait_for(self, predicate: Callable[[], Any], timeout: float, what: str) -> Any:
-        """
-        Poll `predicate` until it returns something truthy, and return that.
-
-        The predicate runs without the lock held: it may itself wait for the executor
-        (a service call), which must stay free to deliver messages meanwhile.
-        """
-        deadline = time.monotonic() + timeout
-        while not (value := predicate()):
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
-            with self._cond:
-                self._cond.wait(min(left, 0.05))
-        return value
-
-    def close(self) -> None:
-        """Stop spinning, destroy the node and shut the private context down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        self._thread.join(timeout=2.0)

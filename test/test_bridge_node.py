@@ -15,9 +15,9 @@
 """
 The mission_bridge node over real DDS, in its own process, against a MAVSDK autopilot.
 
-The node is the installed ``mission_bridge`` entry point (``executable()``), the vehicle
-the MAVSDK autopilot of tools/mavsdk_autopilot.py, also its own process; the test side is
-an rclpy node in a private context. Every test has a fresh ROS domain (``ros_env``), and
+The node is the installed ``mission_bridge`` entry point (a harness ``NodeProcess``), the
+vehicle the harness's MAVSDK autopilot, also its own process; the test side is an rclpy
+node in a private context. Every test has a fresh ROS domain (``ros_env``), and
 all processes are stopped in teardown whatever the outcome.
 """
 
@@ -31,12 +31,15 @@ import threading
 import time
 from typing import Any
 
-from conftest import executable, ProbeNode, ROOT
+from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem
+from igwo_planner.mission.convert import items_to_path, MissionItem
 from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import DIAGNOSTICS_QOS, PARAMETERS, PLAN_QOS
-from mavsdk_autopilot import AutopilotProcess, BridgeProcess
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.missions import ORIGIN
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
@@ -47,7 +50,6 @@ import yaml
 
 pytestmark = pytest.mark.ros
 
-ORIGIN = (47.397742, 8.545594, 488.0)
 STARTUP_S = 20.0  # process start + discovery on a loaded machine
 PATH = np.array([[0.0, 0.0], [4.0, 1.5], [8.0, 2.0], [12.0, 9.5], [3.0, 15.0]])
 
@@ -111,10 +113,10 @@ class Harness:
         return autopilot.start()
 
     def bridge(self, **params: Any) -> Any:
-        settings = {'origin_lat': ORIGIN[0], 'origin_lon': ORIGIN[1], 'origin_alt': ORIGIN[2]}
+        settings = {'origin_lat': ORIGIN.lat, 'origin_lon': ORIGIN.lon, 'origin_alt': ORIGIN.alt}
         settings.update(params)
-        bridge = BridgeProcess(
-            settings, env=self.env, command=[executable('mission_bridge')],
+        bridge = NodeProcess(
+            'mission_bridge', settings, env=self.env,
             log_path=self.log_dir / f'bridge{len(self.bridges)}.log')
         self.bridges.append(bridge)
         return bridge
@@ -145,7 +147,7 @@ def harness(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Harness]:
 
 def received_path(autopilot: Any, autopilot_kind: str = 'px4') -> np.ndarray:
     items = [MissionItem.from_dict(item) for item in autopilot.wait_for_mission(10.0)]
-    return items_to_path(items, GeoOrigin(*ORIGIN), autopilot_kind)
+    return items_to_path(items, ORIGIN, autopilot_kind)
 
 
 def test_plan_uploads_on_service_call_and_wrong_frames_are_refused(
@@ -181,7 +183,7 @@ def test_auto_upload_and_mission_options(probe: Probe, harness: Harness) -> None
     probe.send_plan(np.vstack([dense, [[10.0, 10.0]]]))
     items = [MissionItem.from_dict(item) for item in autopilot.wait_for_mission(STARTUP_S)]
     assert [item.command for item in items] == [16, 22, 16, 16, 16, 21]  # home, takeoff, ...
-    back = items_to_path(items, GeoOrigin(*ORIGIN), 'ardupilot')
+    back = items_to_path(items, ORIGIN, 'ardupilot')
     assert np.abs(back - [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]).max() < 0.01  # simplified
     probe.diagnostic(lambda s: values(s)['uploads_ok'] == '1')
 
@@ -213,7 +215,7 @@ def test_failures_answer_clearly_and_sigint_ends_a_running_upload(
     response = probe.call()
     assert not response.success and 'origin_lat and origin_lon are not set' in response.message
     # Parameters apply to the next upload; a bad value is refused.
-    set_parameters(probe, origin_lat=ORIGIN[0])
+    set_parameters(probe, origin_lat=ORIGIN.lat)
     response = probe.call()
     assert not response.success and 'no HEARTBEAT from system 1 component 1' in response.message
     failed = probe.diagnostic(lambda s: s.level == DiagnosticStatus.ERROR)

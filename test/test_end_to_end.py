@@ -16,7 +16,7 @@
 End to end: planner node -> ``plan`` -> mission_bridge -> ``upload_mission`` -> MAVSDK.
 
 Three processes (the installed ``planner`` and ``mission_bridge`` entry points and the
-MAVSDK autopilot of tools/mavsdk_autopilot.py) and this test's rclpy node, which plays
+MAVSDK autopilot of igwo_planner.testing) and this test's rclpy node, which plays
 map_server and RViz: it publishes a latched map, a start and a goal, and listens to
 ``plan`` like the bridge does. The planner's own publication reaches the bridge; the
 waypoints the autopilot received, converted back to map metres, must be the planner's
@@ -28,17 +28,19 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 import signal
-import subprocess
 import threading
 import time
 from typing import Any
 
-from conftest import executable, make_map, pose, ProbeNode
 from geometry_msgs.msg import PoseStamped
-from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem, simplify_path
+from igwo_planner.mission.convert import items_to_path, MissionItem, simplify_path
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import MAP_QOS, PATH_QOS, POSE_QOS
-from mavsdk_autopilot import AutopilotProcess, BridgeProcess
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.messages import make_map, pose
+from igwo_planner.testing.missions import ORIGIN
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 import pytest
@@ -46,7 +48,6 @@ from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.ros
 
-ORIGIN = (47.397742, 8.545594, 488.0)
 STARTUP_S = 30.0
 PLANNER = {'agents': 30, 'iterations': 120, 'seed': 7, 'max_planning_time': 10.0}
 
@@ -54,38 +55,24 @@ PLANNER = {'agents': 30, 'iterations': 120, 'seed': 7, 'max_planning_time': 10.0
 @pytest.fixture
 def processes(ros_env: dict[str, str], tmp_path: Path) -> Iterator[dict[str, Any]]:
     started: dict[str, Any] = {}
-    planner_log = tmp_path / 'planner.log'
     try:
         started['autopilot'] = AutopilotProcess(
             log_path=tmp_path / 'autopilot.log').start()
-        started['bridge'] = BridgeProcess(
-            {'connection': started['autopilot'].connection, 'origin_lat': ORIGIN[0],
-             'origin_lon': ORIGIN[1], 'origin_alt': ORIGIN[2], 'altitude': 15.0},
-            env=ros_env, command=[executable('mission_bridge')],
-            log_path=tmp_path / 'bridge.log')
-        args = [executable('planner'), '--ros-args']
-        for name, value in PLANNER.items():
-            args += ['-p', f'{name}:={value}']
-        with open(planner_log, 'wb') as out:
-            started['planner'] = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT,
-                                                  env=ros_env)
+        started['bridge'] = NodeProcess(
+            'mission_bridge',
+            {'connection': started['autopilot'].connection, 'origin_lat': ORIGIN.lat,
+             'origin_lon': ORIGIN.lon, 'origin_alt': ORIGIN.alt, 'altitude': 15.0},
+            env=ros_env, log_path=tmp_path / 'bridge.log')
+        started['planner'] = NodeProcess('planner', PLANNER, env=ros_env,
+                                         log_path=tmp_path / 'planner.log')
         yield started
     finally:
-        planner = started.get('planner')
-        if planner is not None and planner.poll() is None:
-            planner.send_signal(signal.SIGINT)
-            try:
-                planner.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                planner.kill()
-                planner.wait()
-        if 'bridge' in started:
-            print('--- bridge ---\n' + started['bridge'].log()[-3000:])
-            started['bridge'].stop()
+        for name in ('planner', 'bridge'):
+            if name in started:
+                code = started[name].stop()
+                print(f'--- {name} (exit {code}) ---\n' + started[name].log()[-3000:])
         if 'autopilot' in started:
             started['autopilot'].stop()
-        if planner_log.exists():
-            print('--- planner ---\n' + planner_log.read_text(errors='replace')[-3000:])
 
 
 def test_planned_path_reaches_the_autopilot_within_1cm(processes: dict[str, Any]) -> None:
@@ -111,9 +98,8 @@ def test_planned_path_reaches_the_autopilot_within_1cm(processes: dict[str, Any]
         while not (node.count_subscribers('plan') >= 2 and node.count_publishers('plan') >= 1
                    and start_pub.get_subscription_count() and goal_pub.get_subscription_count()
                    and upload.service_is_ready()):
-            for name in ('bridge', 'autopilot'):
+            for name in ('planner', 'bridge', 'autopilot'):
                 assert processes[name].alive(), f'{name} exited'
-            assert processes['planner'].poll() is None, 'planner exited'
             assert time.monotonic() < deadline, 'processes did not come up'
             time.sleep(0.05)
         start_pub.publish(pose(2.0, 2.0))
@@ -133,7 +119,7 @@ def test_planned_path_reaches_the_autopilot_within_1cm(processes: dict[str, Any]
     finally:
         probe.close()
     items = [MissionItem.from_dict(item) for item in received]
-    waypoints = items_to_path(items, GeoOrigin(*ORIGIN))
+    waypoints = items_to_path(items, ORIGIN)
     expected = simplify_path(planned, 0.01)
     assert waypoints.shape == expected.shape
     assert np.linalg.norm(waypoints - expected, axis=1).max() < 0.01

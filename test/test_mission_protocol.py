@@ -15,11 +15,12 @@
 """
 The mission protocol against real vehicle-side implementations.
 
-A MAVSDK 4.x autopilot (tools/mavsdk_autopilot.py, its own process) for the normal
-protocol, download, clear, set current and a lossy link (tools/lossy_relay.py). MAVSDK
-checks neither target_component nor signatures and does not treat seq 0 as home, so
-pymavlink vehicles in a thread of this process (:class:`FakeVehicle` and subclasses) cover
-NACKs, silence, out-of-range requests, addressing, signing, ArduPilot's seq 0 and faults.
+A MAVSDK 4.x autopilot (igwo_planner.testing.autopilot, its own process) for the normal
+protocol, download, clear, set current and a lossy link (igwo_planner.testing.lossy_relay).
+MAVSDK checks neither target_component nor signatures and does not treat seq 0 as home, so
+pymavlink vehicles in a thread of this process (:class:`FakeVehicle` and subclasses here,
+each changing one behaviour) cover NACKs, silence, out-of-range requests, addressing,
+signing, ArduPilot's seq 0 and faults.
 """
 
 from collections.abc import Callable, Iterator
@@ -28,33 +29,29 @@ import json
 from pathlib import Path
 import socket
 import subprocess
-import threading
 import time
 from typing import Any
 
 from conftest import executable
 from igwo_planner.mission import convert, files
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.convert import MissionItem
 from igwo_planner.mission.protocol import (
-    LinkConfig, mavutil, MissionCancelledError, MissionClient, MissionLinkLostError,
+    LinkConfig, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
-from lossy_relay import LossyRelay
-from mavsdk_autopilot import AutopilotProcess
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.lossy_relay import LossyRelay
+from igwo_planner.testing.missions import ORIGIN, random_mission
+from igwo_planner.testing.vehicle import FakeVehicle, GCS, MAV
 import numpy as np
 import pytest
 
-MAV = mavutil.mavlink
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(1, 33))
-GCS = (255, 190)
 
 
 def _items(n: int = 20, autopilot: str = 'px4', **options: Any) -> list[MissionItem]:
-    rng = np.random.default_rng(n)
-    path = np.cumsum(rng.uniform(-15.0, 15.0, (n, 2)), axis=0)
-    config = MissionConfig(ORIGIN, simplify=False, autopilot=autopilot, **options)
-    return convert.path_to_items(path, config)
+    """Return an n-waypoint mission seeded by n: the missions these tests were written with."""
+    return random_mission(n, seed=n, step=15.0, autopilot=autopilot, **options)
 
 
 def _link(connection: str, **options: Any) -> LinkConfig:
@@ -125,133 +122,6 @@ def test_empty_mission_upload_clears(autopilot: AutopilotProcess) -> None:
 
 
 # --------------------------------------------------------------------------- fake vehicles
-
-class FakeVehicle:
-    """
-    A pymavlink vehicle (sysid 1, compid 1) on a free loopback UDP port, in a thread.
-
-    Stores uploads, answers downloads, clear and set current; re-requests an item after
-    ``item_timeout``; heartbeats at 5 Hz. Subclasses change one behaviour each.
-    ``received`` holds every accepted message, ``rejected`` counts dropped ones.
-    """
-
-    autopilot_type = MAV.MAV_AUTOPILOT_PX4
-
-    def __init__(self, key: bytes | None = None, heartbeat: bool = True,
-                 item_timeout: float = 0.1) -> None:
-        self.conn = mavutil.mavlink_connection('udpin:127.0.0.1:0', source_system=1,
-                                               source_component=1)
-        self.port = self.conn.port.getsockname()[1]
-        if key is not None:
-            self.conn.setup_signing(key, sign_outgoing=True, link_id=1)
-        self.heartbeat = heartbeat
-        self.item_timeout = item_timeout
-        self.mission: list[MissionItem] = []
-        self.received: list[Any] = []
-        self.rejected = 0
-        self.counts = 0
-        self._rx: dict | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self.lock = threading.Lock()
-
-    @property
-    def connection(self) -> str:
-        return f'udpout:127.0.0.1:{self.port}'
-
-    def __enter__(self) -> 'FakeVehicle':
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2.0)
-        self.conn.close()
-
-    def types(self) -> list[str]:
-        with self.lock:
-            return [m.get_type() for m in self.received]
-
-    def _run(self) -> None:
-        next_heartbeat = 0.0
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if self.heartbeat and now >= next_heartbeat:
-                self.conn.mav.heartbeat_send(MAV.MAV_TYPE_QUADROTOR, self.autopilot_type, 0, 0,
-                                             MAV.MAV_STATE_STANDBY)
-                next_heartbeat = now + 0.2
-            if self._rx is not None and now - self._rx['t'] > self.item_timeout:
-                self.request(self._rx['next'])
-            msg = self.conn.recv_match(blocking=True, timeout=0.01)
-            if msg is None:
-                continue
-            if msg.get_type() == 'BAD_DATA':
-                self.rejected += 1
-                continue
-            with self.lock:
-                self.received.append(msg)
-            self.handle(msg)
-
-    def handle(self, msg: Any) -> None:
-        kind = msg.get_type()
-        if kind == 'MISSION_COUNT':
-            self.counts += 1
-            self.on_count(msg)
-        elif kind in ('MISSION_ITEM_INT', 'MISSION_ITEM'):
-            self.on_item(msg)
-        elif kind == 'MISSION_REQUEST_LIST':
-            self.conn.mav.mission_count_send(*GCS, len(self.mission), 0)
-        elif kind == 'MISSION_REQUEST_INT' and msg.seq < len(self.mission):
-            self.send_item(self.mission[msg.seq])
-        elif kind == 'MISSION_CLEAR_ALL':
-            self.mission = []
-            self.ack(MAV.MAV_MISSION_ACCEPTED)
-        elif kind == 'MISSION_SET_CURRENT':
-            self.conn.mav.mission_current_send(msg.seq)
-
-    def on_count(self, msg: Any) -> None:
-        if msg.count == 0:
-            self.mission = []
-            self.ack(MAV.MAV_MISSION_ACCEPTED)
-            return
-        self._rx = {'count': msg.count, 'next': 0, 'items': [], 't': time.monotonic()}
-        self.request(0)
-
-    def request(self, seq: int) -> None:
-        self.conn.mav.mission_request_int_send(*GCS, seq, 0)
-        if self._rx is not None:
-            self._rx['t'] = time.monotonic()
-
-    def on_item(self, msg: Any) -> None:
-        rx = self._rx
-        if rx is None or msg.seq != rx['next']:
-            return  # a duplicate or out of order: the re-request timer asks again
-        rx['items'].append(MissionItem(
-            seq=msg.seq, command=msg.command, frame=msg.frame, param1=msg.param1,
-            param2=msg.param2, param3=msg.param3, param4=msg.param4, x=msg.x, y=msg.y,
-            z=msg.z, current=msg.current, autocontinue=msg.autocontinue))
-        rx['next'] += 1
-        if rx['next'] == rx['count']:
-            self._rx = None
-            self.mission = self.store(rx['items'])
-            self.finish()
-        else:
-            self.request(rx['next'])
-
-    def store(self, items: list[MissionItem]) -> list[MissionItem]:
-        return items
-
-    def finish(self) -> None:
-        self.ack(MAV.MAV_MISSION_ACCEPTED)
-
-    def send_item(self, item: MissionItem) -> None:
-        self.conn.mav.mission_item_int_send(
-            *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
-            item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, 0)
-
-    def ack(self, result: int, mav: Any = None) -> None:
-        (mav or self.conn.mav).mission_ack_send(*GCS, result, 0)
-
 
 def _upload(vehicle: FakeVehicle, items: list[MissionItem], **options: Any) -> Any:
     verify = options.pop('verify', True)

@@ -15,13 +15,12 @@
 """
 The mission client under hostile traffic and a crashing autopilot.
 
-A second peer on the *same link*: every test puts tools/lossy_relay.py (no loss) between
-the ground station and the vehicle, and a rogue pymavlink endpoint injects datagrams into
-the relay's vehicle side, so they reach the ground station exactly as the vehicle's own do
-(same socket, same source address). The vehicle is a small pymavlink implementation written
-here (independent of test_mission_protocol.py's) whose stored mission is inspected
-directly, so "accepted" can be checked against what the vehicle really holds, not against
-what the protocol says.
+A second peer on the *same link*: every test puts the lossy relay (no loss) between the
+ground station and the vehicle, and a rogue pymavlink endpoint injects datagrams into the
+relay's vehicle side, so they reach the ground station exactly as the vehicle's own do
+(same socket, same source address). The vehicle is the harness's pymavlink
+:class:`FakeVehicle`, whose stored mission is inspected directly, so "accepted" can be
+checked against what the vehicle really holds, not against what the protocol says.
 
 - Signing: with a key set, a rogue that signs with another key, or does not sign, and
   sends everything a vehicle could (ACK ACCEPTED early, NACKs, out-of-range requests,
@@ -51,15 +50,17 @@ import threading
 import time
 from typing import Any
 
-from conftest import executable
 from geometry_msgs.msg import PoseStamped
 from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.convert import MissionItem
 from igwo_planner.mission.protocol import (
-    LinkConfig, mavutil, MissionClient, MissionError, MissionLinkLostError)
+    LinkConfig, MissionClient, MissionError, MissionLinkLostError)
 from igwo_planner.ros.bridge_node import PLAN_QOS
-from lossy_relay import LossyRelay
-from mavsdk_autopilot import AutopilotProcess, BridgeProcess
+from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.lossy_relay import LossyRelay
+from igwo_planner.testing.missions import ORIGIN, random_mission, random_path
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.vehicle import FakeVehicle, GCS, MAV
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
@@ -71,17 +72,8 @@ from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.timeout(180)
 
-MAV = mavutil.mavlink
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(100, 132))
-GCS = (255, 190)
-
-
-def mission(n: int, seed: int) -> list[MissionItem]:
-    rng = np.random.default_rng(seed)
-    path = np.cumsum(rng.uniform(-20.0, 20.0, (n, 2)), axis=0)
-    return convert.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
 
 
 def fast_link(connection: str, **options: Any) -> LinkConfig:
@@ -89,98 +81,6 @@ def fast_link(connection: str, **options: Any) -> LinkConfig:
                 'attempts': 2}
     settings.update(options)
     return LinkConfig(connection, **settings)
-
-
-# ------------------------------------------------------------------ a vehicle
-class Vehicle:
-    """
-    A minimal pymavlink mission server (sysid 1, compid 1) on a loopback port, in a thread.
-
-    Takes uploads (re-requesting after 0.1 s without progress), answers downloads and
-    MISSION_CLEAR_ALL, heartbeats at 5 Hz. With ``key`` it signs and accepts only messages
-    signed with it. ``mission`` is what it stores; ``uploads`` counts completed ones.
-    """
-
-    def __init__(self, key: bytes | None = None, system: int = 1) -> None:
-        self.conn = mavutil.mavlink_connection('udpin:127.0.0.1:0', source_system=system,
-                                               source_component=1)
-        self.port = self.conn.port.getsockname()[1]
-        if key is not None:
-            self.conn.setup_signing(key, sign_outgoing=True, link_id=3)
-        self.mission: list[MissionItem] = []
-        self.uploads = 0
-        self.rejected = 0
-        self._rx: dict | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def __enter__(self) -> Vehicle:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2.0)
-        self.conn.close()
-
-    def _run(self) -> None:
-        next_heartbeat = 0.0
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now >= next_heartbeat:
-                self.conn.mav.heartbeat_send(MAV.MAV_TYPE_QUADROTOR, MAV.MAV_AUTOPILOT_PX4, 0,
-                                             0, MAV.MAV_STATE_STANDBY)
-                next_heartbeat = now + 0.2
-            if self._rx is not None and now - self._rx['t'] > 0.1:
-                self._request(self._rx['next'])
-            msg = self.conn.recv_match(blocking=True, timeout=0.01)
-            if msg is None:
-                continue
-            if msg.get_type() == 'BAD_DATA':
-                self.rejected += 1
-                continue
-            if msg.get_srcSystem() != GCS[0] or getattr(msg, 'mission_type', 0) != 0:
-                continue
-            self._handle(msg)
-
-    def _request(self, seq: int) -> None:
-        self.conn.mav.mission_request_int_send(*GCS, seq, 0)
-        self._rx['t'] = time.monotonic()
-
-    def _handle(self, msg: Any) -> None:
-        kind = msg.get_type()
-        if kind == 'MISSION_COUNT':
-            if msg.count == 0:
-                self.mission, self.uploads = [], self.uploads + 1
-                self.conn.mav.mission_ack_send(*GCS, MAV.MAV_MISSION_ACCEPTED, 0)
-                return
-            self._rx = {'count': msg.count, 'next': 0, 'items': [], 't': 0.0}
-            self._request(0)
-        elif kind == 'MISSION_ITEM_INT' and self._rx is not None \
-                and msg.seq == self._rx['next']:
-            rx = self._rx
-            rx['items'].append(MissionItem(
-                seq=msg.seq, command=msg.command, frame=msg.frame, param1=msg.param1,
-                param2=msg.param2, param3=msg.param3, param4=msg.param4, x=msg.x, y=msg.y,
-                z=msg.z, current=msg.current, autocontinue=msg.autocontinue))
-            rx['next'] += 1
-            if rx['next'] < rx['count']:
-                self._request(rx['next'])
-                return
-            self._rx = None
-            self.mission, self.uploads = rx['items'], self.uploads + 1
-            self.conn.mav.mission_ack_send(*GCS, MAV.MAV_MISSION_ACCEPTED, 0)
-        elif kind == 'MISSION_REQUEST_LIST':
-            self.conn.mav.mission_count_send(*GCS, len(self.mission), 0)
-        elif kind in ('MISSION_REQUEST_INT', 'MISSION_REQUEST') \
-                and msg.seq < len(self.mission):
-            item = self.mission[msg.seq]
-            self.conn.mav.mission_item_int_send(
-                *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
-                item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, 0)
-        elif kind == 'MISSION_CLEAR_ALL':
-            self.mission = []
-            self.conn.mav.mission_ack_send(*GCS, MAV.MAV_MISSION_ACCEPTED, 0)
 
 
 # ------------------------------------------------------------------ a rogue peer
@@ -226,7 +126,7 @@ class Rogue:
             if self.key is not None:
                 mav.signing.secret_key = self.key
                 mav.signing.sign_outgoing = True
-                mav.signing.link_id = 3  # the genuine vehicle's link id
+                mav.signing.link_id = FakeVehicle.LINK_ID  # the genuine vehicle's
                 mav.signing.timestamp = int((time.time() - 1420070400) * 1e5) + 10 ** 8
             self._mavs[system, component] = mav
         return self._mavs[system, component]
@@ -319,7 +219,7 @@ class Rogue:
 
 # ------------------------------------------------------------------ fixtures and helpers
 @contextlib.contextmanager
-def link(vehicle: Vehicle, latency: float = 0.0) -> Iterator[Any]:
+def link(vehicle: FakeVehicle, latency: float = 0.0) -> Iterator[Any]:
     with LossyRelay(('127.0.0.1', vehicle.port), 0.0, latency=latency) as relay:
         yield relay
 
@@ -335,8 +235,8 @@ def upload(connection: str, items: list[MissionItem], **options: Any) -> Any:
 # ------------------------------------------------------------------ signing
 @pytest.mark.parametrize('rogue_key', [OTHER_KEY, None], ids=['other-key', 'unsigned'])
 def test_a_rogue_peer_on_a_signed_link_changes_nothing(rogue_key: bytes | None) -> None:
-    items = mission(25, seed=1)
-    with Vehicle(key=KEY) as vehicle, link(vehicle) as relay, Rogue(
+    items = random_mission(25, seed=1)
+    with FakeVehicle(key=KEY) as vehicle, link(vehicle) as relay, Rogue(
             relay, 'impostor', seed=2, key=rogue_key, count=len(items)) as rogue:
         time.sleep(0.1)  # the rogue is already talking when the upload starts
         before = rogue.sent  # (dropped by the relay until the ground station speaks)
@@ -352,10 +252,10 @@ def test_a_rogue_peer_on_a_signed_link_changes_nothing(rogue_key: bytes | None) 
 def test_a_rogue_vehicle_alone_never_gets_a_signed_upload_accepted(
         rogue_key: bytes | None) -> None:
     """The only 'vehicle' on the link is an impostor: the upload must fail, not succeed."""
-    with Vehicle(key=rogue_key) as impostor, link(impostor) as relay:
+    with FakeVehicle(key=rogue_key) as impostor, link(impostor) as relay:
         started = time.monotonic()
         with pytest.raises(MissionError) as error:
-            upload(f'udpout:127.0.0.1:{relay.port}', mission(5, seed=3),
+            upload(f'udpout:127.0.0.1:{relay.port}', random_mission(5, seed=3),
                    signing_key=KEY.hex(), heartbeat_timeout=1.0)
         assert time.monotonic() - started < 5.0
         assert impostor.uploads == 0 or impostor.mission == [], 'impostor took the mission'
@@ -365,8 +265,8 @@ def test_a_rogue_vehicle_alone_never_gets_a_signed_upload_accepted(
 # ------------------------------------------------------------------ fuzz
 @pytest.mark.parametrize('seed', range(4))
 def test_foreign_and_garbage_traffic_changes_nothing(seed: int) -> None:
-    items = mission(20 + seed, seed=10 + seed)
-    with Vehicle() as vehicle, link(vehicle) as relay:
+    items = random_mission(20 + seed, seed=10 + seed)
+    with FakeVehicle() as vehicle, link(vehicle) as relay:
         for kind in ('foreign', 'garbage'):
             with Rogue(relay, kind, seed=seed, count=len(items)) as rogue:
                 result = upload(f'udpout:127.0.0.1:{relay.port}', items)
@@ -415,10 +315,10 @@ def test_impostor_traffic_fails_cleanly_or_the_accepted_mission_is_the_vehicles(
     Each run: several uploads while the rogue injects, with rates from a trickle to a flood.
     """
     outcomes = []
-    with Vehicle() as vehicle, link(vehicle, latency=0.003) as relay:
+    with FakeVehicle() as vehicle, link(vehicle, latency=0.003) as relay:
         for k, (kind, rate) in enumerate((('impostor', 3.0), ('mixed', 60.0),
                                           ('impostor', 300.0))):
-            items = mission(15 + 5 * k, seed=100 * seed + k)
+            items = random_mission(15 + 5 * k, seed=100 * seed + k)
             vehicle.mission = []
             with Rogue(relay, kind, seed=1000 * seed + k, rate=rate, count=len(items)):
                 started = time.monotonic()
@@ -447,7 +347,7 @@ def test_the_autopilot_killed_mid_upload_gives_a_clear_error_and_a_restart_takes
     restarted = None
     try:
         port = autopilot.port
-        items = mission(200, seed=7)
+        items = random_mission(200, seed=7)
         killed_at: list[float] = []
 
         def progress(stage: str, done: int, total: int) -> None:
@@ -501,11 +401,12 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
     spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
     # 150 ms each way: an upload of 20 items takes seconds, so the kill lands inside it.
     relay = LossyRelay(('127.0.0.1', port), 0.0, latency=0.15).start()
-    bridge = BridgeProcess(
+    bridge = NodeProcess(
+        'mission_bridge',
         {'connection': f'udpout:127.0.0.1:{relay.port}', 'origin_lat': ORIGIN.lat,
          'origin_lon': ORIGIN.lon, 'origin_alt': ORIGIN.alt, 'simplify': False,
          'heartbeat_timeout': 2.0},
-        env=ros_env, command=[executable('mission_bridge')], log_path=tmp_path / 'bridge.log')
+        env=ros_env, log_path=tmp_path / 'bridge.log')
     try:
         spinner.start()
         plan_pub = node.create_publisher(PathMsg, 'plan', PLAN_QOS)
@@ -515,7 +416,7 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
             assert bridge.alive(), bridge.log()[-2000:]
             assert time.monotonic() < deadline, 'mission_bridge did not come up'
             time.sleep(0.05)
-        points = np.cumsum(np.random.default_rng(5).uniform(-20, 20, (20, 2)), axis=0)
+        points = random_path(20, seed=5)
         msg = PathMsg()
         msg.header.frame_id = 'map'
         for x, y in points:
@@ -576,7 +477,7 @@ def test_a_client_that_lost_the_vehicle_takes_it_back_after_its_restart() -> Non
     The bridge node and the CLI open a client per upload; a program that keeps one must
     not stay 'lost' for ever once the vehicle is back.
     """
-    vehicle = Vehicle().__enter__()
+    vehicle = FakeVehicle().__enter__()
     port = vehicle.port
     try:
         client = MissionClient(fast_link(f'udpout:127.0.0.1:{port}', heartbeat_timeout=0.5))
@@ -584,14 +485,10 @@ def test_a_client_that_lost_the_vehicle_takes_it_back_after_its_restart() -> Non
             client.wait_heartbeat()
             vehicle.__exit__()
             with pytest.raises(MissionLinkLostError):
-                client.upload(mission(5, seed=1))
-            vehicle = Vehicle()
-            vehicle.conn.close()
-            vehicle.conn = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}',
-                                                      source_system=1, source_component=1)
-            vehicle.__enter__()
+                client.upload(random_mission(5, seed=1))
+            vehicle = FakeVehicle(port=port).__enter__()
             client.wait_heartbeat(timeout=2.0)
-            items = mission(5, seed=2)
+            items = random_mission(5, seed=2)
             assert client.upload(items).verified
         assert convert.compare_missions(items, vehicle.mission) == []
     finally:

@@ -23,30 +23,30 @@ process is killed (SIGKILL, no cleanup) and started again: the latched map still
 the new process and the next goal is planned, while the test's nodes (map publisher,
 subscribers) keep running untouched.
 
-The test side has its own small harness (a private rclpy context spun on a thread);
-child processes run in their own session and are killed in teardown whatever happens.
+The test side is the harness's probe node (a private rclpy context spun on a thread); the
+planner is a harness NodeProcess, in its own session, dying with the test run, and stopped
+in teardown whatever happens.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-import contextlib
 import math
-import os
 from pathlib import Path
 import signal
-import subprocess
 import threading
 import time
 from typing import Any
 
-from conftest import executable, make_map, pose, ProbeNode
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner import collision
 from igwo_planner.grid import Grid
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS
+from igwo_planner.testing.messages import make_map, pose
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
 from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMsg
 from nav_msgs.srv import GetPlan
 import numpy as np
@@ -86,16 +86,6 @@ class Probe(ProbeNode):
             self.diagnostics.extend(s for s in msg.status if s.name.endswith(': planner'))
             self._cond.notify_all()
 
-    def collect(self, msg_type: Any, topic: str, qos: Any) -> list[Any]:
-        received: list[Any] = []
-
-        def on_msg(msg: Any) -> None:
-            with self._cond:
-                received.append(msg)
-                self._cond.notify_all()
-        self.node.create_subscription(msg_type, topic, on_msg, qos)
-        return received
-
     def make_plan(self, start: PoseStamped, goal: PoseStamped,
                   timeout: float = ANSWER_S) -> np.ndarray:
         client = self.node.create_client(GetPlan, 'make_plan')
@@ -119,41 +109,6 @@ class Probe(ProbeNode):
         return self.wait_for(found, timeout, f'an ERROR diagnostics status with {needle!r}')
 
 
-class PlannerProcess:
-    """One planner process (the installed entry point), in its own session."""
-
-    def __init__(self, env: dict[str, str], log: Path, params: dict[str, Any]) -> None:
-        args = [executable('planner'), '--ros-args']
-        for name, value in {**FAST, **params}.items():
-            args += ['-p', f'{name}:={value}']
-        self.log_path = log
-        with open(log, 'wb') as out:
-            self.process = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT,
-                                            env=env, start_new_session=True)
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors='replace')
-
-    def alive(self) -> bool:
-        return self.process.poll() is None
-
-    def kill(self) -> None:
-        """SIGKILL the whole session at once: a crash, no cleanup."""
-        if self.alive():
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.process.pid, signal.SIGKILL)
-        self.process.wait(timeout=10.0)
-
-    def stop(self) -> None:
-        if self.alive():
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.process.pid, signal.SIGINT)
-            try:
-                self.process.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                self.kill()
-
-
 @pytest.fixture
 def probe(ros_env: dict[str, str]) -> Iterator[Probe]:
     test_probe = Probe()
@@ -165,10 +120,11 @@ def probe(ros_env: dict[str, str]) -> Iterator[Probe]:
 
 @pytest.fixture
 def start_planner(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Callable]:
-    started: list[PlannerProcess] = []
+    started: list[NodeProcess] = []
 
-    def start(**params: Any) -> PlannerProcess:
-        planner = PlannerProcess(ros_env, tmp_path / f'planner{len(started)}.log', params)
+    def start(**params: Any) -> NodeProcess:
+        planner = NodeProcess('planner', {**FAST, **params}, env=ros_env,
+                              log_path=tmp_path / f'planner{len(started)}.log')
         started.append(planner)
         return planner
     try:
@@ -180,7 +136,7 @@ def start_planner(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Callable]
                   + planner.log()[-3000:])
 
 
-def wait_until_up(probe: Probe, planner: PlannerProcess) -> None:
+def wait_until_up(probe: Probe, planner: NodeProcess) -> None:
     """Wait for the planner's goal subscription and service (fail fast if it died)."""
     goal = probe.node.create_publisher(PoseStamped, 'goal_pose', POSE_QOS)
     client = probe.node.create_client(GetPlan, 'make_plan')
@@ -396,7 +352,7 @@ def test_a_killed_planner_restarted_recovers_the_latched_map_and_plans_the_next_
     start_pub = probe.node.create_publisher(PoseStamped, 'start_pose', POSE_QOS)
     goal_pub = probe.node.create_publisher(PoseStamped, 'goal_pose', POSE_QOS)
 
-    def plan_via_topics(planner: PlannerProcess, goal: tuple[float, float]) -> np.ndarray:
+    def plan_via_topics(planner: NodeProcess, goal: tuple[float, float]) -> np.ndarray:
         probe.wait_for(start_pub.get_subscription_count, STARTUP_S, 'start_pose matched')
         before = planner.log().count('start set from start_pose')
         start_pub.publish(pose(*START, 'world'))

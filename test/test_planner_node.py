@@ -34,7 +34,7 @@ import threading
 import time
 from typing import Any
 
-from conftest import executable, make_map, pose, ProbeNode, ROOT
+from conftest import executable, ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner import collision
@@ -42,7 +42,10 @@ from igwo_planner.grid import Grid
 from igwo_planner.ros import convert
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.planner_node import (
-    DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS)
+    DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, POSE_QOS)
+from igwo_planner.testing.messages import make_map, pose
+from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
 from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMsg
 from nav_msgs.srv import GetPlan
 import numpy as np
@@ -74,17 +77,6 @@ class Probe(ProbeNode):
 
     def publisher(self, msg_type: Any, topic: str, qos: Any = POSE_QOS) -> Any:
         return self.node.create_publisher(msg_type, topic, qos)
-
-    def collect(self, msg_type: Any, topic: str, qos: Any = PATH_QOS) -> list[Any]:
-        """Subscribe and return the list that received messages are appended to."""
-        received: list[Any] = []
-
-        def on_msg(msg: Any) -> None:
-            with self._cond:
-                received.append(msg)
-                self._cond.notify_all()
-        self.node.create_subscription(msg_type, topic, on_msg, qos)
-        return received
 
     def client(self, srv_type: Any, name: str) -> Any:
         """
@@ -123,42 +115,21 @@ class Planners:
 
     def __init__(self, env: dict[str, str], log_dir: Path) -> None:
         self.env, self.log_dir = env, log_dir
-        self.processes: list[tuple[subprocess.Popen, Path]] = []
+        self.processes: list[NodeProcess] = []
 
     def start(self, namespace: str = '', params: dict[str, Any] | None = None,
-              params_file: Path | None = None) -> subprocess.Popen:
-        args = [executable('planner'), '--ros-args']
-        if namespace:
-            args += ['-r', f'__ns:={namespace}']
-        if params_file is not None:
-            args += ['--params-file', str(params_file)]
-        for name, value in {**FAST, **(params or {})}.items():
-            text = str(value).lower() if isinstance(value, bool) else str(value)
-            args += ['-p', f'{name}:={text}']
+              params_file: Path | None = None) -> NodeProcess:
         log = self.log_dir / f'planner{len(self.processes)}{namespace.replace("/", "_")}.log'
-        with open(log, 'wb') as out:
-            process = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT,
-                                       env=self.env)
-        self.processes.append((process, log))
+        process = NodeProcess('planner', {**FAST, **(params or {})}, env=self.env,
+                              log_path=log, namespace=namespace, params_file=params_file)
+        self.processes.append(process)
         return process
 
-    def log(self, process: subprocess.Popen) -> str:
-        return next(log for p, log in self.processes if p is process).read_text(
-            errors='replace')
-
     def stop_all(self) -> None:
-        for process, _ in self.processes:
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        for process, log in self.processes:
-            try:
-                process.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        for process in self.processes:
+            code = process.stop(grace=5.0)
             # Shown by pytest only when the test failed.
-            print(f'--- {log.name} (exit {process.returncode}) ---\n'
-                  + log.read_text(errors='replace')[-4000:])
+            print(f'--- {process.log_path.name} (exit {code}) ---\n' + process.log()[-4000:])
 
 
 @pytest.fixture
@@ -183,10 +154,10 @@ def wait_for_planner(probe: Probe, planners: Planners, namespace: str = '') -> N
     client = probe.client(GetPlan, f'{namespace}/make_plan')
 
     def up() -> bool:
-        dead = [p for p, _ in planners.processes if p.poll() is not None]
+        dead = [p for p in planners.processes if not p.alive()]
         if dead:
             raise AssertionError(f'planner exited with {dead[0].returncode}:\n'
-                                 + planners.log(dead[0])[-2000:])
+                                 + dead[0].log()[-2000:])
         return bool(goal.get_subscription_count()) and client.service_is_ready()
     probe.wait_for(up, STARTUP_S, f'the planner in {namespace or "/"}')
     probe.node.destroy_publisher(goal)
@@ -362,11 +333,11 @@ def test_bad_inputs_are_refused_and_the_node_keeps_answering(
     assert [r.successful for r in results] == [False, True]
 
     # Still alive, still on the good map, and nothing was published on `plan`.
-    assert process.poll() is None
+    assert process.alive()
     path = probe.make_plan(pose(*START), pose(*GOAL))
     assert_good_path(path, START, GOAL, grid_of(good))
     assert not plans
-    log = planners.log(process)
+    log = process.log()
     assert 'Traceback' not in log
     for needle in ('width x height', 'resolution', 'more than', 'origin', "frame 'odom'",
                    'not finite'):
@@ -435,7 +406,7 @@ def test_replan_on_map_update_avoids_the_new_obstacle(
     probe.wait_matched(initial_pub)
     start_pub.publish(pose(5.0, 1.0))
     # Arrival order decides; a first sample right after matching can lag, so wait for it.
-    probe.wait_for(lambda: 'start set from start_pose' in planners.log(process), STARTUP_S,
+    probe.wait_for(lambda: 'start set from start_pose' in process.log(), STARTUP_S,
                    'the start_pose to arrive')
     initial = PoseWithCovarianceStamped()  # RViz's 2D Pose Estimate: the latest start wins
     initial.header.frame_id = 'map'
@@ -475,7 +446,7 @@ def test_executor_stays_responsive_while_a_long_plan_runs_and_sigterm_ends_it(
     time.sleep(0.3)
     goal_pub.publish(pose(*GOAL))
     time.sleep(1.0)  # the plan is running now
-    assert process.poll() is None and not plans
+    assert process.alive() and not plans
 
     began = time.monotonic()
     values = probe.call(GetParameters, '/igwo_planner/get_parameters',
@@ -500,12 +471,11 @@ def test_executor_stays_responsive_while_a_long_plan_runs_and_sigterm_ends_it(
             type=ParameterType.PARAMETER_DOUBLE, double_value=0.0))]))
     goal_pub.publish(pose(18.0, 16.0))
     time.sleep(1.0)
-    assert process.poll() is None
+    assert process.alive()
     began = time.monotonic()
-    process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=10.0) == 0
+    assert process.stop(signal.SIGTERM) == 0
     assert time.monotonic() - began < 5.0
-    assert 'Traceback' not in planners.log(process)
+    assert 'Traceback' not in process.log()
 
 
 def test_parameter_defaults_match_config_file() -> None:
@@ -576,5 +546,5 @@ def test_odometry_in_another_frame_is_refused_and_a_good_one_is_the_start(
     finally:
         probe.node.destroy_timer(timer)
     assert_good_path(convert.path_to_array(msg), START, GOAL, grid_of(good))
-    log = planners.log(process)
+    log = process.log()
     assert "odom ignored: odom is in frame 'odom'" in log and 'Traceback' not in log

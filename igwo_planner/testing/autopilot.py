@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 # Copyright 2026 The igwo_planner Authors
 #
 # Licensed under the Apache License, Version 2.0 (the "License");
@@ -33,13 +32,17 @@ those cases are tested with pymavlink vehicles instead.
 
 From Python (tests, bench, demo)::
 
+    from igwo_planner.testing.autopilot import start_autopilot
+
     with start_autopilot() as autopilot:           # AutopilotProcess
         ... upload to autopilot.connection ...
         mission = autopilot.wait_for_mission(timeout=5.0)   # list of item dicts
 
-Run directly: ``python tools/mavsdk_autopilot.py [--port N] [--out FILE]``; SIGINT or
+Run directly: ``python -m igwo_planner.testing.autopilot [--port N] [--out FILE]``; SIGINT or
 SIGTERM ends it cleanly.
 """
+
+from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
@@ -57,6 +60,8 @@ import sys
 import threading
 import time
 from typing import Any, TextIO
+
+from igwo_planner.testing.processes import spawn
 
 _ITEM_FIELDS = ('seq', 'frame', 'command', 'current', 'autocontinue', 'param1', 'param2',
                 'param3', 'param4', 'x', 'y', 'z', 'mission_type')
@@ -169,12 +174,12 @@ class AutopilotProcess:
     """
     The autopilot above as a child process, with its JSON events collected.
 
+    Started with :func:`~igwo_planner.testing.processes.spawn`: it dies with its parent.
+
     ``connection`` is the pymavlink connection string for a ground station
     (``udpout:127.0.0.1:PORT``). ``stop()`` (also on leaving ``with``) sends SIGTERM and
     kills after ``grace`` seconds; it is safe to call more than once.
     """
-
-    SCRIPT = Path(__file__).resolve()
 
     def __init__(self, transfer_timeout: float | None = None, port: int = 0,
                  log_path: str | Path | None = None, env: dict | None = None) -> None:
@@ -197,17 +202,18 @@ class AutopilotProcess:
             raise RuntimeError('autopilot not started')
         return f'udpout:127.0.0.1:{self.port}'
 
-    def start(self, timeout: float = 15.0) -> 'AutopilotProcess':
+    def start(self, timeout: float = 15.0) -> AutopilotProcess:
         """Launch and wait for the 'ready' line; raise RuntimeError if it does not come."""
-        cmd = [sys.executable, str(self.SCRIPT), '--port', str(self.requested_port)]
+        cmd = [sys.executable, '-m', 'igwo_planner.testing.autopilot',
+               '--port', str(self.requested_port)]
         if self.transfer_timeout is not None:
             cmd += ['--transfer-timeout', str(self.transfer_timeout)]
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             self._stderr = open(self.log_path, 'a', encoding='utf-8')  # noqa: SIM115
-        self.process = subprocess.Popen(
+        self.process = spawn(
             cmd, stdout=subprocess.PIPE, stderr=self._stderr or subprocess.DEVNULL, text=True,
-            env=self.env, start_new_session=True)
+            env=self.env)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
         try:
@@ -292,7 +298,7 @@ class AutopilotProcess:
             self._stderr = None
         return self.process.returncode
 
-    def __enter__(self) -> 'AutopilotProcess':
+    def __enter__(self) -> AutopilotProcess:
         """Start unless started."""
         return self if self.process is not None else self.start()
 
@@ -311,168 +317,6 @@ def start_autopilot(transfer_timeout: float | None = None, log_path: str | Path 
     """
     return AutopilotProcess(transfer_timeout=transfer_timeout, log_path=log_path,
                             env=env).start(timeout=timeout)
-
-
-def bridge_executable() -> list[str]:
-    """
-    Return the command that starts the installed ``mission_bridge`` node.
-
-    As test/conftest.py's ``executable``: ``$IGWO_PREFIX/lib/igwo_planner/mission_bridge``
-    (what ``ros2 run`` runs) with IGWO_PREFIX set, else the venv's console script, else
-    ``python -m igwo_planner.ros.bridge_node``.
-    """
-    prefix = os.environ.get('IGWO_PREFIX')
-    path = (Path(prefix) / 'lib' / 'igwo_planner' / 'mission_bridge' if prefix
-            else Path(sys.prefix) / 'bin' / 'mission_bridge')
-    if path.exists():
-        return [str(path)]
-    return [sys.executable, '-m', 'igwo_planner.ros.bridge_node']
-
-
-class BridgeProcess:
-    """
-    A ``mission_bridge`` node process with parameters given as ``-p name:=value``.
-
-    ``stop()`` sends SIGINT (as Ctrl-C / ``ros2 launch`` do) and returns the exit code,
-    killing the process after ``grace`` s.
-    """
-
-    def __init__(self, params: dict[str, Any], env: dict | None = None,
-                 log_path: str | Path | None = None, command: list[str] | None = None) -> None:
-        """Start the node now."""
-        args = [*(command or bridge_executable()), '--ros-args']
-        for name, value in params.items():
-            text = str(value).lower() if isinstance(value, bool) else str(value)
-            args += ['-p', f'{name}:={text}']
-        self.log_path = Path(log_path) if log_path else None
-        self._log = open(self.log_path, 'wb') if self.log_path else None  # noqa: SIM115
-        self.process = subprocess.Popen(
-            args, stdout=self._log or subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env,
-            start_new_session=True)
-
-    def alive(self) -> bool:
-        """Whether the node is running."""
-        return self.process.poll() is None
-
-    def log(self) -> str:
-        """Return what the node printed so far (with ``log_path``)."""
-        return self.log_path.read_text(errors='replace') if self.log_path else ''
-
-    def stop(self, sig: int = signal.SIGINT, grace: float = 10.0) -> int:
-        """Signal the node, wait, kill after ``grace`` s; return the exit code."""
-        if self.process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                self.process.send_signal(sig)
-            try:
-                self.process.wait(timeout=grace)
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(timeout=5)
-        if self._log is not None:
-            self._log.close()
-            self._log = None
-        return self.process.returncode
-
-
-#: PX4 SITL's default home, the origin the demo uses for its map frame.
-DEMO_ORIGIN = (47.397742, 8.545594, 488.0)
-
-
-def run_mission_demo(path_xy: Any, origin: tuple[float, float, float] = DEMO_ORIGIN,
-                     altitude: float = 10.0, frame_id: str = 'map', env: dict | None = None,
-                     log_dir: str | Path | None = None, timeout: float = 30.0,
-                     params: dict[str, Any] | None = None) -> dict:
-    """
-    Send a map-frame path through ``mission_bridge`` to a MAVSDK autopilot; report the outcome.
-
-    Starts the autopilot (this module) and the installed ``mission_bridge`` node pointed at
-    it, publishes the path as nav_msgs/Path on ``plan`` (reliable, volatile, depth 1, as the
-    planner does), calls ``upload_mission`` and converts what the autopilot received back to
-    map metres. Both processes are stopped before returning, whatever happened. The ROS
-    side uses a private rclpy context, so a caller's context is left alone.
-
-    Returns a dict: ``success`` and ``message`` (the service's answer, e.g. "mission of 12
-    items accepted and read back identical ..."), ``received`` (the autopilot's items),
-    ``waypoints`` (k, 2) map metres, ``max_error_m`` (largest distance of a received
-    waypoint from the nearest point of ``path_xy``), ``bridge_exit`` (0 on a clean exit).
-    """
-    import numpy as np
-
-    from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem
-    from nav_msgs.msg import Path as PathMsg
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from std_srvs.srv import Trigger
-
-    from igwo_planner.ros import convert
-    from igwo_planner.ros.bridge_node import PLAN_QOS
-
-    points = np.asarray(path_xy, dtype=float).reshape(-1, 2)
-    log_dir = Path(log_dir) if log_dir else None
-    if log_dir:
-        log_dir.mkdir(parents=True, exist_ok=True)
-    deadline = time.monotonic() + timeout
-    autopilot = AutopilotProcess(log_path=log_dir / 'autopilot.log' if log_dir else None,
-                                 env=env)
-    bridge = None
-    context = Context()
-    outcome: dict = {'success': False, 'message': '', 'received': [], 'bridge_exit': None,
-                     'waypoints': np.zeros((0, 2)), 'max_error_m': math.inf}
-    try:
-        autopilot.start()
-        bridge = BridgeProcess(
-            {'connection': autopilot.connection, 'origin_lat': float(origin[0]),
-             'origin_lon': float(origin[1]), 'origin_alt': float(origin[2]),
-             'altitude': float(altitude), 'map_frame': frame_id, **(params or {})},
-            env=env, log_path=log_dir / 'mission_bridge.log' if log_dir else None)
-        rclpy.init(context=context)
-        node = Node('mission_demo_client', context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        publisher = node.create_publisher(PathMsg, 'plan', PLAN_QOS)
-        client = node.create_client(Trigger, 'upload_mission')
-        msg = convert.path_msg(points, frame_id, node.get_clock().now().to_msg())
-        while not (publisher.get_subscription_count() and client.service_is_ready()):
-            if time.monotonic() > deadline or not bridge.alive():
-                raise RuntimeError('mission_bridge did not come up')
-            executor.spin_once(timeout_sec=0.05)
-        response = None
-        while time.monotonic() < deadline:
-            msg.header.stamp = node.get_clock().now().to_msg()
-            publisher.publish(msg)
-            future = client.call_async(Trigger.Request())
-            executor.spin_until_future_complete(future, max(0.1, deadline - time.monotonic()))
-            response = future.result()
-            if response is None or 'no plan received yet' not in response.message:
-                break
-            time.sleep(0.1)  # the plan is still on its way: publish again
-        if response is None:
-            raise RuntimeError('upload_mission did not answer')
-        outcome['success'], outcome['message'] = bool(response.success), response.message
-        if response.success:
-            received = autopilot.wait_for_mission(max(0.1, deadline - time.monotonic()))
-            outcome['received'] = received
-            items = [MissionItem.from_dict(item) for item in received]
-            autopilot_kind = (params or {}).get('autopilot', 'px4')
-            waypoints = items_to_path(items, GeoOrigin(*origin), autopilot_kind)
-            outcome['waypoints'] = waypoints
-            if len(waypoints):
-                dist = np.linalg.norm(waypoints[:, None, :] - points[None], axis=2)
-                outcome['max_error_m'] = float(dist.min(axis=1).max())
-        node.destroy_node()
-        executor.shutdown()
-    except (RuntimeError, TimeoutError) as exc:
-        outcome['message'] = outcome['message'] or str(exc)
-        outcome['success'] = False
-    finally:
-        context.try_shutdown()
-        if bridge is not None:
-            outcome['bridge_exit'] = bridge.stop()
-        autopilot.stop()
-    return outcome
 
 
 if __name__ == '__main__':

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 # Copyright 2026 The igwo_planner Authors
 #
 # Licensed under the Apache License, Version 2.0 (the "License");
@@ -33,8 +32,11 @@ Use from Python (tests, benches)::
     with LossyRelay(('127.0.0.1', vehicle_port), loss=0.2, seed=1) as relay:
         connection = f'udpout:127.0.0.1:{relay.port}'
 
-or as a program: ``lossy_relay.py --to 127.0.0.1:14540 --listen 14550 --loss 0.2``.
+or as a program:
+``python -m igwo_planner.testing.lossy_relay --to 127.0.0.1:14540 --listen 14550 --loss 0.2``.
 """
+
+from __future__ import annotations
 
 import argparse
 import contextlib
@@ -109,7 +111,7 @@ class LossyRelay:
         """Return the port the vehicle sees the relay's packets come from."""
         return self._vehicle_sock.getsockname()[1]
 
-    def start(self) -> 'LossyRelay':
+    def start(self) -> LossyRelay:
         """Start forwarding in a daemon thread."""
         self._thread = threading.Thread(target=self._run, name='lossy-relay', daemon=True)
         self._thread.start()
@@ -125,7 +127,7 @@ class LossyRelay:
             with contextlib.suppress(OSError):
                 sock.close()
 
-    def __enter__(self) -> 'LossyRelay':
+    def __enter__(self) -> LossyRelay:
         """Start on entering the context."""
         return self.start()
 

@@ -1,0 +1,113 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The test's side of a ROS graph: an rclpy node in a private context, spun on a thread.
+
+The node tests, the benches and the demo play map_server, RViz and service clients with a
+subclass of :class:`ProbeNode`, adding their publishers and subscriptions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import contextlib
+import threading
+import time
+from typing import Any
+
+from igwo_planner.ros.qos import PATH_QOS
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import (
+    ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor)
+from rclpy.node import Node
+
+
+class ProbeNode:
+    """
+    An rclpy node in a private context, spun on a daemon thread until :meth:`close`.
+
+    A private context is its own DDS participant, so the nodes under test see it as a peer
+    process would, and a test's (or a library caller's) rclpy state is left alone: no
+    default context, no signal handlers. ``threads`` > 1 spins on a MultiThreadedExecutor,
+    so a service call can wait for its answer while messages keep arriving. Subclasses
+    notify ``self._cond`` when a message arrives, so that :meth:`wait_for` re-checks at once
+    instead of at its next poll.
+    """
+
+    def __init__(self, name: str, namespace: str = '', threads: int = 1) -> None:
+        """Create the node and start spinning it."""
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(name, namespace=namespace, context=self.context)
+        self.executor = (MultiThreadedExecutor(num_threads=threads, context=self.context)
+                         if threads > 1 else SingleThreadedExecutor(context=self.context))
+        self.executor.add_node(self.node)
+        self._cond = threading.Condition()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        with contextlib.suppress(ExternalShutdownException):
+            self.executor.spin()
+
+    def collect(self, msg_type: Any, topic: str, qos: Any = PATH_QOS) -> list[Any]:
+        """Subscribe and return the list that received messages are appended to."""
+        received: list[Any] = []
+
+        def on_msg(msg: Any) -> None:
+            with self._cond:
+                received.append(msg)
+                self._cond.notify_all()
+        self.node.create_subscription(msg_type, topic, on_msg, qos)
+        return received
+
+    def call_service(self, client: Any, request: Any, timeout: float) -> Any | None:
+        """
+        Call a service and return its answer, or None when none came within ``timeout``.
+
+        Waits on an event set by the executor's thread, not by spinning here, so it works
+        while :meth:`_spin` runs; an unanswered request is dropped from the client.
+        """
+        future = client.call_async(request)
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(timeout):
+            client.remove_pending_request(future)
+            return None
+        return future.result()
+
+    def wait_for(self, predicate: Callable[[], Any], timeout: float, what: str) -> Any:
+        """
+        Poll `predicate` until it returns something truthy, and return that.
+
+        The predicate runs without the lock held: it may itself wait for the executor
+        (a service call), which must stay free to deliver messages meanwhile.
+        """
+        deadline = time.monotonic() + timeout
+        while not (value := predicate()):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
+            with self._cond:
+                self._cond.wait(min(left, 0.05))
+        return value
+
+    def close(self) -> None:
+        """Stop spinning, destroy the node and shut the private context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+        self._thread.join(timeout=2.0)

@@ -1,0 +1,190 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A pymavlink vehicle in a thread: the mission server that MAVSDK cannot play.
+
+MAVSDK (:mod:`igwo_planner.testing.autopilot`) checks neither target_component nor
+signatures and does not treat seq 0 as home, so the tests of those cases, of NACKs, silence,
+faults and hostile traffic use this vehicle instead. Its stored mission is inspected
+directly, so "accepted" is checked against what the vehicle really holds, not against what
+the protocol says. A test changes one behaviour by overriding one method (``on_count``,
+``on_item``, ``request``, ``store``, ``finish``, ``handle``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from igwo_planner.mission.convert import MissionItem
+from igwo_planner.mission.protocol import mavutil
+
+MAV = mavutil.mavlink
+#: The ground station's (system, component), as MissionClient's defaults.
+GCS = (255, 190)
+
+
+class FakeVehicle:
+    """
+    A pymavlink mission server (sysid 1, compid 1) on a loopback UDP port, in a thread.
+
+    Stores uploads (re-requesting an item after ``item_timeout`` without progress), answers
+    downloads (MISSION_REQUEST_INT and the legacy MISSION_REQUEST), MISSION_CLEAR_ALL and
+    MISSION_SET_CURRENT, heartbeats at 5 Hz unless ``heartbeat`` is False. With ``key`` it
+    signs and accepts only messages signed with it. It listens on ``port`` (0: a free one;
+    a fixed one restarts a vehicle where the client left it) and takes mission messages
+    only from the ground station's system and of the mission protocol (mission_type 0).
+
+    ``mission`` is what it stores; ``received`` every message that passed signing (under
+    ``lock``), ``rejected`` the count of dropped ones, ``counts`` the MISSION_COUNTs seen,
+    ``uploads`` the uploads completed (an empty one included).
+    """
+
+    autopilot_type = MAV.MAV_AUTOPILOT_PX4
+    #: The signing link id of the vehicle's stream (a forger on the link reuses it).
+    LINK_ID = 1
+
+    def __init__(self, key: bytes | None = None, heartbeat: bool = True,
+                 item_timeout: float = 0.1, port: int = 0) -> None:
+        """Bind the port now (``port`` and ``connection`` are known at once); serve on enter."""
+        self.conn = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1,
+                                               source_component=1)
+        self.port = self.conn.port.getsockname()[1]
+        if key is not None:
+            self.conn.setup_signing(key, sign_outgoing=True, link_id=self.LINK_ID)
+        self.heartbeat = heartbeat
+        self.item_timeout = item_timeout
+        self.mission: list[MissionItem] = []
+        self.received: list[Any] = []
+        self.rejected = 0
+        self.counts = 0
+        self.uploads = 0
+        self._rx: dict | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self.lock = threading.Lock()
+
+    @property
+    def connection(self) -> str:
+        """Return the pymavlink connection string that reaches the vehicle."""
+        return f'udpout:127.0.0.1:{self.port}'
+
+    def __enter__(self) -> FakeVehicle:
+        """Start serving."""
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Stop serving and close the port."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.conn.close()
+
+    def types(self) -> list[str]:
+        """Return the types of the messages received so far, in order."""
+        with self.lock:
+            return [m.get_type() for m in self.received]
+
+    def _run(self) -> None:
+        next_heartbeat = 0.0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if self.heartbeat and now >= next_heartbeat:
+                self.conn.mav.heartbeat_send(MAV.MAV_TYPE_QUADROTOR, self.autopilot_type, 0, 0,
+                                             MAV.MAV_STATE_STANDBY)
+                next_heartbeat = now + 0.2
+            if self._rx is not None and now - self._rx['t'] > self.item_timeout:
+                self.request(self._rx['next'])
+            msg = self.conn.recv_match(blocking=True, timeout=0.01)
+            if msg is None:
+                continue
+            if msg.get_type() == 'BAD_DATA':
+                self.rejected += 1
+                continue
+            with self.lock:
+                self.received.append(msg)
+            if msg.get_srcSystem() == GCS[0] and getattr(msg, 'mission_type', 0) == 0:
+                self.handle(msg)
+
+    def handle(self, msg: Any) -> None:
+        """Answer one message from the ground station."""
+        kind = msg.get_type()
+        if kind == 'MISSION_COUNT':
+            self.counts += 1
+            self.on_count(msg)
+        elif kind in ('MISSION_ITEM_INT', 'MISSION_ITEM'):
+            self.on_item(msg)
+        elif kind == 'MISSION_REQUEST_LIST':
+            self.conn.mav.mission_count_send(*GCS, len(self.mission), 0)
+        elif kind in ('MISSION_REQUEST_INT', 'MISSION_REQUEST') and msg.seq < len(self.mission):
+            self.send_item(self.mission[msg.seq])
+        elif kind == 'MISSION_CLEAR_ALL':
+            self.mission = []
+            self.ack(MAV.MAV_MISSION_ACCEPTED)
+        elif kind == 'MISSION_SET_CURRENT':
+            self.conn.mav.mission_current_send(msg.seq)
+
+    def on_count(self, msg: Any) -> None:
+        """Begin an upload (an empty one clears the mission at once)."""
+        if msg.count == 0:
+            self.mission = []
+            self.uploads += 1
+            self.ack(MAV.MAV_MISSION_ACCEPTED)
+            return
+        self._rx = {'count': msg.count, 'next': 0, 'items': [], 't': time.monotonic()}
+        self.request(0)
+
+    def request(self, seq: int) -> None:
+        """Ask for item ``seq`` and restart the re-request timer."""
+        self.conn.mav.mission_request_int_send(*GCS, seq, 0)
+        if self._rx is not None:
+            self._rx['t'] = time.monotonic()
+
+    def on_item(self, msg: Any) -> None:
+        """Take the awaited item; store the mission and acknowledge after the last one."""
+        rx = self._rx
+        if rx is None or msg.seq != rx['next']:
+            return  # a duplicate or out of order: the re-request timer asks again
+        rx['items'].append(MissionItem(
+            seq=msg.seq, command=msg.command, frame=msg.frame, param1=msg.param1,
+            param2=msg.param2, param3=msg.param3, param4=msg.param4, x=msg.x, y=msg.y,
+            z=msg.z, current=msg.current, autocontinue=msg.autocontinue))
+        rx['next'] += 1
+        if rx['next'] == rx['count']:
+            self._rx = None
+            self.mission = self.store(rx['items'])
+            self.uploads += 1
+            self.finish()
+        else:
+            self.request(rx['next'])
+
+    def store(self, items: list[MissionItem]) -> list[MissionItem]:
+        """Return what the vehicle keeps of an uploaded mission (all of it, unchanged)."""
+        return items
+
+    def finish(self) -> None:
+        """Acknowledge a completed upload."""
+        self.ack(MAV.MAV_MISSION_ACCEPTED)
+
+    def send_item(self, item: MissionItem) -> None:
+        """Send one stored item as MISSION_ITEM_INT."""
+        self.conn.mav.mission_item_int_send(
+            *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
+            item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, 0)
+
+    def ack(self, result: int, mav: Any = None) -> None:
+        """Send MISSION_ACK with ``result`` (from ``mav``, by default the vehicle's own)."""
+        (mav or self.conn.mav).mission_ack_send(*GCS, result, 0)
