@@ -27,7 +27,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 import signal
 import socket
-import threading
 import time
 from typing import Any
 
@@ -78,11 +77,9 @@ class Probe(ProbeNode):
         self.wait_for(up, STARTUP_S, 'mission_bridge')
 
     def call(self, timeout: float = 30.0) -> Trigger.Response:
-        future = self.client.call_async(Trigger.Request())
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        assert done.wait(timeout), f'upload_mission did not answer within {timeout:g} s'
-        return future.result()
+        response = self.call_service(self.client, Trigger.Request(), timeout)
+        assert response is not None, f'upload_mission did not answer within {timeout:g} s'
+        return response
 
     def send_plan(self, points: np.ndarray, frame_id: str = 'map') -> None:
         self.plan.publish(convert.path_msg(points, frame_id, convert.Time()))

@@ -50,24 +50,21 @@ import threading
 import time
 from typing import Any
 
-from geometry_msgs.msg import PoseStamped
 from igwo_planner.mission import convert
 from igwo_planner.mission.convert import MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, MissionLinkLostError)
+from igwo_planner.ros import convert as ros_convert
 from igwo_planner.ros.bridge_node import PLAN_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.lossy_relay import LossyRelay
 from igwo_planner.testing.missions import ORIGIN, random_mission, random_path
 from igwo_planner.testing.node_process import NodeProcess
+from igwo_planner.testing.probe import ProbeNode
 from igwo_planner.testing.vehicle import FakeVehicle, GCS, MAV
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.timeout(180)
@@ -382,23 +379,13 @@ def test_the_autopilot_killed_mid_upload_gives_a_clear_error_and_a_restart_takes
             restarted.stop()
 
 
-def _spin(executor: SingleThreadedExecutor) -> None:
-    with contextlib.suppress(ExternalShutdownException):
-        executor.spin()
-
-
 @pytest.mark.ros
 def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restart(
         ros_env: dict[str, str], tmp_path: Path) -> None:
     autopilot = AutopilotProcess(log_path=tmp_path / 'autopilot1.log').start()
     port = autopilot.port
     restarted = None
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('mission_reliability_probe', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
+    probe = ProbeNode('mission_reliability_probe')
     # 150 ms each way: an upload of 20 items takes seconds, so the kill lands inside it.
     relay = LossyRelay(('127.0.0.1', port), 0.0, latency=0.15).start()
     bridge = NodeProcess(
@@ -408,24 +395,15 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
          'heartbeat_timeout': 2.0},
         env=ros_env, log_path=tmp_path / 'bridge.log')
     try:
-        spinner.start()
-        plan_pub = node.create_publisher(PathMsg, 'plan', PLAN_QOS)
-        client = node.create_client(Trigger, 'upload_mission')
+        plan_pub = probe.node.create_publisher(PathMsg, 'plan', PLAN_QOS)
+        client = probe.node.create_client(Trigger, 'upload_mission')
         deadline = time.monotonic() + 30.0
         while not (plan_pub.get_subscription_count() and client.service_is_ready()):
             assert bridge.alive(), bridge.log()[-2000:]
             assert time.monotonic() < deadline, 'mission_bridge did not come up'
             time.sleep(0.05)
         points = random_path(20, seed=5)
-        msg = PathMsg()
-        msg.header.frame_id = 'map'
-        for x, y in points:
-            stamped = PoseStamped()
-            stamped.header.frame_id = 'map'
-            stamped.pose.position.x, stamped.pose.position.y = float(x), float(y)
-            stamped.pose.orientation.w = 1.0
-            msg.poses.append(stamped)
-        plan_pub.publish(msg)
+        plan_pub.publish(ros_convert.path_msg(points, 'map', ros_convert.Time()))
         while 'plan with 20 poses received' not in bridge.log():
             assert time.monotonic() < deadline, 'the plan did not reach the bridge'
             time.sleep(0.05)
@@ -465,9 +443,7 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
         autopilot.stop()
         if restarted is not None:
             restarted.stop()
-        executor.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
+        probe.close()
 
 
 def test_a_client_that_lost_the_vehicle_takes_it_back_after_its_restart() -> None:

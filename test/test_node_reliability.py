@@ -34,7 +34,6 @@ from collections.abc import Callable, Iterator
 import math
 from pathlib import Path
 import signal
-import threading
 import time
 from typing import Any
 
@@ -91,11 +90,10 @@ class Probe(ProbeNode):
         client = self.node.create_client(GetPlan, 'make_plan')
         try:
             assert client.wait_for_service(timeout_sec=STARTUP_S), 'make_plan not available'
-            future = client.call_async(GetPlan.Request(start=start, goal=goal))
-            done = threading.Event()
-            future.add_done_callback(lambda _: done.set())
-            assert done.wait(timeout), f'make_plan did not answer within {timeout:g} s'
-            return convert.path_to_array(future.result().plan)
+            response = self.call_service(client, GetPlan.Request(start=start, goal=goal),
+                                         timeout)
+            assert response is not None, f'make_plan did not answer within {timeout:g} s'
+            return convert.path_to_array(response.plan)
         finally:
             self.node.destroy_client(client)
 

@@ -30,7 +30,6 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
-import threading
 import time
 from typing import Any
 
@@ -93,11 +92,9 @@ class Probe(ProbeNode):
     def call(self, srv_type: Any, name: str, request: Any, timeout: float = PLAN_S) -> Any:
         client = self.client(srv_type, name)
         assert client.wait_for_service(timeout_sec=STARTUP_S), f'{name} not available'
-        future = client.call_async(request)
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        assert done.wait(timeout), f'{name} did not answer within {timeout:g} s'
-        return future.result()
+        response = self.call_service(client, request, timeout)
+        assert response is not None, f'{name} did not answer within {timeout:g} s'
+        return response
 
     def make_plan(self, start: PoseStamped, goal: PoseStamped, tolerance: float = 0.0,
                   namespace: str = '') -> np.ndarray:

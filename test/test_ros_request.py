@@ -19,13 +19,13 @@ import re
 import time
 from typing import Any
 
-from conftest import pose
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision
 from igwo_planner.ros import convert
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import grid_options, PARAMETERS
 from igwo_planner.ros.request import attempt, Outcome, Start, throttled, warm_up
+from igwo_planner.testing.messages import pose
 import numpy as np
 import pytest
 

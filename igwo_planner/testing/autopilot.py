@@ -123,7 +123,7 @@ def serve(port: int, host: str, out: TextIO, transfer_timeout: float | None,
             if port:
                 break
         if chosen is None:
-            sys.stderr.write(f'mavsdk_autopilot: cannot listen on udp {host}:{port}\n')
+            sys.stderr.write(f'autopilot: cannot listen on udp {host}:{port}\n')
             return 2
         server = MissionRawServer(instance.server_component())
 
