@@ -36,8 +36,8 @@ demo: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# pytest dies with make (test/conftest.py), and every node it starts dies with pytest.
-test: export IGWO_TEST_DIE_WITH_PARENT := 1
+# pytest dies with make (make's pid: test/conftest.py), and every node it starts with pytest.
+test: export IGWO_TEST_PARENT_PID := $(shell echo $$PPID)
 test: lint
 	$(BIN)/python -m pytest test/ -q
 	$(BIN)/python tools/check_install_tree.py

@@ -24,9 +24,10 @@ the probe node, test messages) is the package :mod:`igwo_planner.testing`; test 
 it by name. ``ProbeNode``, ``make_map`` and ``pose`` are re-exported here for the tests that
 import them ``from conftest``.
 
-``make test`` sets ``IGWO_TEST_DIE_WITH_PARENT=1``: the pytest process then dies with make, as
-every child it starts dies with it, so a killed ``make test`` leaves nothing running. A pytest
-started by hand (``nohup pytest &``) does not opt in and outlives its shell as usual.
+``make test`` passes its own pid as ``IGWO_TEST_PARENT_PID``: pytest then dies with make (or
+at once, if make died before this file was imported), as every child it starts dies with
+pytest, so a killed ``make test`` leaves nothing running. A pytest started by hand
+(``nohup pytest &``) does not opt in and outlives its shell as usual.
 """
 
 from __future__ import annotations
@@ -46,8 +47,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: Nav2 map_server maps: the bundled demo map and depot / tb3_sandbox from navigation2.
 MAPS = ROOT / 'maps'
-if os.environ.get('IGWO_TEST_DIE_WITH_PARENT') == '1':
-    die_with_parent()
+if 'IGWO_TEST_PARENT_PID' in os.environ:
+    die_with_parent(int(os.environ['IGWO_TEST_PARENT_PID']))
 
 # Property-based tests: a few hundred examples in `make test`, thousands in `make bench`
 # (HYPOTHESIS_PROFILE=bench). Deadlines are off because the machine is shared and slow.

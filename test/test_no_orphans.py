@@ -66,12 +66,12 @@ def test_a_killed_test_run_leaves_no_node_or_autopilot_behind(
         killed: str, ros_env: dict[str, str], tmp_path: Path) -> None:
     marker = f'igwo-orphan-{uuid.uuid4().hex}'
     pids_file = tmp_path / 'pids.json'
-    env = dict(ros_env, IGWO_ORPHAN_MARKER=marker, IGWO_ORPHAN_PIDS=str(pids_file),
-               IGWO_TEST_DIE_WITH_PARENT='1')
+    env = dict(ros_env, IGWO_ORPHAN_MARKER=marker, IGWO_ORPHAN_PIDS=str(pids_file))
+    env.pop('IGWO_TEST_PARENT_PID', None)  # this run's own parent (make), not the runner's
     command = [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
                '--basetemp', str(tmp_path / 'run'), str(RUNNER)]
-    if killed == 'its parent':  # as make: a parent that waits for pytest, then is killed
-        command = ['/bin/sh', '-c', '"$@"; exit $?', 'sh', *command]
+    if killed == 'its parent':  # as make does: a parent that waits for pytest, gives its pid
+        command = ['/bin/sh', '-c', 'IGWO_TEST_PARENT_PID=$$ "$@"; exit $?', 'sh', *command]
     with open(tmp_path / 'runner.log', 'wb') as log:
         runner = spawn(command, env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     try:
