@@ -28,13 +28,13 @@ downloads and MISSION_CLEAR_ALL, and reports each event as one JSON line on stdo
 
 Item fields are MAVSDK's MissionItem (MISSION_ITEM_INT) fields; NaN is written as null.
 MAVSDK checks neither target_component nor signatures and does not treat seq 0 as home;
-those cases are tested with pymavlink vehicles instead.
+those cases are tested with the pymavlink vehicle of :mod:`igwo_planner.testing.vehicle`.
 
 From Python (tests, bench, demo)::
 
-    from igwo_planner.testing.autopilot import start_autopilot
+    from igwo_planner.testing.autopilot import AutopilotProcess
 
-    with start_autopilot() as autopilot:           # AutopilotProcess
+    with AutopilotProcess() as autopilot:          # started on a free port, ready
         ... upload to autopilot.connection ...
         mission = autopilot.wait_for_mission(timeout=5.0)   # list of item dicts
 
@@ -305,18 +305,6 @@ class AutopilotProcess:
     def __exit__(self, *exc: object) -> None:
         """Stop."""
         self.stop()
-
-
-def start_autopilot(transfer_timeout: float | None = None, log_path: str | Path | None = None,
-                    timeout: float = 15.0, env: dict | None = None) -> AutopilotProcess:
-    """
-    Start a MAVSDK autopilot process on a free loopback port and return it, ready.
-
-    Use its ``connection`` for the bridge (parameter ``connection`` of ``mission_bridge``),
-    ``wait_for_mission()`` for what it received, and ``stop()`` (or ``with``) at the end.
-    """
-    return AutopilotProcess(transfer_timeout=transfer_timeout, log_path=log_path,
-                            env=env).start(timeout=timeout)
 
 
 if __name__ == '__main__':

@@ -46,7 +46,7 @@ class FakeVehicle:
     MISSION_SET_CURRENT, heartbeats at 5 Hz unless ``heartbeat`` is False. With ``key`` it
     signs and accepts only messages signed with it. It listens on ``port`` (0: a free one;
     a fixed one restarts a vehicle where the client left it) and takes mission messages
-    only from the ground station's system and of the mission protocol (mission_type 0).
+    only from the ground station's system and of the types in ``mission_types``.
 
     ``mission`` is what it stores; ``received`` every message that passed signing (under
     ``lock``), ``rejected`` the count of dropped ones, ``counts`` the MISSION_COUNTs seen,
@@ -54,6 +54,8 @@ class FakeVehicle:
     """
 
     autopilot_type = MAV.MAV_AUTOPILOT_PX4
+    #: The mission types served (MAV_MISSION_TYPE: 0 mission, 1 fence, 2 rally); others ignored.
+    mission_types = frozenset({MAV.MAV_MISSION_TYPE_MISSION})
     #: The signing link id of the vehicle's stream (a forger on the link reuses it).
     LINK_ID = 1
 
@@ -116,7 +118,8 @@ class FakeVehicle:
                 continue
             with self.lock:
                 self.received.append(msg)
-            if msg.get_srcSystem() == GCS[0] and getattr(msg, 'mission_type', 0) == 0:
+            if msg.get_srcSystem() == GCS[0] and getattr(
+                    msg, 'mission_type', MAV.MAV_MISSION_TYPE_MISSION) in self.mission_types:
                 self.handle(msg)
 
     def handle(self, msg: Any) -> None:
