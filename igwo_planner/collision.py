@@ -466,3 +466,20 @@ def path_collides(grid: Grid, path: Any) -> bool:
     if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] != 2:
         return True
     return bool(path_obstacle_counts(grid, arr) > 0)
+
+
+def invalid_pose_indices(grid: Grid, path: Any) -> np.ndarray:
+    """
+    Return the indices of the poses of a (k, 2) path that make it invalid, ascending.
+
+    A pose is listed when it touches a blocked cell (or is off the map, or not finite), or
+    when the segment from it to the next pose does: the exact test a plan is checked with
+    (:func:`path_collides` is True exactly when this is not empty, for k >= 1). Nav2's
+    ``is_path_valid`` answers with these indices, so a caller can see where the map
+    changed under its path. One batch for all poses and segments.
+    """
+    pts = np.asarray(path, dtype=float).reshape(-1, 2)
+    bad = points_collide(grid, pts)
+    if len(pts) > 1:
+        bad[:-1] |= segments_collide(grid, pts[:-1], pts[1:])
+    return np.flatnonzero(bad)

@@ -220,6 +220,34 @@ def test_points_and_paths() -> None:
         path_obstacle_counts(grid, np.zeros(3))
 
 
+def test_invalid_pose_indices_name_the_poses_on_and_before_blocked_cells() -> None:
+    blocked = np.zeros((5, 5), dtype=bool)
+    blocked[2, 2] = True
+    grid = Grid.from_mask(blocked, 1.0)
+    # 0 -> 1 free; 1 -> 2 crosses the block; 2 lies on it; 3 -> 4 free; 4 is off the map.
+    path = [[0.5, 0.5], [0.5, 2.5], [2.5, 2.5], [4.5, 4.5], [6.0, 4.5]]
+    assert collision.invalid_pose_indices(grid, path).tolist() == [1, 2, 3, 4]
+    good = [[0.5, 0.5], [4.5, 0.5], [4.5, 4.5]]
+    assert collision.invalid_pose_indices(grid, good).size == 0
+    assert collision.invalid_pose_indices(grid, [[2.5, 2.5]]).tolist() == [0]
+    assert collision.invalid_pose_indices(grid, [[math.nan, 0.5], [0.5, 0.5]]).tolist() == [0]
+    assert collision.invalid_pose_indices(grid, np.zeros((0, 2))).size == 0
+
+
+@given(st.lists(st.tuples(st.floats(-1.0, 6.0), st.floats(-1.0, 6.0)), min_size=1,
+                max_size=8))
+def test_a_path_is_valid_exactly_when_it_does_not_collide(points: list) -> None:
+    blocked = np.zeros((5, 5), dtype=bool)
+    blocked[1:3, 2] = True
+    grid = Grid.from_mask(blocked, 1.0)
+    bad = collision.invalid_pose_indices(grid, points)
+    assert (bad.size > 0) == path_collides(grid, points)
+    pts = np.asarray(points)
+    for i in bad:  # each listed pose is on a blocked cell or starts a colliding segment
+        assert points_collide(grid, pts[i]) or (
+            i + 1 < len(pts) and segments_collide(grid, pts[i], pts[i + 1]))
+
+
 def test_shapes_broadcast() -> None:
     grid = Grid.from_mask(np.zeros((5, 5), dtype=bool), 1.0)
     out = segment_obstacle_counts(grid, np.zeros((2, 3, 2)) + 0.5, [4.5, 4.5])
