@@ -320,3 +320,61 @@ def test_a_failing_background_task_is_reported_and_none_runs_after_stop(
     worker.scheduler.background('prepare', lambda: ran.append('late'))
     time.sleep(0.1)
     assert not ran
+
+
+def test_several_waiting_callers_are_answered_in_arrival_order(worker: Worker) -> None:
+    calls = [worker.call('S0')]  # keeps the worker busy while the others queue
+    assert worker.next_started().goal == 'S0'
+    for queued, goal in enumerate(('S1', 'S2', 'S3'), 1):  # make_plan and the two actions
+        calls.append(worker.call(goal))
+        wait_until(lambda n=queued: len(worker.scheduler._services) == n, 'the queue')
+    worker.release('S0')
+    for goal in ('S1', 'S2', 'S3'):
+        assert worker.next_started().goal == goal
+        worker.release(goal)
+    for (thread, answer), goal in zip(calls, ('S0', 'S1', 'S2', 'S3'), strict=True):
+        thread.join(WAIT_S)
+        assert answer == [f'path to {goal}']
+
+
+def test_a_withdrawn_request_is_answered_at_once_without_running(worker: Worker) -> None:
+    worker.scheduler.submit('A', 'goal_pose')
+    worker.next_started()
+    withdrawn = Job(goal='W', source='compute_path_to_pose', service=True)
+    answer: list[Any] = []
+    thread = threading.Thread(target=lambda: answer.append(worker.scheduler.call(withdrawn)))
+    thread.start()
+    wait_until(lambda: worker.scheduler._services, 'the request to queue')
+    withdrawn.cancel.set()  # a client's cancel, or a newer goal of the same action
+    thread.join(WAIT_S)
+    assert answer == [None]
+    assert all(end[0] != 'W' for end in worker.ended), 'a withdrawn request ran'
+
+
+def test_a_running_request_is_withdrawn_through_its_cancel(worker: Worker) -> None:
+    thread, answer = worker.call('S')
+    job = worker.next_started()
+    job.cancel.set()
+    thread.join(WAIT_S)
+    assert answer == ['path to S']  # what the run left (the node's: a canceled outcome)
+    assert worker.ended == [('S', 'make_plan', True)]
+
+
+def test_a_job_with_its_own_task_runs_that_on_the_worker(worker: Worker) -> None:
+    ran: list[str] = []
+
+    def task(job: Job) -> None:
+        ran.append(threading.current_thread().name)
+        job.response = 'from the task'
+    assert worker.scheduler.call(Job(goal='T', source='action', service=True,
+                                     task=task)) == 'from the task'
+    assert ran == ['test_worker'] and worker.runs == 0
+
+
+def test_drop_goal_cancels_the_running_goal_and_forgets_it(worker: Worker) -> None:
+    worker.scheduler.submit('A', 'goal_pose')
+    first = worker.next_started()
+    worker.scheduler.drop_goal()
+    assert first.cancel.wait(WAIT_S)
+    assert not worker.scheduler.replan('map', always=True), 'a dropped goal was re-planned'
+    worker.assert_idle()

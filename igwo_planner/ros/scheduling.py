@@ -18,13 +18,17 @@ Which plan request the planner node's worker thread runs next, and which it canc
 Two kinds of request, as in ros2/examples' single-goal action server plus Nav2's
 ``make_plan``: a *topic goal* (``goal_pose``; the newest one wins: it replaces a pending
 goal and cancels the running one cooperatively through :attr:`Job.cancel`, which the
-optimizer polls once per iteration) and a *service request* (``make_plan``: always
-answered, its caller blocks in :meth:`Scheduler.call`). A service request preempts a
-running topic goal, which is re-queued, but a goal is preempted at most once, so a steady
-stream of requests cannot starve it. A topic goal that finds no map or no start yet is
-*parked* and re-queued when one arrives. Besides plans, the worker runs *background tasks*
-(the node's JIT warm-up and per-map preparation): work a plan would otherwise do first, so
-it runs before the next plan and on the same thread, never twice at once.
+optimizer polls once per iteration) and a *service request* (``make_plan`` and the Nav2
+action goals: always answered, each caller blocks in :meth:`Scheduler.call`, and requests
+run in arrival order). A service request preempts a running topic goal, which is
+re-queued, but a goal is preempted at most once, so a steady stream of requests cannot
+starve it. The caller of a request may withdraw it by setting its :attr:`Job.cancel` (an
+action goal canceled or preempted by its client): a running one stops at the optimizer's
+next iteration, a queued one is answered at once without running. A topic goal that finds
+no map or no start yet is *parked* and re-queued when one arrives. Besides plans, the
+worker runs *background tasks* (the node's JIT warm-up and per-map preparation): work a
+plan would otherwise do first, so it runs before the next plan and on the same thread,
+never twice at once.
 
 Every plan runs on one worker thread, never in the caller's thread (for the node: never in
 an executor callback). Only threading here, no rclpy: the messages a job carries are opaque,
@@ -34,6 +38,7 @@ threads (test/test_scheduling.py).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 import threading
@@ -57,6 +62,7 @@ class Job:
     preempted: bool = False           # re-queued after a service request preempted it
     preempted_by: Job | None = None   # that service request: it runs before this goal
     response: Any = None              # what a service request answers; set by the run callback
+    task: Callable[[Job], None] | None = None  # runs this job instead of the scheduler's `run`
 
     def requeued(self, source: str | None = None, preempted_by: Job | None = None) -> Job:
         """
@@ -72,8 +78,9 @@ class Scheduler:
     """
     The request queue and the worker thread that runs it, one job at a time.
 
-    `run(job)` plans one job (for a service request it sets ``job.response``); an exception
-    it raises goes to `on_error` and the worker carries on. One condition variable guards
+    `run(job)` plans one job (for a service request it sets ``job.response``), unless the
+    job brings its own :attr:`Job.task`; an exception either raises goes to `on_error` and
+    the worker carries on. One condition variable guards
     the queue; the callbacks run without it held.
     """
 
@@ -84,7 +91,7 @@ class Scheduler:
         self._stopping = False
         self._current_goal: Job | None = None   # newest topic goal (pending or running)
         self._pending_goal: Job | None = None
-        self._pending_service: Job | None = None
+        self._services: deque[Job] = deque()   # service requests, in arrival order
         self._running: Job | None = None
         self._tasks: dict[str, Callable[[], None]] = {}  # background tasks, in arrival order
         self._worker = threading.Thread(target=self._work, name=name, daemon=True)
@@ -141,6 +148,13 @@ class Scheduler:
             if ready():
                 self._wake_waiting()
 
+    def drop_goal(self) -> None:
+        """Forget the current topic goal, pending or parked; a running one is canceled."""
+        with self._cond:
+            if self._running is not None and not self._running.service:
+                self._running.cancel.set()
+            self._current_goal = self._pending_goal = None
+
     def _queue_goal(self, job: Job) -> None:
         """Make `job` the current goal and cancel the running one (lock held)."""
         self._current_goal = job
@@ -179,14 +193,14 @@ class Scheduler:
         """
         Queue service request `job`, wait until it ran and return its response.
 
-        Return None when stopping. Meant for one caller at a time (the node's service runs
-        in its own mutually exclusive callback group): a second pending request would
-        replace the first.
+        Return None when stopping, or when `job` was withdrawn (its cancel set) before it ran.
+        Several callers may wait at once (make_plan and the two actions); their requests run
+        in arrival order.
         """
         with self._cond:
             if self._stopping:
                 return None
-            self._pending_service = job
+            self._services.append(job)
             running = self._running
             # Preempt a topic goal once; a goal preempted before runs to its end, so
             # that a steady stream of requests cannot starve the topic goals.
@@ -226,7 +240,7 @@ class Scheduler:
         """
         while True:
             with self._cond:
-                while not (self._stopping or self._tasks or self._pending_service
+                while not (self._stopping or self._tasks or self._services
                            or self._pending_goal):
                     self._cond.wait()
                 if self._stopping:
@@ -236,12 +250,15 @@ class Scheduler:
                 else:
                     task = None
                     pending = self._pending_goal
-                    goal_first = (pending is not None and pending.preempted
-                                  and pending.preempted_by is not self._pending_service)
-                    if self._pending_service is not None and not goal_first:
-                        job, self._pending_service = self._pending_service, None
+                    goal_first = (pending is not None and pending.preempted and all(
+                        queued is not pending.preempted_by for queued in self._services))
+                    if self._services and not goal_first:
+                        job = self._services.popleft()
                     else:
                         job, self._pending_goal = self._pending_goal, None
+                    if job.service and job.cancel.is_set():  # withdrawn while it waited
+                        job.done.set()
+                        continue
                     self._running = job
             if task is not None:
                 try:
@@ -250,7 +267,7 @@ class Scheduler:
                     self._on_error(exc)
                 continue
             try:
-                self._run(job)
+                (job.task or self._run)(job)
             except Exception as exc:  # the worker must outlive any bug
                 self._on_error(exc)
             finally:
@@ -263,7 +280,7 @@ class Scheduler:
         with self._cond:
             self._stopping = True
             self._tasks.clear()
-            for job in (self._running, self._pending_goal, self._pending_service):
+            for job in (self._running, self._pending_goal, *self._services):
                 if job is not None:
                     job.cancel.set()
             self._cond.notify_all()
