@@ -19,3 +19,5 @@
     replan_on_map_update: false # re-plan the current goal when a new map arrives
     use_odom_start: false       # start from `odom` instead of start_pose / initialpose
     progress_period: 0.1        # s between plan_progress messages; 0 = every improvement
+    planner_ids: [GridBased]    # planner_id values the Nav2 actions accept (Nav2's default BT sends GridBased)
+    managed: false              # true: a lifecycle node for nav2_lifecycle_manager (start-up only)

@@ -126,10 +126,13 @@ class Planners:
         self.processes: list[tuple[subprocess.Popen, Path]] = []
 
     def start(self, namespace: str = '', params: dict[str, Any] | None = None,
-              params_file: Path | None = None) -> subprocess.Popen:
+              params_file: Path | None = None,
+              remap: dict[str, str] | None = None) -> subprocess.Popen:
         args = [executable('planner'), '--ros-args']
         if namespace:
             args += ['-r', f'__ns:={namespace}']
+        for name, target in (remap or {}).items():
+            args += ['-r', f'{name}:={target}']
         if params_file is not None:
             args += ['--params-file', str(params_file)]
         for name, value in {**FAST, **(params or {})}.items():

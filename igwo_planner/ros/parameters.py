@@ -21,7 +21,8 @@ repeats the defaults (a test checks that they are equal), and :func:`plan_config
 when a plan starts, so changing any of them at runtime is safe: it applies to the next
 plan. rclpy enforces the types and the ranges of the descriptors; :func:`refusal` adds
 the checks that need the core or several parameters at once, so that a change it accepts
-never makes a plan fail.
+never makes a plan fail. ``managed`` is the exception: it chooses the kind of node
+(:mod:`~igwo_planner.ros.lifecycle`), so it is read once, before the node exists.
 """
 
 from __future__ import annotations
@@ -67,6 +68,10 @@ PARAMETERS: dict[str, Spec] = {
                                   'initialpose'),
     'progress_period': Spec(0.1, 'minimum interval (s) between plan_progress messages; 0 = '
                                  'every improvement', (0.0, 10.0)),
+    'planner_ids': Spec(['GridBased'], 'planner_id values the Nav2 actions accept (an empty '
+                                       'planner_id too); any other is INVALID_PLANNER'),
+    'managed': Spec(False, 'start as a lifecycle node that plans only while active (fixed at '
+                           'start-up)'),
 }
 
 # The parameters that change the Grid built from a map (Grid.from_occupancy_grid keywords).
@@ -116,6 +121,11 @@ def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
     for name, value in changes.items():
         if isinstance(value, float) and not math.isfinite(value):
             return f'{name} must be finite, got {value}'
+    ids = merged.get('planner_ids', ['GridBased'])
+    if not ids or not all(ids) or len(set(ids)) != len(ids):
+        return f'planner_ids must be distinct non-empty names, got {list(ids)}'
+    if current and changes.get('managed', current['managed']) != current['managed']:
+        return 'managed is fixed at start-up (it decides the kind of node)'
     return ''
 
 

@@ -18,11 +18,16 @@ The planner node: `ros2 run igwo_planner planner` (node name ``igwo_planner``).
 A thin shell over :func:`igwo_planner.planning.plan`: it declares the parameters of
 :mod:`~igwo_planner.ros.parameters`, converts messages with :mod:`~igwo_planner.ros.convert`,
 keeps the latest map as a :class:`~igwo_planner.ros.map_snapshot.MapSnapshot` and the latest
-start, hands goals and ``make_plan`` requests to the :mod:`~igwo_planner.ros.scheduling`
-worker thread (newest goal wins, service requests always answered), and publishes what a
-plan produced, reported as in :mod:`~igwo_planner.ros.diagnostics`. No plan runs inside an
-executor callback, so the executor (a MultiThreadedExecutor) keeps serving the service,
-parameter changes and new goals while a plan runs.
+start, hands goals, ``make_plan`` requests and the Nav2 action goals of
+:mod:`~igwo_planner.ros.nav2_actions` to the :mod:`~igwo_planner.ros.scheduling` worker
+thread (newest goal wins, service requests and action goals always answered), and publishes
+what a plan produced, reported as in :mod:`~igwo_planner.ros.diagnostics`. No plan runs
+inside an executor callback, so the executor (a MultiThreadedExecutor) keeps serving the
+services, cancel requests, parameter changes and new goals while a plan runs.
+
+:class:`PlannerBase` is the node's body; :class:`PlannerNode` puts it on a plain rclpy
+Node (the default), :class:`~igwo_planner.ros.lifecycle.ManagedPlannerNode` on a
+LifecycleNode (``managed:=true``), which plans only while active.
 
 Topics, the service, parameters and QoS are listed in the README; the QoS choices are
 explained in :mod:`~igwo_planner.ros.qos`.
@@ -41,6 +46,7 @@ from igwo_planner.grid import InvalidMapError
 from igwo_planner.ros import convert, entry, parameters
 from igwo_planner.ros.diagnostics import Status
 from igwo_planner.ros.map_snapshot import MapSnapshot
+from igwo_planner.ros.nav2_actions import Nav2Server
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.qos import (
     DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
@@ -55,7 +61,11 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+NODE_NAME = 'igwo_planner'
 DIAGNOSTICS_PERIOD = 1.0  # s, the diagnostic_updater default
+# Executor threads: make_plan and each running or preempted action goal block one while
+# they wait for the worker; the rest serve inputs, cancel requests and the lifecycle.
+EXECUTOR_THREADS = 8
 
 
 def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
@@ -66,7 +76,7 @@ def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
     is the last line of defence against a bug, which would otherwise end the process.
     """
     @functools.wraps(callback)
-    def guarded(self: PlannerNode, *args: Any) -> None:
+    def guarded(self: PlannerBase, *args: Any) -> None:
         try:
             callback(self, *args)
         except Exception as exc:  # the node must outlive any single message
@@ -74,26 +84,28 @@ def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
     return guarded
 
 
-class PlannerNode(Node):
+class PlannerBase:
     """
-    ROS 2 front end of the IGWO planner; see the module docstring.
+    ROS 2 front end of the IGWO planner, mixed into an rclpy node class; see the module.
 
     The latest map, start and odom are plain attributes, each replaced whole by one
     callback and read once per plan by the worker. Whoever stores one calls the scheduler
-    after storing it, which is what :meth:`Scheduler.park` relies on.
+    after storing it, which is what :meth:`Scheduler.park` relies on. ``active`` is False
+    while a managed node is not in the lifecycle's active state: then nothing is planned.
     """
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__('igwo_planner', **kwargs)
+    def __init__(self, active: bool = True, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
         for name, spec in PARAMETERS.items():
             self.declare_parameter(name, spec.default, parameters.descriptor(name))
-        problem = parameters.refusal({}, self._param_values())
+        problem = parameters.refusal({}, self.param_values())
         if problem:
             raise ValueError(problem)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
-        self._jobs = Scheduler(self._run, self._on_worker_error, name='igwo_planner_worker')
+        self.active = active
+        self.jobs = Scheduler(self._run, self._on_worker_error, name='igwo_planner_worker')
         self._map: MapSnapshot | None = None
         self._start: Start | None = None
         self._odom: Start | None = None
@@ -121,22 +133,27 @@ class PlannerNode(Node):
         self.create_service(GetPlan, 'make_plan', self._on_make_plan,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics, callback_group=inputs)
+        self.nav2 = Nav2Server(self)
 
-        self._jobs.background('warm_up', self._warm_up)  # the first job the worker runs
-        self._jobs.start()
+        self.jobs.background('warm_up', self._warm_up)  # the first job the worker runs
+        self.jobs.start()
         log.info(
             f"ready: map '{self.resolve_topic_name('map')}', goals "
             f"'{self.resolve_topic_name('goal_pose')}', plans "
             f"'{self.resolve_topic_name('plan')}', service "
-            f"'{self.resolve_service_name('make_plan')}'")
+            f"'{self.resolve_service_name('make_plan')}', actions "
+            f"'{self.resolve_topic_name('compute_path_to_pose')}' and "
+            f"'{self.resolve_topic_name('compute_path_through_poses')}'"
+            + ('' if active else ' (managed: inactive until activated)'))
 
     # ---------------------------------------------------------------- parameters
 
-    def _param_values(self) -> dict[str, Any]:
+    def param_values(self) -> dict[str, Any]:
+        """Return every parameter's current value, by name (read once per plan)."""
         return {name: self.get_parameter(name).value for name in PARAMETERS}
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        problem = parameters.refusal(self._param_values(), {p.name: p.value for p in params})
+        problem = parameters.refusal(self.param_values(), {p.name: p.value for p in params})
         return SetParametersResult(successful=not problem, reason=problem)
 
     def _after_set_parameters(self, params: list[Parameter]) -> None:
@@ -162,15 +179,15 @@ class PlannerNode(Node):
         frame_id = msg.header.frame_id or 'map'
         if self._map is not None and self._map.same(args, frame_id):
             return
-        params = self._param_values()
+        params = self.param_values()
         try:
             self._map = MapSnapshot(args, frame_id, parameters.grid_options(params))
         except InvalidMapError as exc:
             self._refuse(f'map refused: {exc}')
             return
         snapshot = self._map
-        self._jobs.background('prepare', lambda: self._prepare(snapshot))
-        replan = self._jobs.replan('replan', always=params['replan_on_map_update'])
+        self.jobs.background('prepare', lambda: self._prepare(snapshot))
+        replan = self.jobs.replan('replan', always=params['replan_on_map_update'])
         self.get_logger().info(f'map received: {self._map.description}' + (
             '; re-planning the current goal' if replan else ''))
         self._set_status(DiagnosticStatus.OK, 'map received')
@@ -183,7 +200,7 @@ class PlannerNode(Node):
         except convert.MessageError as exc:
             self._refuse(f'goal refused: {exc}')
             return
-        self._jobs.submit(msg, 'goal_pose')
+        self.jobs.submit(msg, 'goal_pose')
 
     def _set_start(self, pose: Any, frame_id: str, source: str) -> None:
         try:
@@ -193,7 +210,7 @@ class PlannerNode(Node):
             self._refuse(f'start refused ({source}): {exc}')
             return
         self._start = Start(xy, frame_id, source)
-        self._jobs.wake_waiting()
+        self.jobs.wake_waiting()
         self.get_logger().info(f'start set from {source}: ({xy[0]:.2f}, {xy[1]:.2f})')
 
     @_guarded
@@ -229,7 +246,7 @@ class PlannerNode(Node):
             return
         self._odom = Start(xy, msg.header.frame_id, 'odom')
         if self.get_parameter('use_odom_start').value:
-            self._jobs.wake_waiting()
+            self.jobs.wake_waiting()
 
     def _check_frame(self, frame_id: str, what: str) -> None:
         snapshot = self._map
@@ -240,7 +257,7 @@ class PlannerNode(Node):
                       response: GetPlan.Response) -> GetPlan.Response:
         """Hand the request to the worker and wait for it (this group runs one at a time)."""
         try:
-            answer = self._jobs.call(Job(
+            answer = self.jobs.call(Job(
                 goal=request.goal, source='make_plan', service=True, start=request.start,
                 tolerance=float(request.tolerance)))
             if answer is not None:
@@ -251,27 +268,45 @@ class PlannerNode(Node):
 
     # ---------------------------------------------------------------- worker
 
-    def _topic_start(self, params: dict[str, Any]) -> Start | None:
+    @property
+    def snapshot(self) -> MapSnapshot | None:
+        """The current map (None before the first one); a plan reads it once."""
+        return self._map
+
+    def tracked_start(self, params: dict[str, Any]) -> Start | None:
+        """Return the start the node tracks: odom with use_odom_start, else start_pose."""
         return self._odom if params['use_odom_start'] else self._start
 
-    def _run(self, job: Job) -> None:
-        """Plan one job on the current map snapshot (on the scheduler's worker thread)."""
-        params = self._param_values()
-        snapshot, start = self._map, self._topic_start(params)
+    def inactive(self) -> Outcome | None:
+        """Return the refusal of a request while the node is not active, else None."""
+        if self.active:
+            return None
+        return Outcome('INACTIVE', 'the planner is not active: configure and activate it '
+                       f"through '{self.get_fully_qualified_name()}/change_state'")
+
+    def plan_leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | None,
+                 snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
+        """Plan `goal` from `start` for `job`: canceled with it, progress on plan_progress."""
         frame = snapshot.frame_id if snapshot is not None else ''
 
         def publish_progress(path: np.ndarray) -> None:
             self._safe_publish(self._progress_pub, convert.path_msg(
-                path, frame, self.get_clock().now().to_msg(), job.goal.pose.orientation))
-        canceled = functools.partial(self._jobs.canceled, job)
-        outcome = attempt(
-            job.goal, job.start if job.service else start, job.tolerance, snapshot, params,
-            canceled, throttled(publish_progress, params['progress_period'], canceled))
+                path, frame, self.get_clock().now().to_msg(), goal.pose.orientation))
+        canceled = functools.partial(self.jobs.canceled, job)
+        return attempt(goal, start, job.tolerance, snapshot, params, canceled,
+                       throttled(publish_progress, params['progress_period'], canceled))
+
+    def _run(self, job: Job) -> None:
+        """Plan one goal or make_plan request (on the scheduler's worker thread)."""
+        params, snapshot = self.param_values(), self._map
+        outcome = self.inactive() or self.plan_leg(
+            job, job.goal, job.start if job.service else self.tracked_start(params),
+            snapshot, params)
         if job.service or not outcome.waiting:
-            self._finish(job, outcome, frame)
+            self._finish(job, outcome, snapshot.frame_id if snapshot is not None else '')
             return
-        self._jobs.park(job, lambda: self._map is not None
-                        and self._topic_start(params) is not None)
+        self.jobs.park(job, lambda: self._map is not None
+                       and self.tracked_start(params) is not None)
         if not self._shutting_down():
             self.get_logger().warn(f'goal kept until it can be planned: {outcome.message}')
         self._set_status(DiagnosticStatus.WARN, outcome.message)
@@ -287,10 +322,10 @@ class PlannerNode(Node):
     def _prepare(self, snapshot: MapSnapshot) -> None:
         """Build a new map's per-map caches (on the worker), unless it was replaced already."""
         if snapshot is self._map:
-            snapshot.prepare(parameters.grid_options(self._param_values()))
+            snapshot.prepare(parameters.grid_options(self.param_values()))
 
     def _finish(self, job: Job, outcome: Outcome, frame: str) -> None:
-        """Publish (or answer) the result, log one line and update diagnostics."""
+        """Publish (or answer) the result, then report it."""
         msg = convert.path_msg(outcome.path if outcome.found else np.empty((0, 2)), frame,
                                self.get_clock().now().to_msg(), job.goal.pose.orientation)
 
@@ -298,8 +333,16 @@ class PlannerNode(Node):
             if job.service:
                 job.response = msg  # the path found, or an empty one
                 return False
-            return outcome.found and self._safe_publish(self._plan_pub, msg)
-        current, published = self._jobs.if_current(job, deliver)
+            return outcome.found and self.publish_plan(msg)
+        current, published = self.jobs.if_current(job, deliver)
+        self.report(job, outcome, current, published)
+
+    def publish_plan(self, msg: Path) -> bool:
+        """Publish a path found on `plan`; return whether it was published."""
+        return self._safe_publish(self._plan_pub, msg)
+
+    def report(self, job: Job, outcome: Outcome, current: bool, published: bool) -> None:
+        """Log a finished plan's line and put it in diagnostics (not a canceled one's)."""
         if self._shutting_down():
             return  # a plan canceled by shutdown: no log line (rosout is gone already)
         line = outcome.log_line(job.source, time.monotonic() - job.received, current)
@@ -322,7 +365,7 @@ class PlannerNode(Node):
     # ---------------------------------------------------------------- output
 
     def _shutting_down(self) -> bool:
-        return self._jobs.stopping or not self.context.ok()
+        return self.jobs.stopping or not self.context.ok()
 
     def _safe_publish(self, publisher: Any, msg: Any) -> bool:
         """
@@ -360,13 +403,22 @@ class PlannerNode(Node):
 
     def destroy_node(self) -> None:
         """Stop the worker (the running plan is canceled) before the handles go away."""
-        self._jobs.stop()
+        self.jobs.stop()
         super().destroy_node()
 
 
+class PlannerNode(PlannerBase, Node):
+    """The planner on a plain rclpy Node (the default, ``managed:=false``): always active."""
+
+
 def main(args: list[str] | None = None) -> None:
-    """Entry point of `ros2 run igwo_planner planner`; exits cleanly on SIGINT / SIGTERM."""
-    entry.run(PlannerNode, 'igwo_planner', num_threads=4, args=args)
+    """
+    Entry point of `ros2 run igwo_planner planner`; exits cleanly on SIGINT / SIGTERM.
+
+    ``managed:=true`` starts the lifecycle variant (see :mod:`~igwo_planner.ros.lifecycle`).
+    """
+    from igwo_planner.ros.lifecycle import make_planner  # it builds on this module
+    entry.run(make_planner, NODE_NAME, num_threads=EXECUTOR_THREADS, args=args)
 
 
 if __name__ == '__main__':

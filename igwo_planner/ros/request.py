@@ -41,8 +41,9 @@ from igwo_planner.ros.map_snapshot import MapSnapshot
 import numpy as np
 
 # Reasons that mean the input was refused (diagnostics ERROR) rather than a plan that did
-# not succeed (WARN).
-INPUT_ERRORS = {Reason.INVALID_MAP.value, Reason.INVALID_POSE.value, 'INVALID_CONFIG'}
+# not succeed (WARN); the last four come from the Nav2 actions and the lifecycle.
+INPUT_ERRORS = {Reason.INVALID_MAP.value, Reason.INVALID_POSE.value, 'INVALID_CONFIG',
+                'TF_ERROR', 'INVALID_PLANNER', 'NO_VIAPOINTS_GIVEN', 'INACTIVE'}
 # Reasons of a request that came before its input: a topic goal waits for the map or start.
 WAITING = {'NO_MAP', 'NO_START'}
 
