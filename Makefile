@@ -1,10 +1,18 @@
 # One-command set-up and run. Every target installs what it needs first, idempotently:
-# the venv is rebuilt only when a pin or the package metadata changed (stamp file).
+# the venv is rebuilt only when a pin, the nav2_msgs subset or the package metadata changed
+# (stamp files).
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.stamp-installed
+WHEELS := $(VENV)/.stamp-wheels
+NAV2_MSGS := interfaces/nav2_msgs
+NAV2_MSGS_SOURCES := $(addprefix $(NAV2_MSGS)/,CMakeLists.txt package.xml \
+	action/ComputePathToPose.action action/ComputePathThroughPoses.action srv/IsPathValid.srv)
+NAV2_MSGS_STAMP := $(VENV)/.stamp-nav2_msgs
+NAV2_MSGS_BUILD := build/nav2_msgs
+NAV2_MSGS_LOG := $(VENV)/build-nav2_msgs.log
 RESULTS ?= results
 
 # ROS isolation: localhost discovery, logs inside the build tree, a fresh DDS domain per run
@@ -20,11 +28,34 @@ all: test
 
 install: $(STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt constraints.txt setup.py setup.cfg package.xml
+# The pinned wheels; then the nav2_msgs subset built against them (see
+# interfaces/nav2_msgs/README.md: no nav2_msgs wheel exists on PyPI), installed into the venv
+# itself (libraries in .venv/lib, Python in site-packages, ament index in .venv/share), where
+# the wheels' bootstrapper already puts .venv/lib on the library path; then the package.
+$(WHEELS): requirements.txt requirements-dev.txt constraints.txt
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 10), "Python >= 3.10 required"'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --disable-pip-version-check 'pip==26.3'
 	$(BIN)/pip install -q --disable-pip-version-check -r requirements-dev.txt -c constraints.txt
+	touch $@
+
+$(NAV2_MSGS_STAMP): $(WHEELS) $(NAV2_MSGS_SOURCES)
+	@missing=$$(for tool in cmake cc c++; do command -v $$tool > /dev/null || printf ' %s' $$tool; \
+		done); [ -z "$$missing" ] || { echo "make: building nav2_msgs needs cmake and a C/C++" \
+		"compiler, not found:$$missing; install them (Debian/Ubuntu: apt-get install cmake g++)" >&2; \
+		exit 1; }
+	@echo "building nav2_msgs (interfaces/nav2_msgs) into $(VENV), log: $(NAV2_MSGS_LOG)"
+	@rm -rf $(NAV2_MSGS_BUILD)
+	@{ env -u CMAKE_PREFIX_PATH -u AMENT_PREFIX_PATH cmake -S $(NAV2_MSGS) -B $(NAV2_MSGS_BUILD) \
+		-DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF -DCMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) \
+		-DCMAKE_INSTALL_PREFIX=$(CURDIR)/$(VENV) -DPython3_EXECUTABLE=$(CURDIR)/$(BIN)/python \
+		&& cmake --build $(NAV2_MSGS_BUILD) --parallel $$(nproc) \
+		&& cmake --install $(NAV2_MSGS_BUILD); } > $(NAV2_MSGS_LOG) 2>&1 \
+		|| { tail -n 30 $(NAV2_MSGS_LOG); echo "make: the nav2_msgs build failed;" \
+		"full log: $(NAV2_MSGS_LOG)" >&2; exit 1; }
+	touch $@
+
+$(STAMP): $(NAV2_MSGS_STAMP) setup.py setup.cfg package.xml
 	$(BIN)/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . \
 		> $(VENV)/install-package.log 2>&1 || { cat $(VENV)/install-package.log; exit 1; }
 	@mkdir -p $(ROS_LOG_DIR)
@@ -58,9 +89,10 @@ bench: $(STAMP)
 	cp -r $(RESULTS)/benchmarks/benchmarks_figures $(RESULTS)/maps/maps_figures docs/results/
 	mkdir -p docs/results/bench && cp $(RESULTS)/bench/*.json docs/results/bench/
 
-# Regenerate the transitive lock after changing a pin (run in a venv made from the pins).
+# Regenerate the transitive lock after changing a pin (run in a venv made from the pins);
+# nav2_msgs is the subset built here, not a wheel.
 lock: $(STAMP)
-	$(BIN)/pip freeze --exclude-editable | grep -v '^-e' > constraints.txt
+	$(BIN)/pip freeze --exclude-editable | grep -v -e '^-e' -e '^nav2_msgs==' > constraints.txt
 
 clean:
 	rm -rf build install log $(RESULTS) *.egg-info
