@@ -15,6 +15,11 @@
 """
 Latency of the planner node: goal message published -> nav_msgs/Path received, over DDS.
 
+Also the Nav2 contract (issue 14): a ``compute_path_to_pose`` goal sent -> its result
+received (target: median <= 80 ms on the same map and settings), and, on a plan made long
+(100000 iterations, no time limit), cancel request sent -> goal canceled (target <= 100 ms:
+the optimizer stops at its next iteration, well under 1 ms here, plus messaging).
+
 The issue's target is a median under 150 ms on the paper's 20 m x 20 m map with the
 paper's settings (40 agents, 200 iterations, m = 20), planning itself being the bulk. The
 planner runs as its own process (the installed `planner` entry point) in a fresh DDS
@@ -37,15 +42,22 @@ import threading
 import time
 from typing import Any
 
+from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
 from igwo_planner.experiments import paper_maps
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import DIAGNOSTICS_QOS
+from nav2_msgs.action import ComputePathToPose
 import numpy as np
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.action import ActionClient
 from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_MEDIAN_S = 0.150
+ACTION_TARGET_MEDIAN_S = 0.080
+CANCEL_TARGET_S = 0.100
 
 
 def _load_demo() -> Any:
@@ -87,6 +99,100 @@ def stats(values: list[float]) -> dict[str, float]:
             'p90_s': percentile(values, 90), 'mean_s': float(np.mean(values)) if values
             else float('nan'), 'min_s': min(values, default=float('nan')),
             'max_s': max(values, default=float('nan')), 'n': len(values)}
+
+
+def _wait(future: Any, timeout: float, what: str) -> Any:
+    """Wait for an rclpy future resolved by the client's spin thread; return its result."""
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    if not done.wait(timeout):
+        raise demo.DemoError(f'timed out after {timeout:g} s waiting for {what}')
+    return future.result()
+
+
+def _on_spin_thread(client: Any, call: Any, *args: Any) -> Any:
+    """
+    Make an ActionClient request on the client's spin thread; return its future.
+
+    rclpy's ActionClient is not thread-safe: a response taken by the spin thread before
+    another thread's request is registered is dropped (ros2/rclpy#1123) and the goal hangs.
+    """
+    return _wait(client.executor.create_task(call, *args), 5.0, 'the spin thread')
+
+
+def _set_parameters(client: Any, values: dict[str, Any], timeout: float) -> None:
+    """Set planner parameters through its set_parameters service (ints and floats)."""
+    service = client.node.create_client(SetParameters, '/igwo_planner/set_parameters')
+    if not service.wait_for_service(timeout_sec=timeout):
+        raise demo.DemoError('the planner has no set_parameters service')
+    params = [ParameterMsg(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_INTEGER, integer_value=value) if isinstance(value, int)
+        else ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+        for name, value in values.items()]
+    results = _wait(service.call_async(SetParameters.Request(parameters=params)), timeout,
+                    'set_parameters').results
+    if not all(r.successful for r in results):
+        raise demo.DemoError(f'parameters refused: {[r.reason for r in results]}')
+
+
+def measure_actions(client: Any, start: Point, goal: Point,
+                    args: argparse.Namespace) -> dict[str, Any]:
+    """
+    Time compute_path_to_pose goals (send -> result) and cancels (cancel -> canceled).
+
+    Goals carry the start (use_start), as Nav2's BT does with its robot pose. A cancel
+    trial sends a goal, waits until the plan has run for `args.cancel_after` s, and times
+    the cancel request until the goal's result says canceled.
+    """
+    action = ActionClient(client.node, ComputePathToPose, 'compute_path_to_pose')
+    if not action.wait_for_server(timeout_sec=args.timeout):
+        raise demo.DemoError('no compute_path_to_pose action server')
+
+    def send() -> Any:
+        request = ComputePathToPose.Goal(goal=client.pose(*goal), start=client.pose(*start),
+                                         use_start=True, planner_id='GridBased')
+        handle = _wait(_on_spin_thread(client, action.send_goal_async, request), args.timeout,
+                       'the goal response')
+        if not handle.accepted:
+            raise demo.DemoError('the goal was rejected')
+        return handle
+
+    latencies, cancels, failures = [], [], 0
+    for index in tqdm(range(args.warmup + args.trials), desc='action goals', file=sys.stderr):
+        began = time.monotonic()
+        response = _wait(_on_spin_thread(client, send().get_result_async), args.timeout,
+                         'the result')
+        elapsed = time.monotonic() - began
+        if index < args.warmup:
+            continue
+        if response.status == GoalStatus.STATUS_SUCCEEDED:
+            latencies.append(elapsed)
+        else:
+            failures += 1
+        time.sleep(args.pause)
+    _set_parameters(client, {'iterations': 100000, 'max_planning_time': 0.0}, args.timeout)
+    not_canceled = 0
+    for _ in tqdm(range(args.cancel_trials), desc='cancels', file=sys.stderr):
+        handle = send()
+        time.sleep(args.cancel_after)
+        result = _on_spin_thread(client, handle.get_result_async)
+        began = time.monotonic()
+        _on_spin_thread(client, handle.cancel_goal_async)
+        response = _wait(result, args.timeout, 'the canceled result')
+        cancels.append(time.monotonic() - began)
+        not_canceled += response.status != GoalStatus.STATUS_CANCELED
+    _set_parameters(client, {'iterations': args.iterations, 'max_planning_time': 5.0},
+                    args.timeout)
+    action.destroy()
+    latency, cancel = stats(latencies), stats(cancels)
+    return {
+        'action_latency': latency, 'action_failures': failures,
+        'action_target_median_s': ACTION_TARGET_MEDIAN_S,
+        'action_meets_target': bool(latency['median_s'] <= ACTION_TARGET_MEDIAN_S),
+        'cancel_latency': cancel, 'cancel_not_canceled': not_canceled,
+        'cancel_after_s': args.cancel_after, 'cancel_target_s': CANCEL_TARGET_S,
+        'cancel_meets_target': bool(cancel['max_s'] <= CANCEL_TARGET_S and not not_canceled),
+    }
 
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
@@ -140,6 +246,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                 planning.append(plan_time)
                 overheads.append(received.latency_s - plan_time)
             time.sleep(args.pause)
+        actions = measure_actions(client, start, goal, args)
     finally:
         if process is not None:
             demo.stop_planner(process)
@@ -161,6 +268,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         'node_and_dds_overhead': stats(overheads),
         'target_median_s': TARGET_MEDIAN_S,
         'meets_target': bool(latency['median_s'] < TARGET_MEDIAN_S),
+        **actions,
         'cpu_count': os.cpu_count(),
         'note': 'timings are noisy on a shared machine; rerun on an idle one',
     }
@@ -190,6 +298,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seed', type=int, default=-1,
                         help='planner seed; -1 (default) a fresh one per plan, so the '
                              'trials are independent runs')
+    parser.add_argument('--cancel-trials', type=int, default=20,
+                        help='timed cancels of a long compute_path_to_pose goal (default: 20)')
+    parser.add_argument('--cancel-after', type=float, default=0.3,
+                        help='seconds a goal plans before it is canceled (default: 0.3)')
     parser.add_argument('--pause', type=float, default=0.05,
                         help='idle seconds between goals (default: 0.05)')
     parser.add_argument('--timeout', type=float, default=30.0,
@@ -214,6 +326,16 @@ def main(argv: list[str] | None = None) -> int:
           f"{'met' if result['meets_target'] else 'NOT met'})")
     print(f"  planning {plan_t['median_s'] * 1e3:.1f} ms median, node + DDS overhead "
           f"{over['median_s'] * 1e3:.1f} ms median")
+    act, cancel = result['action_latency'], result['cancel_latency']
+    print(f"compute_path_to_pose (goal -> result), {act['n']} goals, "
+          f"{result['action_failures']} failed: median {act['median_s'] * 1e3:.1f} ms, p90 "
+          f"{act['p90_s'] * 1e3:.1f} ms (target median <= "
+          f"{ACTION_TARGET_MEDIAN_S * 1e3:.0f} ms: "
+          f"{'met' if result['action_meets_target'] else 'NOT met'})")
+    print(f"cancel -> canceled, {cancel['n']} cancels, {result['cancel_not_canceled']} not "
+          f"canceled: median {cancel['median_s'] * 1e3:.1f} ms, max "
+          f"{cancel['max_s'] * 1e3:.1f} ms (target <= {CANCEL_TARGET_S * 1e3:.0f} ms: "
+          f"{'met' if result['cancel_meets_target'] else 'NOT met'})")
     print(f'  written to {path}')
     return 0
 

@@ -78,18 +78,34 @@ class Nav2Client:
             ComputePathThroughPoses: ActionClient(probe.node, ComputePathThroughPoses,
                                                   'compute_path_through_poses')}
 
+    def on_spin_thread(self, call: Any, *args: Any) -> Any:
+        """
+        Make an ActionClient request on the probe's spin thread; return its future.
+
+        rclpy's ActionClient is not thread-safe: a response the spin thread takes while
+        another thread's send_goal_async (or get_result_async, cancel_goal_async) has not
+        yet registered its request is dropped as unexpected (ros2/rclpy#1123), and the
+        caller waits forever. Issued from the spin thread, the request is registered first.
+        """
+        return wait(self.probe.executor.create_task(call, *args), STARTUP_S, 'the spin thread')
+
     def send(self, goal: Any) -> Any:
         """Send `goal` (a Goal message) and return its accepted goal handle."""
         client = self.clients[ComputePathToPose if isinstance(goal, ComputePathToPose.Goal)
                               else ComputePathThroughPoses]
         assert client.wait_for_server(timeout_sec=STARTUP_S), 'the action server is not up'
-        handle = wait(client.send_goal_async(goal), STARTUP_S, 'the goal response')
+        handle = wait(self.on_spin_thread(client.send_goal_async, goal), STARTUP_S,
+                      'the goal response')
         assert handle.accepted, 'the goal was rejected'
         return handle
 
+    def cancel(self, handle: Any) -> Any:
+        """Request the cancel of a goal and return the cancel response."""
+        return wait(self.on_spin_thread(handle.cancel_goal_async), 5.0, 'the cancel response')
+
     def result(self, handle: Any, timeout: float = PLAN_S) -> tuple[int, Any]:
         """Return (status, result) of an accepted goal."""
-        response = wait(handle.get_result_async(), timeout, 'the result')
+        response = wait(self.on_spin_thread(handle.get_result_async), timeout, 'the result')
         return response.status, response.result
 
     def plan(self, goal: Any, timeout: float = PLAN_S) -> tuple[int, Any]:
@@ -263,7 +279,7 @@ def test_a_cancel_stops_the_plan_and_the_goal_ends_canceled(
     handle = nav2.send(to_pose(GOAL))
     probe.wait_for(lambda: progress, PLAN_S, 'the plan to run')
     began = time.monotonic()
-    wait(handle.cancel_goal_async(), 5.0, 'the cancel response')
+    nav2.cancel(handle)
     status, _ = nav2.result(handle, 10.0)
     assert status == GoalStatus.STATUS_CANCELED
     assert time.monotonic() - began < 5.0, 'the optimizer did not stop'  # bench: ~ms
