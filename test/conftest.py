@@ -64,7 +64,7 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
-_used_domains: set[int] = set()
+_used_domains: list[int] = []
 
 
 def _domain_range() -> range:
@@ -83,10 +83,19 @@ def _domain_range() -> range:
 
 
 def _fresh_domain() -> int:
-    """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(_domain_range()) - _used_domains)
+    """
+    Pick a DDS domain id of this run's band that no recent test of this run used.
+
+    Every id of the band is used once before any is used again; a band smaller than the
+    run's ROS tests then starts over, never with the id the previous test had. Reuse is
+    safe by then: each test stops its nodes in teardown, and nodes die with a killed run.
+    """
+    band = set(_domain_range())
+    if not band - set(_used_domains):
+        del _used_domains[:-1]
+    choices = sorted(band - set(_used_domains)) or sorted(band)
     domain = random.SystemRandom().choice(choices)
-    _used_domains.add(domain)
+    _used_domains.append(domain)
     return domain
 
 
