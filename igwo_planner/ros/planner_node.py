@@ -16,14 +16,15 @@
 The planner node: `ros2 run igwo_planner planner` (node name ``igwo_planner``).
 
 A thin shell over :func:`igwo_planner.planning.plan`: it declares the parameters of
-:mod:`~igwo_planner.ros.parameters`, converts messages with :mod:`~igwo_planner.ros.convert`,
-keeps the latest map as a :class:`~igwo_planner.ros.map_snapshot.MapSnapshot` and the latest
-start, hands goals, ``make_plan`` requests and the Nav2 action goals of
-:mod:`~igwo_planner.ros.nav2_actions` to the :mod:`~igwo_planner.ros.scheduling` worker
-thread (newest goal wins, service requests and action goals always answered), and publishes
-what a plan produced, reported as in :mod:`~igwo_planner.ros.diagnostics`. No plan runs
-inside an executor callback, so the executor (a MultiThreadedExecutor) keeps serving the
-services, cancel requests, parameter changes and new goals while a plan runs.
+:mod:`~igwo_planner.ros.parameters`, takes its inputs through
+:class:`~igwo_planner.ros.inputs.PlannerInputs` (the latest map as a
+:class:`~igwo_planner.ros.map_snapshot.MapSnapshot`, the latest start), hands goals,
+``make_plan`` requests and the Nav2 action goals of :mod:`~igwo_planner.ros.nav2_actions`
+to the :mod:`~igwo_planner.ros.scheduling` worker thread (newest goal wins, service
+requests and action goals always answered), and publishes what a plan produced, reported
+as in :mod:`~igwo_planner.ros.diagnostics`. No plan runs inside an executor callback, so
+the executor (a MultiThreadedExecutor) keeps serving the services, cancel requests,
+parameter changes and new goals while a plan runs.
 
 :class:`PlannerBase` is the node's body; :class:`PlannerNode` puts it on a plain rclpy
 Node (the default), :class:`~igwo_planner.ros.lifecycle.ManagedPlannerNode` on a
@@ -35,16 +36,15 @@ explained in :mod:`~igwo_planner.ros.qos`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 import functools
 import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from igwo_planner.grid import InvalidMapError
 from igwo_planner.ros import convert, entry, parameters
 from igwo_planner.ros.diagnostics import Status
+from igwo_planner.ros.inputs import DIAGNOSTICS_PERIOD, PlannerInputs
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.nav2_actions import Nav2Server
 from igwo_planner.ros.parameters import PARAMETERS
@@ -62,36 +62,18 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 NODE_NAME = 'igwo_planner'
-DIAGNOSTICS_PERIOD = 1.0  # s, the diagnostic_updater default
 # Executor threads: make_plan and each running or preempted action goal block one while
 # they wait for the worker; the rest serve inputs, cancel requests and the lifecycle.
 EXECUTOR_THREADS = 8
 
 
-def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
-    """
-    Keep an input callback's unexpected exception from stopping the executor.
-
-    The expected refusals (malformed map, bad pose) are handled inside each callback; this
-    is the last line of defence against a bug, which would otherwise end the process.
-    """
-    @functools.wraps(callback)
-    def guarded(self: PlannerBase, *args: Any) -> None:
-        try:
-            callback(self, *args)
-        except Exception as exc:  # the node must outlive any single message
-            self._refuse(f'{callback.__name__}: unexpected error, message ignored: {exc!r}')
-    return guarded
-
-
-class PlannerBase:
+class PlannerBase(PlannerInputs):
     """
     ROS 2 front end of the IGWO planner, mixed into an rclpy node class; see the module.
 
-    The latest map, start and odom are plain attributes, each replaced whole by one
-    callback and read once per plan by the worker. Whoever stores one calls the scheduler
-    after storing it, which is what :meth:`Scheduler.park` relies on. ``active`` is False
-    while a managed node is not in the lifecycle's active state: then nothing is planned.
+    The latest map, start and odom (stored by :class:`~.inputs.PlannerInputs`) are read
+    once per plan by the worker. ``active`` is False while a managed node is not in the
+    lifecycle's active state: then nothing is planned.
     """
 
     def __init__(self, active: bool = True, **kwargs: Any) -> None:
@@ -106,10 +88,6 @@ class PlannerBase:
 
         self.active = active
         self.jobs = Scheduler(self._run, self._on_worker_error, name='igwo_planner_worker')
-        self._map: MapSnapshot | None = None
-        self._start: Start | None = None
-        self._odom: Start | None = None
-        self._odom_reported = -DIAGNOSTICS_PERIOD  # monotonic time odom was last refused
         self._status = Status(self.get_fully_qualified_name())
 
         log = self.get_logger()
@@ -159,99 +137,6 @@ class PlannerBase:
     def _after_set_parameters(self, params: list[Parameter]) -> None:
         changes = ', '.join(f'{p.name}={p.value}' for p in params)
         self.get_logger().info(f'parameters changed: {changes} (applies to the next plan)')
-
-    # ---------------------------------------------------------------- inputs
-
-    @_guarded
-    def _on_map(self, msg: OccupancyGrid) -> None:
-        """
-        Accept a new map after checking it; a refused map leaves the previous one.
-
-        A map identical to the current one (map_server re-publishing, a costmap at a fixed
-        rate) changes nothing: the snapshot, its Grid and with it the core's per-grid
-        caches are kept, and nothing is re-planned.
-        """
-        try:
-            args = convert.occupancy_grid_args(msg)
-        except convert.MessageError as exc:
-            self._refuse(f'map refused: {exc}')
-            return
-        frame_id = msg.header.frame_id or 'map'
-        if self._map is not None and self._map.same(args, frame_id):
-            return
-        params = self.param_values()
-        try:
-            self._map = MapSnapshot(args, frame_id, parameters.grid_options(params))
-        except InvalidMapError as exc:
-            self._refuse(f'map refused: {exc}')
-            return
-        snapshot = self._map
-        self.jobs.background('prepare', lambda: self._prepare(snapshot))
-        replan = self.jobs.replan('replan', always=params['replan_on_map_update'])
-        self.get_logger().info(f'map received: {self._map.description}' + (
-            '; re-planning the current goal' if replan else ''))
-        self._set_status(DiagnosticStatus.OK, 'map received')
-
-    @_guarded
-    def _on_goal(self, msg: PoseStamped) -> None:
-        try:
-            convert.pose_to_xy(msg.pose, 'goal')
-            self._check_frame(msg.header.frame_id, 'goal')
-        except convert.MessageError as exc:
-            self._refuse(f'goal refused: {exc}')
-            return
-        self.jobs.submit(msg, 'goal_pose')
-
-    def _set_start(self, pose: Any, frame_id: str, source: str) -> None:
-        try:
-            xy = convert.pose_to_xy(pose, 'start')
-            self._check_frame(frame_id, 'start')
-        except convert.MessageError as exc:
-            self._refuse(f'start refused ({source}): {exc}')
-            return
-        self._start = Start(xy, frame_id, source)
-        self.jobs.wake_waiting()
-        self.get_logger().info(f'start set from {source}: ({xy[0]:.2f}, {xy[1]:.2f})')
-
-    @_guarded
-    def _on_start_pose(self, msg: PoseStamped) -> None:
-        self._set_start(msg.pose, msg.header.frame_id, 'start_pose')
-
-    @_guarded
-    def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
-        self._set_start(msg.pose.pose, msg.header.frame_id, 'initialpose')
-
-    @_guarded
-    def _on_odom(self, msg: Odometry) -> None:
-        """
-        Keep the latest odom pose; a refused one (NaN, another frame) leaves the previous.
-
-        A refusal is reported only with use_odom_start (otherwise odom is no input of this
-        node, and a UAV stack publishing it in its own frame is no error). Odometry is a
-        stream, so the log line is throttled and /diagnostics is published at once at most
-        once per DIAGNOSTICS_PERIOD; the status itself is ERROR after every refused pose.
-        """
-        try:
-            xy = convert.pose_to_xy(msg.pose.pose, 'odom')
-            self._check_frame(msg.header.frame_id, 'odom')
-        except convert.MessageError as exc:
-            if self.get_parameter('use_odom_start').value:
-                why = f'odom ignored: {exc}'
-                self.get_logger().error(why, throttle_duration_sec=5.0)
-                now = time.monotonic()
-                publish = now - self._odom_reported >= DIAGNOSTICS_PERIOD
-                if publish:
-                    self._odom_reported = now
-                self._set_status(DiagnosticStatus.ERROR, why, publish=publish)
-            return
-        self._odom = Start(xy, msg.header.frame_id, 'odom')
-        if self.get_parameter('use_odom_start').value:
-            self.jobs.wake_waiting()
-
-    def _check_frame(self, frame_id: str, what: str) -> None:
-        snapshot = self._map
-        if snapshot is not None:
-            convert.check_frame(frame_id, snapshot.frame_id, what)
 
     def _on_make_plan(self, request: GetPlan.Request,
                       response: GetPlan.Response) -> GetPlan.Response:
