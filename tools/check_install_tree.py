@@ -20,6 +20,11 @@ AMENT_PREFIX_PATH and then executes `<prefix>/lib/igwo_planner/planner`. This sc
 the same lookup against a fresh colcon install tree, so a packaging mistake (a wrong
 setup.cfg, a missing resource marker or data file) fails `make test` instead of a user's
 first `ros2 run`.
+
+The build is a workspace build: colcon discovers the packages under the source directory
+itself, as it would in a user's ~/ros2_ws/src. It must find and install only igwo_planner:
+the nav2_msgs subset the Makefile builds for the PyPI set-up (interfaces/nav2_msgs) would
+shadow a real Nav2's nav2_msgs in such a workspace.
 """
 
 import argparse
@@ -39,12 +44,20 @@ def check(source: Path, base: Path) -> list[str]:
     colcon = Path(sys.prefix) / 'bin' / 'colcon'
     subprocess.run(
         [str(colcon), '--log-base', str(base / 'log'), 'build', '--base-paths', str(source),
-         '--build-base', str(base / 'build'), '--install-base', str(base / 'install'),
-         '--packages-select', 'igwo_planner'],
+         '--build-base', str(base / 'build'), '--install-base', str(base / 'install')],
         check=True, cwd=base, stdout=subprocess.DEVNULL)
     prefix = base / 'install' / 'igwo_planner'
-    problems = [f'missing {prefix}/lib/igwo_planner/{name}' for name in EXECUTABLES
-                if not os.access(prefix / 'lib' / 'igwo_planner' / name, os.X_OK)]
+    installed = sorted(path.name for path in (base / 'install').iterdir() if path.is_dir())
+    problems = ([] if installed == ['igwo_planner'] else
+                [f'the workspace build installed {installed}, not only igwo_planner'])
+    subset = subprocess.run(
+        [str(colcon), '--log-base', os.devnull, 'list', '--names-only',
+         '--base-paths', str(source / 'interfaces')],
+        check=True, cwd=base, capture_output=True, text=True).stdout.split()
+    problems += [f'colcon discovers {name} under interfaces/ (COLCON_IGNORE missing?)'
+                 for name in subset]
+    problems += [f'missing {prefix}/lib/igwo_planner/{name}' for name in EXECUTABLES
+                 if not os.access(prefix / 'lib' / 'igwo_planner' / name, os.X_OK)]
     problems += [f'missing share/igwo_planner/{name}' for name in SHARED_FILES
                  if not (prefix / 'share' / 'igwo_planner' / name).is_file()]
     env = dict(os.environ, AMENT_PREFIX_PATH=os.pathsep.join(
@@ -76,7 +89,7 @@ def main() -> int:
     for problem in problems:
         print(f'install tree: {problem}', file=sys.stderr)
     if not problems:
-        print('install tree: colcon build OK; ament index finds igwo_planner; '
+        print('install tree: colcon workspace build OK, only igwo_planner; ament index finds it; '
               f'lib/igwo_planner/{{{",".join(EXECUTABLES)}}} present')
     return 1 if problems else 0
 
