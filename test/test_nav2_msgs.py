@@ -96,13 +96,19 @@ def test_loads_without_setup_file_or_library_path(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize('present', [(), ('cmake',)])
 def test_missing_toolchain_is_one_line(tmp_path: Path, present: tuple[str, ...]) -> None:
-    """Without cmake or a compiler the set-up says what to install, before any CMake runs."""
+    """
+    Without cmake or a compiler the set-up says what to install, before any CMake runs.
+
+    make rebuilds only the nav2_msgs step (``-W``: its CMakeLists counts as changed; ``-o``:
+    the wheels stay as they are), with a PATH that holds at most cmake.
+    """
     for tool in present:
         (tmp_path / tool).symlink_to(shutil.which(tool))
     env = dict(os.environ, PATH=str(tmp_path), ROS_DOMAIN_ID='0')
     result = subprocess.run(
-        [shutil.which('make'), '-C', str(ROOT), '-W', 'interfaces/nav2_msgs/CMakeLists.txt',
-         '.venv/.stamp-nav2_msgs'], env=env, capture_output=True, text=True, timeout=60)
+        [shutil.which('make'), '-C', str(ROOT), '-o', '.venv/.stamp-wheels',
+         '-W', 'interfaces/nav2_msgs/CMakeLists.txt', '.venv/.stamp-nav2_msgs'],
+        env=env, capture_output=True, text=True, timeout=60)
     assert result.returncode != 0
     first = result.stderr.splitlines()[0]
     missing = ' '.join(tool for tool in ('cmake', 'cc', 'c++') if tool not in present)
