@@ -41,9 +41,11 @@ $(WHEELS): requirements.txt requirements-dev.txt constraints.txt
 
 $(NAV2_MSGS_STAMP): $(WHEELS) $(NAV2_MSGS_SOURCES)
 	@missing=$$(for tool in cmake cc c++; do command -v $$tool > /dev/null || printf ' %s' $$tool; \
-		done); [ -z "$$missing" ] || { echo "make: building nav2_msgs needs cmake and a C/C++" \
-		"compiler, not found:$$missing; install them (Debian/Ubuntu: apt-get install cmake g++)" >&2; \
-		exit 1; }
+		done; $(BIN)/python -c "import os, sysconfig; os.path.isfile(os.path.join(\
+		sysconfig.get_path('include'), 'Python.h')) or print(' Python.h', end='')"); \
+		[ -z "$$missing" ] || { echo "make: building nav2_msgs needs cmake, a C/C++ compiler" \
+		"and the Python headers, not found:$$missing; install them (Debian/Ubuntu:" \
+		"apt-get install cmake g++ python3-dev)" >&2; exit 1; }
 	@echo "building nav2_msgs (interfaces/nav2_msgs) into $(VENV), log: $(NAV2_MSGS_LOG)"
 	@rm -rf $(NAV2_MSGS_BUILD)
 	@{ env -u CMAKE_PREFIX_PATH -u AMENT_PREFIX_PATH cmake -S $(NAV2_MSGS) -B $(NAV2_MSGS_BUILD) \

@@ -113,7 +113,7 @@ def test_missing_toolchain_is_one_line(tmp_path: Path, present: tuple[str, ...])
     first = result.stderr.splitlines()[0]
     missing = ' '.join(tool for tool in ('cmake', 'cc', 'c++') if tool not in present)
     assert first.endswith(f'not found: {missing}; install them '
-                          '(Debian/Ubuntu: apt-get install cmake g++)'), result.stderr
+                          '(Debian/Ubuntu: apt-get install cmake g++ python3-dev)'), result.stderr
     assert 'CMake' not in result.stdout + result.stderr
 
 
