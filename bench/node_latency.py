@@ -330,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"compute_path_to_pose (goal -> result), {act['n']} goals, "
           f"{result['action_failures']} failed: median {act['median_s'] * 1e3:.1f} ms, p90 "
           f"{act['p90_s'] * 1e3:.1f} ms (target median <= "
-          f"{ACTION_TARGET_MEDIAN_S * 1e3:.0f} ms: "
+          f'{ACTION_TARGET_MEDIAN_S * 1e3:.0f} ms: '
           f"{'met' if result['action_meets_target'] else 'NOT met'})")
     print(f"cancel -> canceled, {cancel['n']} cancels, {result['cancel_not_canceled']} not "
           f"canceled: median {cancel['median_s'] * 1e3:.1f} ms, max "

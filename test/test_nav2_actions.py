@@ -50,7 +50,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from test_planner_node import (
-    assert_good_path, grid_of, GOAL, MAP_QOS, PATH_QOS, PLAN_S, Planners, Probe, START,
+    assert_good_path, GOAL, grid_of, MAP_QOS, PATH_QOS, PLAN_S, Planners, Probe, START,
     STARTUP_S, wait_for_planner)
 
 pytestmark = pytest.mark.ros
@@ -176,9 +176,9 @@ def test_every_reason_maps_to_a_code_of_both_actions() -> None:
         if reason != 'NO_VIAPOINTS_GIVEN':  # through poses only
             assert error_code(TO_POSE, reason) == getattr(TO_POSE, name)
         assert error_code(THROUGH, reason) == getattr(THROUGH, name)
-    assert [error_code(TO_POSE, r) for r in ('START_OUTSIDE_MAP', 'GOAL_OUTSIDE_MAP',
-                                            'START_OCCUPIED', 'GOAL_OCCUPIED', 'TIMEOUT',
-                                            'NO_VALID_PATH')] == list(range(203, 209))
+    placed = ('START_OUTSIDE_MAP', 'GOAL_OUTSIDE_MAP', 'START_OCCUPIED', 'GOAL_OCCUPIED',
+              'TIMEOUT', 'NO_VALID_PATH')
+    assert [error_code(TO_POSE, r) for r in placed] == list(range(203, 209))
     assert error_code(TO_POSE, 'NO_START') == TO_POSE.TF_ERROR == 202
     assert error_code(TO_POSE, 'INVALID_MAP') == error_code(TO_POSE, 'NO_MAP') == 200
     assert error_code(THROUGH, 'NO_VIAPOINTS_GIVEN') == 309
@@ -407,7 +407,7 @@ def test_an_unmanaged_planner_has_no_lifecycle_services(
 
 def costmap() -> OccupancyGrid:
     """
-    A 20 m global costmap as Nav2 publishes it: lethal 100, inscribed 99, graded, unknown.
+    Return a 20 m global costmap as Nav2 publishes it: lethal 100, inscribed 99, graded, -1.
 
     A band of cost 80 (x 9..11, y 0..16) crosses the direct route (2, 10) -> (18, 10); a
     lethal wall with its inscribed rim closes y 16..20 except a gap, and an unknown patch

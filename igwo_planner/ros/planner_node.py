@@ -155,7 +155,7 @@ class PlannerBase(PlannerInputs):
 
     @property
     def snapshot(self) -> MapSnapshot | None:
-        """The current map (None before the first one); a plan reads it once."""
+        """Return the current map (None before the first one); a plan reads it once."""
         return self._map
 
     def tracked_start(self, params: dict[str, Any]) -> Start | None:
