@@ -64,7 +64,8 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
-_used_domains: set[int] = set()
+# The domains this run's tests took, oldest first.
+_used_domains: list[int] = []
 
 
 def _domain_range() -> range:
@@ -83,10 +84,16 @@ def _domain_range() -> range:
 
 
 def _fresh_domain() -> int:
-    """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(_domain_range()) - _used_domains)
-    domain = random.SystemRandom().choice(choices)
-    _used_domains.add(domain)
+    """
+    Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux).
+
+    A band with fewer ids than the run has ROS tests (``IGWO_TEST_DOMAINS=13-24``) is not an
+    error: once every id was taken, the one taken longest ago is used again. Its test's nodes
+    ended at that test's teardown, and any lingering discovery traffic is the oldest.
+    """
+    unused = sorted(set(_domain_range()) - set(_used_domains))
+    domain = random.SystemRandom().choice(unused) if unused else _used_domains.pop(0)
+    _used_domains.append(domain)
     return domain
 
 

@@ -42,6 +42,9 @@ from rclpy.action.server import ServerGoalHandle
 from rclpy.executors import ExternalShutdownException
 
 SUBSET = ROOT / 'interfaces' / 'nav2_msgs'
+# Nav2's names under a namespace of this test's own: a planner of another run that shares the
+# domain by chance (`make demo` picks one at random) never takes the goal.
+ACTION, SERVICE = 'nav2_msgs_echo/compute_path_to_pose', 'nav2_msgs_echo/is_path_valid'
 # sha256 of navigation2 jazzy, nav2_msgs 1.3.13 (commit f4108e5b1c2b)
 UPSTREAM_SHA256 = {
     'action/ComputePathToPose.action':
@@ -122,8 +125,8 @@ class ActionProbe(ProbeNode):
 
     def __init__(self) -> None:
         super().__init__('nav2_msgs_probe')
-        self.action = ActionClient(self.node, ComputePathToPose, 'compute_path_to_pose')
-        self.service = self.node.create_client(IsPathValid, 'is_path_valid')
+        self.action = ActionClient(self.node, ComputePathToPose, ACTION)
+        self.service = self.node.create_client(IsPathValid, SERVICE)
 
 
 def test_action_and_service_round_trip(ros_env: dict[str, str]) -> None:
@@ -177,8 +180,8 @@ def _serve() -> None:
         response.is_valid = not response.invalid_pose_indices
         return response
 
-    ActionServer(node, ComputePathToPose, 'compute_path_to_pose', execute)
-    node.create_service(IsPathValid, 'is_path_valid', validate)
+    ActionServer(node, ComputePathToPose, ACTION, execute)
+    node.create_service(IsPathValid, SERVICE, validate)
     with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
         rclpy.spin(node)
 
