@@ -64,6 +64,7 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
+# The domains this run's tests took, oldest first.
 _used_domains: list[int] = []
 
 
@@ -84,17 +85,14 @@ def _domain_range() -> range:
 
 def _fresh_domain() -> int:
     """
-    Pick a DDS domain id of this run's band that no recent test of this run used.
+    Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux).
 
-    Every id of the band is used once before any is used again; a band smaller than the
-    run's ROS tests then starts over, never with the id the previous test had. Reuse is
-    safe by then: each test stops its nodes in teardown, and nodes die with a killed run.
+    A band with fewer ids than the run has ROS tests (``IGWO_TEST_DOMAINS=13-24``) is not an
+    error: once every id was taken, the one taken longest ago is used again. Its test's nodes
+    ended at that test's teardown, and any lingering discovery traffic is the oldest.
     """
-    band = set(_domain_range())
-    if not band - set(_used_domains):
-        del _used_domains[:-1]
-    choices = sorted(band - set(_used_domains)) or sorted(band)
-    domain = random.SystemRandom().choice(choices)
+    unused = sorted(set(_domain_range()) - set(_used_domains))
+    domain = random.SystemRandom().choice(unused) if unused else _used_domains.pop(0)
     _used_domains.append(domain)
     return domain
 
