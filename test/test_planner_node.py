@@ -115,10 +115,12 @@ class Planners:
         self.processes: list[NodeProcess] = []
 
     def start(self, namespace: str = '', params: dict[str, Any] | None = None,
-              params_file: Path | None = None) -> NodeProcess:
+              params_file: Path | None = None,
+              remap: dict[str, str] | None = None) -> NodeProcess:
         log = self.log_dir / f'planner{len(self.processes)}{namespace.replace("/", "_")}.log'
         process = NodeProcess('planner', {**FAST, **(params or {})}, env=self.env,
-                              log_path=log, namespace=namespace, params_file=params_file)
+                              log_path=log, namespace=namespace, params_file=params_file,
+                              remap=remap)
         self.processes.append(process)
         return process
 

@@ -34,11 +34,19 @@ from igwo_planner.testing.processes import spawn
 
 
 def ros_arguments(params: dict[str, Any] | None = None, namespace: str = '',
-                  params_file: str | Path | None = None) -> list[str]:
-    """Return the ``--ros-args`` of a node: namespace, parameter file, ``-p name:=value``."""
+                  params_file: str | Path | None = None,
+                  remap: dict[str, str] | None = None) -> list[str]:
+    """
+    Return the ``--ros-args`` of a node.
+
+    Namespace, remappings (``{'map': 'global_costmap/costmap'}`` as a launch file's
+    ``remappings``), parameter file, then ``-p name:=value``.
+    """
     args = ['--ros-args']
     if namespace:
         args += ['-r', f'__ns:=/{namespace.strip("/")}']
+    for name, target in (remap or {}).items():
+        args += ['-r', f'{name}:={target}']
     if params_file is not None:
         args += ['--params-file', str(params_file)]
     for name, value in (params or {}).items():
@@ -59,11 +67,12 @@ class NodeProcess:
 
     def __init__(self, name: str, params: dict[str, Any] | None = None, *,
                  env: dict[str, str] | None = None, log_path: str | Path | None = None,
-                 namespace: str = '', params_file: str | Path | None = None) -> None:
+                 namespace: str = '', params_file: str | Path | None = None,
+                 remap: dict[str, str] | None = None) -> None:
         """Start the node now."""
         self.name = name
         self.args = [installed_executable(name),
-                     *ros_arguments(params, namespace, params_file)]
+                     *ros_arguments(params, namespace, params_file, remap)]
         self.log_path = Path(log_path) if log_path else None
         out: IO[bytes] | int = subprocess.DEVNULL
         if self.log_path is not None:

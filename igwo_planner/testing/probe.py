@@ -89,6 +89,27 @@ class ProbeNode:
             return None
         return future.result()
 
+    @staticmethod
+    def wait_future(future: Any, timeout: float, what: str) -> Any:
+        """Wait for a future that the spin thread resolves, and return its result."""
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(timeout):
+            raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
+        return future.result()
+
+    def on_spin_thread(self, call: Callable[..., Any], *args: Any, timeout: float = 10.0) -> Any:
+        """
+        Make an rclpy request (an ActionClient's) on the spin thread; return its future.
+
+        rclpy's ActionClient is not thread-safe: a response the spin thread takes while
+        another thread's ``send_goal_async`` (or ``get_result_async``, ``cancel_goal_async``)
+        has not yet registered its request is dropped as unexpected (ros2/rclpy#1123), and
+        the caller waits forever. Issued from the spin thread, the request is registered first.
+        """
+        return self.wait_future(self.executor.create_task(call, *args), timeout,
+                                'the spin thread')
+
     def wait_for(self, predicate: Callable[[], Any], timeout: float, what: str) -> Any:
         """
         Poll `predicate` until it returns something truthy, and return that.
