@@ -88,8 +88,9 @@ def _set_parameters(client: Any, values: dict[str, Any], timeout: float) -> None
         type=ParameterType.PARAMETER_INTEGER, integer_value=value) if isinstance(value, int)
         else ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
         for name, value in values.items()]
-    results = client.wait_future(service.call_async(SetParameters.Request(parameters=params)), timeout,
-                    'set_parameters').results
+    request = SetParameters.Request(parameters=params)
+    results = client.wait_future(service.call_async(request), timeout,
+                                 'set_parameters').results
     if not all(r.successful for r in results):
         raise RuntimeError(f'parameters refused: {[r.reason for r in results]}')
 
@@ -110,8 +111,8 @@ def measure_actions(client: Any, start: Point, goal: Point,
     def send() -> Any:
         request = ComputePathToPose.Goal(goal=client.pose(*goal), start=client.pose(*start),
                                          use_start=True, planner_id='GridBased')
-        handle = client.wait_future(client.on_spin_thread(action.send_goal_async, request), args.timeout,
-                       'the goal response')
+        handle = client.wait_future(client.on_spin_thread(action.send_goal_async, request),
+                                    args.timeout, 'the goal response')
         if not handle.accepted:
             raise RuntimeError('the goal was rejected')
         return handle

@@ -31,12 +31,13 @@ import time
 from typing import Any
 
 from action_msgs.msg import GoalStatus
-from conftest import make_map, pose
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision
 from igwo_planner.planning import Reason
 from igwo_planner.ros import convert
 from igwo_planner.ros.nav2_actions import CODES, error_code
+from igwo_planner.ros.qos import MAP_QOS, PATH_QOS
+from igwo_planner.testing.messages import make_map, pose
 from igwo_planner.testing.probe import ProbeNode
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
@@ -50,8 +51,8 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from test_planner_node import (
-    assert_good_path, GOAL, grid_of, MAP_QOS, PATH_QOS, PLAN_S, Planners, Probe, START,
-    STARTUP_S, wait_for_planner)
+    assert_good_path, GOAL, grid_of, PLAN_S, Planners, Probe, START, STARTUP_S,
+    wait_for_planner)
 
 pytestmark = pytest.mark.ros
 
