@@ -60,10 +60,10 @@ import sys
 import time
 from typing import Any
 
-from igwo_planner import collision, mapfile, objective, planning
+from igwo_planner import collision, mapfile, objective
 from igwo_planner.experiments import paper_maps
 from igwo_planner.grid import Grid, inflate
-from igwo_planner.planning import plan, PlanConfig, prepare
+from igwo_planner.planning import plan, PlanConfig, prepare, seeding
 from igwo_planner.visibility import shortest_path
 import numpy as np
 from scipy import ndimage
@@ -160,8 +160,8 @@ class _Timers:
     def __enter__(self) -> _Timers:
         self._wrap(objective.PathObjective, '__call__', 'objective')
         self._wrap(objective, 'cell_path_counts', 'collision')
-        self._wrap(planning, '_grid_polyline', 'grid_search')
-        self._wrap(planning, '_string_pull', 'string_pull')
+        self._wrap(seeding, 'grid_polyline', 'grid_search')
+        self._wrap(seeding, 'string_pull', 'string_pull')
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -258,7 +258,7 @@ def bench_large(queries: int, repeats: int) -> dict[str, Any]:
         lambda: Grid.from_occupancy_grid(data, width, height, 0.03, 0.0, 0.0,
                                          inflation_radius=0.2), repeats)
     started = time.perf_counter()
-    index = planning._index(grid)
+    index = seeding.grid_index(grid)
     out['components_s'] = time.perf_counter() - started
     started = time.perf_counter()
     prepare(grid)

@@ -21,7 +21,7 @@ from conftest import MAPS
 from igwo_planner import objective as objective_module
 from igwo_planner.collision import path_collides
 from igwo_planner.grid import Grid
-from igwo_planner.planning import plan, PlanConfig, PlanResult, Reason
+from igwo_planner.planning import plan, PlanConfig, PlanResult, Reason, seeding
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -328,12 +328,10 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
                                      used: int | None) -> None:
     # Force the large-map path on a small map: coarse factors 6 then 3, then the full grid
     # when the door is too narrow for both.  The seed must be collision-free in all cases.
-    from igwo_planner import planning
-
-    monkeypatch.setattr(planning, 'FINE_SEARCH_MAX_CELLS', 1000)
-    monkeypatch.setattr(planning, 'COARSE_NODES', 400)
+    monkeypatch.setattr(seeding, 'FINE_SEARCH_MAX_CELLS', 1000)
+    monkeypatch.setattr(seeding, 'COARSE_NODES', 400)
     found = []
-    original = planning._coarse_polyline
+    original = seeding.coarse_polyline
 
     def spy(index: object, coarse: object, *args: object) -> object:
         out = original(index, coarse, *args)
@@ -341,12 +339,12 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
             found.append(coarse.factor)
         return out
 
-    monkeypatch.setattr(planning, '_coarse_polyline', spy)
+    monkeypatch.setattr(seeding, 'coarse_polyline', spy)
     occupied = np.zeros((120, 120), dtype=bool)
     occupied[60:62, :] = True
     occupied[60:62, door[0]:door[0] + door[1]] = False
     grid = Grid.from_mask(occupied, 0.1)
-    assert planning._index(grid).factors() == [6, 3]
+    assert seeding.grid_index(grid).factors() == [6, 3]
     start, goal = (1.05, 1.05), (1.05, 11.05)
     result = plan(grid, start, goal, PlanConfig(seed=0, iterations=10))
     _check_feasible(grid, result, start, goal)

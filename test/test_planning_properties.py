@@ -272,7 +272,7 @@ def expected_reasons(grid: Grid, start: Any, goal: Any) -> set[Reason] | None:
     """
     Return the failure reasons that apply to a query, or None if it must be planned.
 
-    Worked out independently of planning.py. Ambiguous cases (a point within
+    Worked out independently of igwo_planner.planning. Ambiguous cases (a point within
     LINE_TOLERANCE of a grid line next to a blocked cell, or on the extent's border within
     rounding) allow both readings, including NONE.
     """

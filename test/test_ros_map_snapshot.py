@@ -17,8 +17,8 @@
 import threading
 from typing import Any
 
-from igwo_planner import planning
 from igwo_planner.grid import InvalidMapError
+from igwo_planner.planning import seeding
 from igwo_planner.ros import convert
 from igwo_planner.ros.map_snapshot import MapSnapshot
 import numpy as np
@@ -89,7 +89,8 @@ def test_concurrent_readers_share_one_grid() -> None:
 def test_prepare_builds_the_cores_per_map_caches_of_the_grid_in_use() -> None:
     snapshot = MapSnapshot(grid_args(), 'map', OPTIONS)
     grid = snapshot.grid(dict(OPTIONS))
-    assert grid not in planning._INDEX
+    assert seeding.cached_index(grid) is None
     snapshot.prepare(dict(OPTIONS))
-    assert grid in planning._INDEX, 'prepare() did not build the index of the grid in use'
+    assert seeding.cached_index(grid) is not None, \
+        'prepare() did not build the index of the grid in use'
     assert snapshot.grid(dict(OPTIONS)) is grid

@@ -1,0 +1,129 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+:class:`PlanConfig`: the settings of one :func:`igwo_planner.planning.plan` call.
+
+Validated at construction, so a bad setting is a programming error raised where it is made
+and never a failure halfway through a plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+import math
+from typing import Any
+
+from igwo_planner import optim
+from igwo_planner.objective import OBJECTIVES
+import numpy as np
+
+#: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
+#: the paper's uniform initialisation).
+INIT_MODES = ('grid', 'random')
+
+
+@dataclass
+class PlanConfig:
+    """
+    Planner settings.  Defaults: the paper's optimizer settings plus the grid seeding.
+
+    algorithm, agents, iterations
+        Passed to :func:`igwo_planner.optim.minimize` ('igwo', 'gwo', 'pso', 'woa').
+    waypoints
+        m, the number of path points including start and goal (paper: 20).  With
+        ``init='grid'`` it is a minimum: raised to the number of vertices of the shortcut
+        grid path when that is larger.
+    objective, penalty
+        'default' or 'paper' (eq. 11) and its P; see :mod:`igwo_planner.objective`.
+    seed
+        int for a reproducible plan (same seed, same path, unless a time limit cut the run
+        short); None draws one (reported in :attr:`PlanResult.seed`).
+    max_planning_time
+        Seconds for the whole call (<= 0: no limit).  Anytime: when it runs out, the best
+        feasible path so far is returned (reason NONE), else reason TIMEOUT.
+    cancel
+        Polled before optimizing and once per iteration; returning True ends the plan with
+        reason CANCELED (no path).
+    progress
+        Called with the best feasible (k, 2) path each time it improves.
+    path_resolution
+        0: the m waypoints; > 0: poses interpolated every ``path_resolution`` metres.
+    init, seed_fraction, seed_jitter
+        'grid' (default) seeds ``seed_fraction`` of the agents from the grid search, with
+        jitter up to ``seed_jitter`` cells; 'random' is the paper's uniform initialisation.
+    goal_tolerance
+        Metres: an occupied goal is replaced by the nearest free cell centre this close
+        (0: never).
+    options
+        Extra keyword options for the algorithm (e.g. ``{'acp': False}``).
+    """
+
+    algorithm: str = 'igwo'
+    agents: int = 40
+    iterations: int = 200
+    waypoints: int = 20
+    objective: str = 'default'
+    penalty: float = 10.0
+    seed: int | None = None
+    max_planning_time: float = 5.0
+    cancel: Callable[[], bool] | None = None
+    progress: Callable[[np.ndarray], None] | None = None
+    path_resolution: float = 0.0
+    init: str = 'grid'
+    seed_fraction: float = 0.5
+    seed_jitter: float = 8.0
+    goal_tolerance: float = 0.0
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        """Reject settings that cannot work (programming errors, raised at construction)."""
+        if self.algorithm not in optim.ALGORITHMS:
+            raise ValueError(f'unknown algorithm {self.algorithm!r}; choose from '
+                             f'{tuple(optim.ALGORITHMS)}')
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
+        if self.init not in INIT_MODES:
+            raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
+        for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                    or value < low:
+                raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
+        for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
+                     'goal_tolerance'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                    or math.isnan(value):
+                raise ValueError(f'{name} must be a number, got {value!r}')
+        for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance'):
+            if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
+                raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
+        if not 0.0 <= float(self.seed_fraction) <= 1.0:
+            raise ValueError(f'seed_fraction must be in [0, 1], got {self.seed_fraction}')
+        if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(
+                self.seed, (int, np.integer)) or self.seed < 0):
+            raise ValueError(f'seed must be None or an integer >= 0, got {self.seed!r}')
+        spec = optim.ALGORITHMS[self.algorithm]
+        if self.agents < spec.min_agents:
+            raise ValueError(f'{self.algorithm} needs agents >= {spec.min_agents}, got '
+                             f'{self.agents}')
+        unknown = sorted(set(self.options) - set(spec.options()))
+        if unknown:
+            raise ValueError(f'{self.algorithm} has no option(s) {", ".join(unknown)}; '
+                             f'valid: {", ".join(spec.options())}')
+        for name in ('cancel', 'progress'):
+            if getattr(self, name) is not None and not callable(getattr(self, name)):
+                raise ValueError(f'{name} must be callable or None')

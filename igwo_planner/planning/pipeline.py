@@ -1,0 +1,269 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``plan()``: the shortest collision-free path between two points of a grid, by IGWO.
+
+Pipeline, and where it departs from the paper:
+
+1. Validate the query (Nav2's result vocabulary, :class:`Reason`).  Start and goal must not
+   touch a blocked cell (closed cells, as in :mod:`igwo_planner.collision`).
+2. Reachability: the 4-connected components of the free cells (cached per grid, see
+   :mod:`igwo_planner.planning.seeding`) decide at once whether any collision-free path
+   exists.  A goal walled off from the start gives ``NO_VALID_PATH`` without optimizing.
+   (Not in the paper.)
+3. Initial population.  ``init='random'`` is the paper: every agent uniform in the map.
+   That seldom contains a feasible path on a real map with walls, and IGWO rarely finds one
+   from there (see bench/planning.py).  ``init='grid'`` (default) seeds ``seed_fraction`` of
+   the agents from the grid search of :mod:`igwo_planner.planning.seeding` (Dijkstra without
+   corner cutting, coarse on large maps, shortcut by string pulling with the exact collision
+   test), resampled to ``waypoints`` points (raised to the number of corners the shortcut
+   path needs, when it needs more: the topology decides m, not a constant).  The agents are
+   displacements from that seed path (see :mod:`igwo_planner.objective`): one agent is the
+   seed itself, the others copies jittered by 0.5 to ``seed_jitter`` cells; the rest stay
+   uniform in the map.  IGWO then does the optimizing; its result is never worse than the
+   seed because the objective ranks feasible paths first and the optimizer keeps the
+   best-so-far.  When the straight segment start -> goal is collision-free it is optimal and
+   is returned without optimizing.
+4. ``minimize`` with the objective of :mod:`igwo_planner.objective`; the per-iteration
+   callback enforces ``max_planning_time`` (anytime: the best feasible path so far is
+   returned when time is up), ``cancel`` and ``progress``.
+5. The final path is re-checked with :func:`igwo_planner.collision.path_collides`;
+   ``feasible`` is True only if it passes.  ``path_resolution > 0`` interpolates poses along
+   it (the geometry does not change).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+from igwo_planner import optim
+from igwo_planner.collision import path_collides, points_collide, segments_collide
+from igwo_planner.grid import Grid
+from igwo_planner.objective import PathObjective
+from igwo_planner.planning import seeding
+from igwo_planner.planning.config import PlanConfig
+from igwo_planner.planning.polyline import interpolate, path_length, resample
+from igwo_planner.planning.result import PlanResult, Reason
+import numpy as np
+
+
+def prepare(grid: Grid) -> None:
+    """
+    Do the per-map preprocessing now instead of in the first :func:`plan` on it.
+
+    Builds (and caches, for as long as the grid lives) the free-space components, the
+    search graph plan() seeds from (the coarse one on a large map) and the collision
+    test's prefix sums.  Call it when a new map arrives, off the planning path.
+    """
+    index = seeding.grid_index(grid)
+    _ = index.coarse(index.factor) if index.factor > 1 else index.graph
+    segments_collide(grid, np.zeros(2), np.zeros(2))
+
+
+class _StopError(Exception):
+    """Internal: the plan ended early (reason carried)."""
+
+    def __init__(self, reason: Reason, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.message = message
+
+
+def _pose(value: Any, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise _StopError(Reason.INVALID_POSE, f'{name} is not a pair of numbers: {value!r}') \
+            from None
+    if arr.shape != (2,):
+        raise _StopError(Reason.INVALID_POSE, f'{name} must be (x, y), got {arr.size} values')
+    if not np.all(np.isfinite(arr)):
+        raise _StopError(Reason.INVALID_POSE, f'{name} is not finite: {arr.tolist()}')
+    return arr
+
+
+def _failure(reason: Reason, message: str, started: float, **extra: Any) -> PlanResult:
+    return PlanResult(path=np.zeros((0, 2)), length=math.inf, feasible=False, reason=reason,
+                      message=message, time_s=time.perf_counter() - started, **extra)
+
+
+def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) -> PlanResult:
+    """
+    Plan the shortest collision-free path from ``start`` to ``goal`` (world metres).
+
+    Never raises on bad input: a malformed map, pose or unreachable goal is reported in
+    ``reason`` / ``message`` (see the module docstring for the pipeline).
+    """
+    started = time.perf_counter()
+    config = PlanConfig() if config is None else config
+    try:
+        return _plan(grid, start, goal, config, started)
+    except _StopError as stop:
+        return _failure(stop.reason, stop.message, started, algorithm=config.algorithm)
+
+
+def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
+          started: float) -> PlanResult:
+    if not isinstance(grid, Grid):
+        raise _StopError(Reason.INVALID_MAP,
+                         f'map must be an igwo_planner.grid.Grid, got '
+                         f'{type(grid).__name__}')
+    start = _pose(start, 'start')
+    goal = _pose(goal, 'goal')
+    if not bool(grid.contains(start)):
+        raise _StopError(Reason.START_OUTSIDE_MAP,
+                         f'start {start.tolist()} is outside the map '
+                         f'extent {grid.extent}')
+    if not bool(grid.contains(goal)):
+        raise _StopError(Reason.GOAL_OUTSIDE_MAP,
+                         f'goal {goal.tolist()} is outside the map '
+                         f'extent {grid.extent}')
+    if bool(points_collide(grid, start)):
+        raise _StopError(Reason.START_OCCUPIED,
+                         f'start {start.tolist()} touches an occupied or '
+                         f'inflated cell')
+    if bool(points_collide(grid, goal)):
+        substitute = grid.nearest_free(goal, config.goal_tolerance) \
+            if config.goal_tolerance > 0 else None
+        if substitute is None or bool(points_collide(grid, substitute)):
+            raise _StopError(Reason.GOAL_OCCUPIED,
+                             f'goal {goal.tolist()} touches an occupied or inflated cell')
+        goal = substitute
+    deadline = started + config.max_planning_time if config.max_planning_time > 0 \
+        else math.inf
+
+    index = seeding.grid_index(grid)
+    start_cell = grid.world_to_cell(start)
+    goal_cell = grid.world_to_cell(goal)
+    if index.labels[start_cell[1], start_cell[0]] != index.labels[goal_cell[1], goal_cell[0]]:
+        raise _StopError(Reason.NO_VALID_PATH,
+                         'the goal is not reachable from the start: they '
+                         'lie in different free regions of the map')
+    seed = config.seed if config.seed is not None else int(
+        np.random.SeedSequence().entropy % (2 ** 63))
+    common = {'algorithm': config.algorithm, 'seed': seed}
+
+    if np.array_equal(start, goal):
+        path = np.stack([start, goal])
+        return PlanResult(path=path, length=0.0, feasible=True, reason=Reason.NONE,
+                          message='start and goal coincide', waypoints=2,
+                          time_s=time.perf_counter() - started, **common)
+
+    m = config.waypoints
+    initial = None
+    initial_length = math.nan
+    if config.init == 'grid':
+        if not bool(segments_collide(grid, start, goal)):
+            vertices = np.stack([start, goal])
+        else:
+            polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell)
+            vertices = seeding.string_pull(grid, polyline)
+        initial_length = path_length(vertices)
+        if vertices.shape[0] == 2:
+            return _finish(grid, vertices, config, started, Reason.NONE,
+                           'the straight segment is collision-free (optimal); not optimized',
+                           waypoints=2, initial_length=initial_length, **common)
+        m = max(m, vertices.shape[0])
+        if time.perf_counter() > deadline:  # anytime: the seed is already collision-free
+            return _finish(grid, vertices, config, started, Reason.NONE,
+                           'time limit reached during the grid search: its path returned, '
+                           'not optimized', waypoints=vertices.shape[0],
+                           initial_length=initial_length, **common)
+    if config.cancel is not None and config.cancel():
+        raise _StopError(Reason.CANCELED, 'canceled before optimizing')
+    if m == 2:  # no interior point: the straight segment is the only 2-point path
+        if bool(segments_collide(grid, start, goal)):
+            raise _StopError(Reason.NO_VALID_PATH, 'waypoints = 2 leaves only the straight '
+                                                   'segment, and it is blocked')
+        return _finish(grid, np.stack([start, goal]), config, started, Reason.NONE,
+                       'waypoints = 2: the straight segment', waypoints=2, **common)
+    reference = resample(vertices, m) if config.init == 'grid' else None
+    objective = PathObjective(grid, start, goal, m, config.objective, config.penalty,
+                              reference)
+    if reference is not None:
+        initial = _seed_population(objective, reference, config, seed)
+
+    best_seen = [math.inf]
+    state_box: dict[str, Any] = {'canceled': False, 'timeout': False}
+
+    def callback(state: Any) -> bool:
+        if config.progress is not None and state.fun < best_seen[0]:
+            best_seen[0] = state.fun
+            _, n_obstacles = objective.evaluate(state.x[None])
+            if n_obstacles[0] == 0:
+                config.progress(objective.paths(state.x))
+        if config.cancel is not None and config.cancel():
+            state_box['canceled'] = True
+            return True
+        if time.perf_counter() > deadline:
+            state_box['timeout'] = True
+            return True
+        return False
+
+    result = optim.minimize(objective, objective.bounds, algorithm=config.algorithm,
+                            agents=config.agents, iterations=config.iterations, seed=seed,
+                            callback=callback, initial_population=initial, **config.options)
+    extra = {'evaluations': int(result.evaluations), 'iterations': int(result.iterations),
+             'history': np.asarray(result.history), 'waypoints': m,
+             'initial_length': initial_length, **common}
+    if state_box['canceled']:
+        return _failure(Reason.CANCELED, f'canceled after {result.iterations} iterations',
+                        started, **extra)
+    path = objective.paths(result.x)
+    _, n_obstacles = objective.evaluate(result.x[None])
+    if n_obstacles[0] == 0:
+        note = (f'time limit reached after {result.iterations} of {config.iterations} '
+                f'iterations; best path so far' if state_box['timeout'] else
+                f'{result.iterations} iterations')
+        return _finish(grid, path, config, started, Reason.NONE, note, **extra)
+    if state_box['timeout']:
+        return _failure(Reason.TIMEOUT, f'time limit ({config.max_planning_time:g} s) '
+                                        f'reached after {result.iterations} iterations '
+                                        f'without a collision-free path', started, **extra)
+    return _failure(Reason.NO_VALID_PATH, f'the optimizer found no collision-free path in '
+                                          f'{result.iterations} iterations (best touches '
+                                          f'{int(n_obstacles[0])} blocked cells)',
+                    started, **extra)
+
+
+def _seed_population(objective: PathObjective, path: np.ndarray, config: PlanConfig,
+                     seed: int) -> np.ndarray:
+    """Return the seed agent plus jittered copies (0.5 to ``seed_jitter`` cells, log-uniform)."""
+    count = max(1, round(config.seed_fraction * config.agents))
+    rng = np.random.default_rng([seed, 1])  # independent of the optimizer's stream
+    base = objective.encode(path)
+    res = objective.grid.resolution
+    top = max(config.seed_jitter, 0.5)
+    sigma = res * np.exp(rng.uniform(math.log(0.5), math.log(top), count - 1))
+    jittered = base + rng.standard_normal((count - 1, base.size)) * sigma[:, None]
+    return np.vstack([base[None], jittered])
+
+
+def _finish(grid: Grid, path: np.ndarray, config: PlanConfig, started: float,
+            reason: Reason, message: str, **extra: Any) -> PlanResult:
+    """Re-check the final path exactly, interpolate it if asked, and build the result."""
+    if path_collides(grid, path):
+        return _failure(Reason.NO_VALID_PATH, 'the final path failed the exact collision '
+                                              're-check', started, **extra)
+    length = path_length(path)
+    if config.path_resolution > 0:
+        path = interpolate(path, config.path_resolution)
+        if path_collides(grid, path):
+            return _failure(Reason.NO_VALID_PATH, 'the interpolated path failed the exact '
+                                                  'collision re-check', started, **extra)
+    return PlanResult(path=path, length=length, feasible=True, reason=reason, message=message,
+                      time_s=time.perf_counter() - started, **extra)

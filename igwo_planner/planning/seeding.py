@@ -1,0 +1,276 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The grid-search seed of ``init='grid'``: a feasible polyline start -> goal, shortcut.
+
+Per grid (built lazily, cached for as long as the grid lives, see :func:`grid_index`):
+the 4-connected components of the free cells (``scipy.ndimage.label``), which decide at
+once whether any collision-free path exists, and the search graph.  Four-connected because
+under the closed-cell rule two free cells that share only a corner are joined only if one
+of the two other cells at that corner is free too.
+
+Per query (:func:`grid_polyline`): Dijkstra (scipy.sparse.csgraph) on the free cells,
+8-connected without corner cutting (every move is collision-free under the closed-cell
+rule), with a search radius that doubles until the goal is reached.  Maps above
+:data:`FINE_SEARCH_MAX_CELLS` are searched on a coarse grid of about :data:`COARSE_NODES`
+cells (a coarse cell is free when all its cells are), joined to start and goal by a small
+fine search (:func:`coarse_polyline`); a passage too narrow for it makes the search retry
+with the factor halved, then on the full grid.  :func:`string_pull` then shortcuts the
+polyline with the exact collision test.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+
+from igwo_planner.collision import segments_collide
+from igwo_planner.grid import Grid
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+#: Grids up to this many cells are searched at full resolution; larger ones on a coarse
+#: grid of about COARSE_NODES cells (each coarse cell f x f fine cells, free if all are).
+FINE_SEARCH_MAX_CELLS = 400_000
+COARSE_NODES = 100_000
+FOUR_CONNECTED = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+class CoarseGrid:
+    """A coarse copy of the free space: factor, mask, search graph, components."""
+
+    def __init__(self, free: np.ndarray, factor: int) -> None:
+        height, width = free.shape
+        rows, cols = -(-height // factor), -(-width // factor)
+        padded = np.zeros((rows * factor, cols * factor), dtype=bool)
+        padded[:height, :width] = free
+        self.factor = factor
+        self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
+        self.graph = _build_graph(self.free)
+        self.labels, _ = ndimage.label(self.free, structure=FOUR_CONNECTED)
+
+
+class GridIndex:
+    """Free-space components and search graphs of one grid, built lazily and cached."""
+
+    def __init__(self, grid: Grid) -> None:
+        free = ~grid.blocked
+        self.labels, _ = ndimage.label(free, structure=FOUR_CONNECTED)
+        self.free = free
+        self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
+            math.sqrt(free.size / COARSE_NODES))
+        self._graph: csr_matrix | None = None
+        self._coarse: dict[int, CoarseGrid] = {}
+
+    @property
+    def graph(self) -> csr_matrix:
+        """Directed CSR graph over all cells (blocked ones isolated), weights 1 and sqrt 2."""
+        if self._graph is None:
+            self._graph = _build_graph(self.free)
+        return self._graph
+
+    def coarse(self, factor: int) -> CoarseGrid:
+        """Return the coarse search grid of a factor (> 1), built on first use."""
+        if factor not in self._coarse:
+            self._coarse[factor] = CoarseGrid(self.free, factor)
+        return self._coarse[factor]
+
+    def factors(self) -> list[int]:
+        """Return the coarse factors to try in turn: f, f / 2, ... down to 2."""
+        out, factor = [], self.factor
+        while factor > 1:
+            out.append(factor)
+            factor //= 2
+        return out
+
+
+_INDEX: weakref.WeakKeyDictionary[Grid, GridIndex] = weakref.WeakKeyDictionary()
+
+
+def grid_index(grid: Grid) -> GridIndex:
+    """Return the :class:`GridIndex` of a grid, built on first use and cached with it."""
+    entry = _INDEX.get(grid)
+    if entry is None:
+        entry = GridIndex(grid)
+        _INDEX[grid] = entry
+    return entry
+
+
+def cached_index(grid: Grid) -> GridIndex | None:
+    """Return the grid's index if it has been built (by plan() or prepare()), else None."""
+    return _INDEX.get(grid)
+
+
+def _build_graph(free: np.ndarray) -> csr_matrix:
+    """Edges between free neighbours; a diagonal needs both cells beside it free."""
+    height, width = free.shape
+    ids = np.arange(height * width, dtype=np.int32).reshape(height, width)
+    src: list[np.ndarray] = []
+    dst: list[np.ndarray] = []
+    cost: list[np.ndarray] = []
+    # (drow, dcol): right, up, up-right, up-left; the reverse edges are added below.
+    for dr, dc, weight in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2.0)),
+                           (1, -1, math.sqrt(2.0))):
+        c0, c1 = max(0, -dc), width - max(0, dc)
+        a = (slice(0, height - dr), slice(c0, c1))
+        b = (slice(dr, height), slice(c0 + dc, c1 + dc))
+        ok = free[a] & free[b]
+        if dr and dc:
+            ok &= free[dr:height, c0:c1] & free[0:height - dr, c0 + dc:c1 + dc]
+        src.append(ids[a][ok])
+        dst.append(ids[b][ok])
+        cost.append(np.full(int(ok.sum()), weight))
+    s = np.concatenate(src + dst)
+    d = np.concatenate(dst + src)
+    w = np.concatenate(cost + cost)
+    return csr_matrix((w, (s, d)), shape=(height * width, height * width))
+
+
+def _shortest(graph: csr_matrix, width: int, source: np.ndarray,
+              target: np.ndarray) -> np.ndarray | None:
+    """
+    Return the (col, row) nodes of a shortest path in an 8-connected grid graph, or None.
+
+    Dijkstra's search radius (``limit``) starts at twice the straight-line distance and
+    doubles until the target is reached, so the work grows with the path, not the map.
+    """
+    s = int(source[1]) * width + int(source[0])
+    t = int(target[1]) * width + int(target[0])
+    limit = 2.0 * float(np.hypot(*(np.asarray(target) - source))) + 16.0
+    while True:
+        dist, pred = dijkstra(graph, directed=True, indices=s, return_predecessors=True,
+                              limit=limit)
+        if math.isfinite(dist[t]):
+            break
+        if not np.isfinite(limit):
+            return None
+        limit = limit * 2.0 if limit < 4.0 * graph.shape[0] else np.inf
+    return _chain(pred, s, t, width)
+
+
+def _chain(pred: np.ndarray, source: int, target: int, width: int) -> np.ndarray:
+    """Walk Dijkstra's predecessors back (one step per path node, once per plan)."""
+    chain = [target]
+    node = target
+    while node != source:
+        node = int(pred[node])
+        chain.append(node)
+    nodes = np.array(chain[::-1], dtype=np.int64)
+    return np.stack([nodes % width, nodes // width], axis=1)
+
+
+def _to_coarse(index: GridIndex, coarse: CoarseGrid, cell: np.ndarray) -> np.ndarray | None:
+    """
+    Return fine cells from ``cell`` into a free coarse cell, nearest first found, or None.
+
+    A local Dijkstra on the fine cells of a window around ``cell`` (growing 2f, 4f, 8f)
+    finds the nearest reachable fine cell lying in a free coarse cell.
+    """
+    factor = coarse.factor
+    height, width = index.free.shape
+    col, row = int(cell[0]), int(cell[1])
+    for half in (2 * factor, 4 * factor, 8 * factor):
+        c0, c1 = max(col - half, 0), min(col + half + 1, width)
+        r0, r1 = max(row - half, 0), min(row + half + 1, height)
+        window = index.free[r0:r1, c0:c1]
+        local_width = c1 - c0
+        source = (row - r0) * local_width + (col - c0)
+        dist, pred = dijkstra(_build_graph(window), directed=True, indices=source,
+                              return_predecessors=True)
+        rows, cols = np.divmod(np.arange(window.size), local_width)
+        inside = coarse.free[(rows + r0) // factor, (cols + c0) // factor]
+        ok = np.isfinite(dist) & inside
+        if ok.any():
+            target = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
+            return _chain(pred, source, target, local_width) + np.array([c0, r0])
+        if c0 == 0 and r0 == 0 and c1 == width and r1 == height:
+            return None
+    return None
+
+
+def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell: np.ndarray,
+                    goal_cell: np.ndarray) -> np.ndarray | None:
+    """
+    Return a feasible world polyline through the coarse grid, or None (use the fine one).
+
+    start cell -> fine cells -> centre of a free coarse cell -> coarse path -> ... -> goal
+    cell.  Every piece is collision-free: fine moves as in the fine graph, a coarse cell
+    is entirely free so the step from any of its fine cells to its centre is, and coarse
+    moves (8-connected, no corner cutting) cross only free coarse cells.
+    """
+    head = _to_coarse(index, coarse, start_cell)
+    tail = _to_coarse(index, coarse, goal_cell)
+    if head is None or tail is None:
+        return None
+    factor = coarse.factor
+    c_start, c_goal = head[-1] // factor, tail[-1] // factor
+    if coarse.labels[c_start[1], c_start[0]] != coarse.labels[c_goal[1], c_goal[0]]:
+        return None
+    middle = _shortest(coarse.graph, coarse.free.shape[1], c_start, c_goal)
+    if middle is None:
+        return None
+    centres = (middle * factor + 0.5 * factor) * grid.resolution + np.array(
+        [grid.origin_x, grid.origin_y])
+    return np.vstack([grid.cell_to_world(head), centres, grid.cell_to_world(tail[::-1])])
+
+
+def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
+                  start_cell: np.ndarray, goal_cell: np.ndarray) -> np.ndarray:
+    """Return a feasible world polyline start -> goal from the grid search (see module)."""
+    middle = None
+    for factor in index.factors():  # halve the factor when a passage is too narrow
+        middle = coarse_polyline(index, index.coarse(factor), grid, start_cell, goal_cell)
+        if middle is not None:
+            break
+    if middle is None:
+        cells = _shortest(index.graph, grid.width, start_cell, goal_cell)
+        middle = grid.cell_to_world(cells)
+    return np.vstack([start, middle, goal])
+
+
+def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
+    """
+    Shortcut a feasible polyline greedily (string pulling with the exact test).
+
+    From each kept vertex, jump to the farthest later vertex in view.  Candidates are
+    tested in one batch per vertex (offsets growing by about 1.5x, then every index between
+    the farthest visible candidate and the next one), so the loop runs once per *output*
+    vertex.
+    """
+    count = points.shape[0]
+    keep = [0]
+    i = 0
+    growth = np.unique(np.round(1.5 ** np.arange(60)).astype(np.int64))
+    while i < count - 1:
+        cand = i + growth
+        cand = np.unique(np.append(cand[cand < count - 1], count - 1))
+        visible = ~segments_collide(grid, np.broadcast_to(points[i], (cand.size, 2)),
+                                    points[cand])
+        best_pos = int(np.flatnonzero(visible).max()) if visible.any() else -1
+        best = int(cand[best_pos]) if best_pos >= 0 else i + 1
+        upper = int(cand[best_pos + 1]) if 0 <= best_pos < cand.size - 1 else best + 1
+        if upper - best > 1:
+            between = np.arange(best + 1, upper)
+            if between.size > 512:
+                between = between[np.linspace(0, between.size - 1, 512).astype(np.int64)]
+            seen = ~segments_collide(grid, np.broadcast_to(points[i], (between.size, 2)),
+                                     points[between])
+            if seen.any():
+                best = int(between[np.flatnonzero(seen).max()])
+        keep.append(best)
+        i = best
+    return points[np.array(keep)]
