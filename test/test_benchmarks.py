@@ -20,7 +20,9 @@ import subprocess
 
 from conftest import executable
 from igwo_planner import benchmarks
-from igwo_planner.experiments import benchmarks as experiment
+from igwo_planner.experiments.benchmarks_findings import order_string
+from igwo_planner.experiments.benchmarks_paper import paper_checks
+from igwo_planner.experiments.stats import compare, ranks
 import numpy as np
 import pytest
 from scipy.optimize import rosen
@@ -138,7 +140,7 @@ def test_lookup_and_other_dimensions() -> None:
 
 
 def test_table_i_consistency_checks_flag_the_impossible_entries() -> None:
-    notes = '\n'.join(experiment.paper_checks())
+    notes = '\n'.join(paper_checks())
     assert 'F8 IGWO avg = -1.63E+06 is below the global minimum' in notes
     assert 'F2 IGWO: std 1.23E-39' in notes  # below one ulp of the mean
     assert 'F8 PSO: avg -6.84E-03 is worse than the mean best of 40 uniform' in notes
@@ -148,11 +150,11 @@ def test_table_i_consistency_checks_flag_the_impossible_entries() -> None:
 
 def test_ranking_helpers() -> None:
     means = {'igwo': 0.0, 'gwo': 1.0, 'pso': 1.0, 'woa': -1.0}
-    assert experiment.ranks(means) == {'igwo': 2, 'gwo': 3, 'pso': 3, 'woa': 1}
-    assert experiment.order_string(means) == 'WOA < IGWO < GWO = PSO'
+    assert ranks(means) == {'igwo': 2, 'gwo': 3, 'pso': 3, 'woa': 1}
+    assert order_string(means) == 'WOA < IGWO < GWO = PSO'
     a, b = np.arange(30.0), np.arange(30.0) + 100
-    assert experiment.compare(a, b)[0] == '+' and experiment.compare(b, a)[0] == '-'
-    assert experiment.compare(a, a.copy()) == ('=', 1.0)
+    assert compare(a, b)[0] == '+' and compare(b, a)[0] == '-'
+    assert compare(a, a.copy()) == ('=', 1.0)
 
 
 def test_cli_writes_json_markdown_and_figures(tmp_path: Path) -> None:

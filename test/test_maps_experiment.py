@@ -20,7 +20,7 @@ from pathlib import Path
 
 from igwo_planner.collision import path_collides
 from igwo_planner.experiments import maps as experiment
-from igwo_planner.experiments import paper_maps
+from igwo_planner.experiments import maps_report, paper_maps
 from igwo_planner.planning import plan, PlanConfig
 import numpy as np
 import pytest
@@ -80,7 +80,7 @@ def test_differences_are_the_papers_arithmetic() -> None:
 
 
 def test_report_files(results: experiment.Results, tmp_path: Path) -> None:
-    written = experiment.write_report(results, tmp_path, 'test command')
+    written = maps_report.write_report(results, tmp_path, 'test command')
     doc = json.loads(written['json'].read_text())
     assert len(doc['runs']) == len(results.runs)
     assert doc['maps']['map1']['seed'] == paper_maps.MAP_SEEDS[0]

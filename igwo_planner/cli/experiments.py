@@ -116,6 +116,7 @@ def protocol_command(protocol: object) -> str:
 
 def _run_benchmarks(args: argparse.Namespace) -> int:
     from igwo_planner.experiments import benchmarks as experiment
+    from igwo_planner.experiments.benchmarks_report import write_report
 
     if args.from_json is not None:
         results = experiment.read_json(args.from_json)
@@ -129,8 +130,7 @@ def _run_benchmarks(args: argparse.Namespace) -> int:
             options_ablation=args.options_ablation, seed=args.seed, jobs=args.jobs)
         results = experiment.run(protocol, progress=not args.quiet)
         command = protocol_command(protocol)
-    written = experiment.write_report(results, args.out, command,
-                                      figures=not args.no_figures)
+    written = write_report(results, args.out, command, figures=not args.no_figures)
     print(f'{len(results.records) * protocol.runs} runs in {results.wall_time:.1f} s; wrote '
           + ', '.join(str(p) for p in written.values()))
     return 0
@@ -163,6 +163,7 @@ def _configure_maps(parser: argparse.ArgumentParser) -> None:
 
 def _run_maps(args: argparse.Namespace) -> int:
     from igwo_planner.experiments import maps as experiment
+    from igwo_planner.experiments.maps_report import write_report
 
     protocol = experiment.Protocol(
         runs=args.runs, agents=args.agents, iterations=args.iterations,
@@ -176,7 +177,7 @@ def _run_maps(args: argparse.Namespace) -> int:
         if value != default:
             words += ['--' + name, ','.join(value) if isinstance(value, tuple) else str(value)]
     command = ' '.join(shlex.quote(w) for w in words) + ' --out DIR'
-    written = experiment.write_report(results, args.out, command, figures=not args.no_figures)
+    written = write_report(results, args.out, command, figures=not args.no_figures)
     print(f'{len(results.runs)} runs in {results.wall_time:.1f} s; wrote '
           + ', '.join(str(p) for p in written.values()))
     return 0
