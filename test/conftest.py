@@ -64,7 +64,7 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
-_used_domains: set[int] = set()
+_used_domains: list[int] = []  # in order of use, oldest first
 
 
 def _domain_range() -> range:
@@ -83,10 +83,17 @@ def _domain_range() -> range:
 
 
 def _fresh_domain() -> int:
-    """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(_domain_range()) - _used_domains)
-    domain = random.SystemRandom().choice(choices)
-    _used_domains.add(domain)
+    """
+    Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux).
+
+    A band narrower than the number of ROS tests is reused, least recently used first: each
+    test's processes are gone by its teardown, so the oldest domain is the quietest.
+    """
+    choices = [d for d in _domain_range() if d not in _used_domains]
+    domain = random.SystemRandom().choice(choices) if choices else _used_domains[0]
+    if domain in _used_domains:
+        _used_domains.remove(domain)
+    _used_domains.append(domain)
     return domain
 
 
