@@ -31,9 +31,8 @@ import os
 from pathlib import Path
 import time
 
-from igwo_planner import benchmarks
 from igwo_planner.experiments.benchmarks import run_tasks, Task
-from igwo_planner.optim import ALGORITHMS, minimize
+from igwo_planner.optim import ALGORITHMS, functions, minimize
 import numpy as np
 
 TARGET_PROTOCOL_S = 60.0
@@ -83,7 +82,7 @@ def main() -> int:
     args = parser.parse_args()
 
     agents, dim, iterations = 40, 30, 200
-    tasks = [Task(fn, alg, iterations) for fn in benchmarks.suite(dim) for alg in ALGORITHMS]
+    tasks = [Task(fn, alg, iterations) for fn in functions.suite(dim) for alg in ALGORITHMS]
     start = time.perf_counter()
     records = run_tasks(tasks, agents, dim, list(range(args.runs)), args.jobs,
                         progress=not args.quiet)

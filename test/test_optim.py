@@ -19,7 +19,8 @@ Determinism, exact evaluation counts, bounds, early stop, initial population, op
 validation, and the decomposition IGWO(acp=False, lobl=False) == GWO.
 """
 
-from igwo_planner import benchmarks, optim
+from igwo_planner import optim
+from igwo_planner.optim import functions
 from igwo_planner.optim import gwo, minimize
 import numpy as np
 import pytest
@@ -253,7 +254,7 @@ def test_bounds_forms_agree() -> None:
 @pytest.mark.parametrize('name', ['F1', 'F10'])
 def test_igwo_beats_gwo_over_10_seeds(name: str) -> None:
     """The paper's headline on two of its functions, at its own budget (40 x 200)."""
-    bench = benchmarks.FUNCTIONS[name]
+    bench = functions.FUNCTIONS[name]
     finals = {alg: [minimize(bench, bench.bounds, alg, seed=seed).fun for seed in range(10)]
               for alg in ('igwo', 'gwo')}
     assert max(finals['igwo']) < min(finals['gwo'])

@@ -21,7 +21,7 @@ mean and standard deviation of the final best value. On top of that, this module
 * an *equal-evaluations* budget: IGWO evaluates 3 x agents rows per iteration, the
   baselines 1 x agents, so the baselines get as many evaluations as IGWO used (600
   iterations for the paper's 40 x 200),
-* the *shifted* suite (optimum moved away from the origin, see igwo_planner.benchmarks),
+* the *shifted* suite (optimum moved away from the origin, see igwo_planner.optim.functions),
 * the strategy ablation GWO / GWO+ACP / GWO+LOBL / IGWO, realised as
   ``minimize(..., algorithm='igwo', lobl=False)`` (GWO+ACP) and ``acp=False`` (GWO+LOBL);
   IGWO with both off is bit-for-bit GWO,
@@ -43,10 +43,9 @@ from pathlib import Path
 import time
 from typing import Any
 
-from igwo_planner import benchmarks
 from igwo_planner.experiments.benchmarks_paper import PAPER_TABLE_I
 from igwo_planner.experiments.runner import run_parallel
-from igwo_planner.optim import ALGORITHMS, minimize
+from igwo_planner.optim import ALGORITHMS, functions, minimize
 import numpy as np
 
 # Algorithm variants by label: (registered algorithm, options).
@@ -134,7 +133,7 @@ def evaluations_per_iteration(label: str, agents: int) -> int:
 def _run_task(task: Task, agents: int, dim: int, seeds: list[int]) -> Record:
     """Run one Task in a worker process (must stay a picklable module-level function)."""
     algorithm, options = VARIANTS[task.label]
-    bench = benchmarks.get(task.function, dim)
+    bench = functions.get(task.function, dim)
     finals, histories, evaluations = [], [], 0
     for seed in seeds:
         func = bench.bind(np.random.default_rng([seed, 7])) if bench.noisy else bench
@@ -166,12 +165,12 @@ class Results:
 
 def standard_functions(dim: int) -> list[str]:
     """F1-F13 plus F6c (F6 as the reference code computes it)."""
-    return [*benchmarks.suite(dim), *benchmarks.variants(dim)]
+    return [*functions.suite(dim), *functions.variants(dim)]
 
 
 def shifted_functions(dim: int) -> list[str]:
     """F1s-F13s."""
-    return list(benchmarks.suite(dim, shifted=True))
+    return list(functions.suite(dim, shifted=True))
 
 
 def plan_tasks(protocol: Protocol) -> tuple[list[Task], dict[str, int], int]:
@@ -182,11 +181,11 @@ def plan_tasks(protocol: Protocol) -> tuple[list[Task], dict[str, int], int]:
     budget = protocol.agents * (1 + per_iter['igwo'] * protocol.iterations)
     equal = {label: (budget - protocol.agents) // (per_iter[label] * protocol.agents)
              for label in VARIANTS}
-    functions = standard_functions(protocol.dim)
+    names = standard_functions(protocol.dim)
     if protocol.shifted:
-        functions += shifted_functions(protocol.dim)
+        names += shifted_functions(protocol.dim)
     tasks: list[Task] = []
-    for fn in functions:
+    for fn in names:
         for label in base:
             tasks.append(Task(fn, label, protocol.iterations))
             if protocol.equal_evaluations:

@@ -23,13 +23,13 @@ the numbers.
 import itertools
 import math
 
-from igwo_planner import benchmarks
 from igwo_planner.experiments.benchmarks import Results, shifted_functions, standard_functions
 from igwo_planner.experiments.benchmarks_paper import (
     PAPER_CLAIM_IGWO_FIRST, PAPER_IMPOSSIBLE, paper_key, PAPER_ORDER, PAPER_READINGS,
     PAPER_TABLE_I)
 from igwo_planner.experiments.report import ALGORITHM_NAMES, fmt
 from igwo_planner.experiments.stats import compare, LEVEL, ranks
+from igwo_planner.optim import functions
 import numpy as np
 
 
@@ -51,11 +51,11 @@ def _verdict(ours: dict[str, float], paper: dict[str, float]) -> str:
     return 'NOT reproduced'
 
 
-def ranking_lines(results: Results, functions: list[str], budget: str) -> list[str]:
+def ranking_lines(results: Results, names: list[str], budget: str) -> list[str]:
     """Per function: our order, the paper's order, and whether the ranking reproduced."""
     algos = [a for a in results.protocol.algorithms if a in PAPER_ORDER]
     lines = []
-    for fn in functions:
+    for fn in names:
         key = paper_key(fn)
         recs = {a: results.get(fn, a, budget) for a in algos}
         if key is None or any(r is None for r in recs.values()):
@@ -99,7 +99,7 @@ def column_agreement(results: Results) -> list[str]:
             rec = results.get(fn, a)
             if key is None or rec is None or (key, a) in PAPER_IMPOSSIBLE:
                 continue
-            opt = benchmarks.get(fn, p.dim).optimum
+            opt = functions.get(fn, p.dim).optimum
             ours = float(np.mean(rec.final)) - opt
             theirs = PAPER_READINGS.get((key, a), PAPER_TABLE_I[key][a][0]) - opt
             same = (ours <= 1e-8 and theirs <= 1e-8) or (
@@ -116,10 +116,10 @@ def counts(signs: list[str]) -> str:
     return f'{signs.count("+")}/{signs.count("=")}/{signs.count("-")}'
 
 
-def _igwo_first(results: Results, functions: list[str], budget: str) -> list[str]:
+def _igwo_first(results: Results, names: list[str], budget: str) -> list[str]:
     algos = list(results.protocol.algorithms)
     out = []
-    for fn in functions:
+    for fn in names:
         recs = {a: results.get(fn, a, budget) for a in algos}
         if all(recs.values()) and ranks({a: float(np.mean(r.final))
                                          for a, r in recs.items()})['igwo'] == 1:
@@ -127,9 +127,9 @@ def _igwo_first(results: Results, functions: list[str], budget: str) -> list[str
     return out
 
 
-def _wins(results: Results, functions: list[str], budget: str, other: str) -> list[str]:
+def _wins(results: Results, names: list[str], budget: str, other: str) -> list[str]:
     out = []
-    for fn in functions:
+    for fn in names:
         a, b = results.get(fn, 'igwo', budget), results.get(fn, other, budget)
         if a is not None and b is not None:
             out.append(compare(a.final, b.final)[0])
@@ -152,7 +152,7 @@ def headline(results: Results) -> list[str]:
     held = [f for f in claimed if f in first]
     failed = [f for f in claimed if f not in first]
     exact = [f for f in first if float(np.mean(results.get(f, 'igwo').final))
-             <= benchmarks.get(f, p.dim).optimum + 4.5e-16]
+             <= functions.get(f, p.dim).optimum + 4.5e-16]
     last = []
     for f in failed:
         recs = {a: results.get(f, a) for a in algos}
@@ -181,7 +181,7 @@ def headline(results: Results) -> list[str]:
                  'a factor 10 of the printed mean (errors to the optimum; both below 1E-8 '
                  'counts as equal):')
     lines += ['  ' + ln for ln in column_agreement(results)]
-    centre = [f for f in fns if not np.any(benchmarks.get(f, p.dim).argmin)]
+    centre = [f for f in fns if not np.any(functions.get(f, p.dim).argmin)]
     other = [f for f in fns if f not in centre]
     for budget, title in (('paper', 'paper budget'), ('equal', 'equal evaluations')):
         if budget == 'equal' and not p.equal_evaluations:
@@ -205,9 +205,9 @@ def headline(results: Results) -> list[str]:
                 'LOBL (eq. 10 with k > 1 shrinks towards the box centre) pull agents towards '
                 'the origin.')
         if p.ablation:
-            def vs_gwo(label: str, functions: list[str]) -> str:
+            def vs_gwo(label: str, names: list[str]) -> str:
                 signs = []
-                for fn in functions:
+                for fn in names:
                     a, b = results.get(fn, label), results.get(fn, 'gwo')
                     if a is not None and b is not None:
                         signs.append(compare(a.final, b.final)[0])
@@ -238,7 +238,7 @@ def shift_survival(results: Results) -> list[str]:
     lines = ['| F | IGWO mean | GWO mean | IGWO/GWO | IGWO rank | shifted: IGWO mean | '
              'GWO mean | IGWO/GWO | IGWO rank |', '|---|---|---|---|---|---|---|---|---|']
     algos = list(p.algorithms)
-    for fn in benchmarks.suite(p.dim):
+    for fn in functions.suite(p.dim):
         cells = [fn]
         for name in (fn, fn + 's'):
             recs = {a: results.get(name, a) for a in algos}
@@ -246,7 +246,7 @@ def shift_survival(results: Results) -> list[str]:
                 cells += ['', '', '', '']
                 continue
             means = {a: float(np.mean(r.final)) for a, r in recs.items()}
-            ratio = _ratio(means['igwo'], means['gwo'], benchmarks.get(name, p.dim).optimum)
+            ratio = _ratio(means['igwo'], means['gwo'], functions.get(name, p.dim).optimum)
             cells += [fmt(means['igwo']), fmt(means['gwo']), ratio,
                       str(ranks(means)['igwo'])]
         lines.append('| ' + ' | '.join(cells) + ' |')

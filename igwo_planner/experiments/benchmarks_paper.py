@@ -21,8 +21,8 @@ Kept apart from the runs: these are the paper's numbers and what we say about th
 
 import math
 
-from igwo_planner import benchmarks
 from igwo_planner.experiments.report import ALGORITHM_NAMES, fmt
+from igwo_planner.optim import functions
 import numpy as np
 
 PAPER_ORDER = ('igwo', 'pso', 'gwo', 'woa')  # row order of the paper's Table I
@@ -75,7 +75,7 @@ def paper_key(fn: str) -> str | None:
 
 def expected_initial_best(function: str, agents: int, dim: int, trials: int = 200) -> float:
     """Mean best value of ``agents`` uniform random points: what any elitist run beats."""
-    bench = benchmarks.get(function, dim)
+    bench = functions.get(function, dim)
     rng = np.random.default_rng(12345)
     x = bench.low + rng.random((trials * agents, dim)) * (bench.high - bench.low)
     return float(bench(x, rng).reshape(trials, agents).min(axis=1).mean())
@@ -90,7 +90,7 @@ def paper_checks() -> list[str]:
     notes = []
     n, dim, agents = PAPER_RUNS, 30, 40  # Table I's protocol, whatever this run used
     for fn, row in PAPER_TABLE_I.items():
-        bench = benchmarks.get(fn, dim)
+        bench = functions.get(fn, dim)
         init = expected_initial_best(fn, agents, dim)
         for alg, (avg, std) in row.items():
             name = ALGORITHM_NAMES[alg]

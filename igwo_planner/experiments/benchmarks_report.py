@@ -21,7 +21,6 @@ Layout and file names are the shared ones of :func:`igwo_planner.experiments.rep
 from collections.abc import Iterable
 from pathlib import Path
 
-from igwo_planner import benchmarks
 from igwo_planner.experiments import report
 from igwo_planner.experiments.benchmarks import (
     ABLATION, OPTION_VARIANTS, Results, shifted_functions, standard_functions, write_json)
@@ -30,6 +29,7 @@ from igwo_planner.experiments.benchmarks_findings import (
 from igwo_planner.experiments.benchmarks_paper import paper_checks, paper_key, PAPER_TABLE_I
 from igwo_planner.experiments.report import ALGORITHM_NAMES, COLOURS, fmt
 from igwo_planner.experiments.stats import compare, LEVEL, mean_std, ranks
+from igwo_planner.optim import functions
 import numpy as np
 
 
@@ -46,7 +46,7 @@ def _budget_line(results: Results, budget: str) -> str:
             f'(iterations: {its}).')
 
 
-def _table_rows(results: Results, functions: list[str], budget: str,
+def _table_rows(results: Results, names: list[str], budget: str,
                 with_paper: bool) -> list[str]:
     algos = list(results.protocol.algorithms)
     head = '| F | Algorithm | Mean | Std | Rank |'
@@ -57,7 +57,7 @@ def _table_rows(results: Results, functions: list[str], budget: str,
     head += ' IGWO vs it (p) |' if 'igwo' in algos else ''
     sep += '---|' if 'igwo' in algos else ''
     lines = [head, sep]
-    for fn in functions:
+    for fn in names:
         recs = {a: results.get(fn, a, budget) for a in algos}
         if any(r is None for r in recs.values()):
             continue
@@ -86,7 +86,7 @@ def _table_rows(results: Results, functions: list[str], budget: str,
     return lines
 
 
-def ablation_table(results: Results, functions: list[str], budget: str,
+def ablation_table(results: Results, names: list[str], budget: str,
                    labels: Iterable[str]) -> list[str]:
     """Means per function (rows) and variant (columns), best in bold, sign vs column 1."""
     labels = list(labels)
@@ -94,7 +94,7 @@ def ablation_table(results: Results, functions: list[str], budget: str,
     head = '| F | ' + ' | '.join(pretty.get(lbl, lbl) for lbl in labels) + ' |'
     lines = [head, '|---' * (len(labels) + 1) + '|']
     signs: dict[str, list[str]] = {lbl: [] for lbl in labels[1:]}
-    for fn in functions:
+    for fn in names:
         recs = {lbl: results.get(fn, lbl, budget) for lbl in labels}
         if not all(recs.values()):
             continue
@@ -136,12 +136,12 @@ def options_table(results: Results) -> list[str]:
     return lines
 
 
-def options_detail(results: Results, functions: list[str]) -> list[str]:
+def options_detail(results: Results, names: list[str]) -> list[str]:
     """Mean per function for the default IGWO and every one-at-a-time alternative."""
     labels = ['igwo'] + ['igwo[' + lbl + ']' for lbl in OPTION_VARIANTS]
     head = '| F | default | ' + ' | '.join(f'`{lbl}`' for lbl in OPTION_VARIANTS) + ' |'
     lines = [head, '|---' * (len(labels) + 1) + '|']
-    for fn in functions:
+    for fn in names:
         recs = [results.get(fn, lbl) for lbl in labels]
         if not all(recs):
             continue
@@ -156,7 +156,7 @@ def options_detail(results: Results, functions: list[str]) -> list[str]:
 
 def f8_section(results: Results) -> list[str]:
     """F8 with and without bound handling: where values below -12569.5 come from."""
-    bench = benchmarks.get('F8', results.protocol.dim)
+    bench = functions.get('F8', results.protocol.dim)
     lines = ['| Variant | Mean | Std | Min | Max |', '|---|---|---|---|---|']
     for label in ('igwo', 'igwo[boundary=random]', 'igwo[boundary=none]', 'gwo',
                   'gwo[boundary=none]'):
@@ -189,7 +189,7 @@ def convergence_plot(results: Results, function: str, path: Path) -> bool:
     import matplotlib.pyplot as plt
 
     p = results.protocol
-    bench = benchmarks.get(function, p.dim)
+    bench = functions.get(function, p.dim)
     budgets = ['paper'] + (['equal'] if p.equal_evaluations else [])
     curves = {}
     for budget in budgets:
@@ -242,7 +242,7 @@ def write_markdown(results: Results, path: Path, figures: dict[str, str],
            '`acp_selection=greedy, lobl_selection=greedy, lens_k=adaptive, '
            'leader_refresh=iteration, boundary=clip`; GWO with leader demotion; PSO and WOA with '
            "the settings of the GWO/WOA authors' reference codes). Functions: "
-           '`igwo_planner.benchmarks`. Mean/std are over the final best-so-far values; '
+           '`igwo_planner.optim.functions`. Mean/std are over the final best-so-far values; '
            'std uses ddof=1. Ranks are by mean. "IGWO vs it": two-sided Mann-Whitney U, '
            f'`+` IGWO significantly better, `-` worse, `=` no difference at p < {LEVEL}.', '',
            '## Headline', '']

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The classic F1-F13 benchmark suite of the GWO paper (Mirjalili et al. 2014, Table 1-2).
+F1-F13, the classic test functions of the GWO paper (Mirjalili et al. 2014, Table 1-2).
 
 All functions are vectorized, ``(n, d) -> (n,)``, with the standard bounds (the same on every
 axis) and known global minima, dimension 30 by default. Formulas follow the GWO paper, which
@@ -25,9 +25,9 @@ takes them from Yao, Liu & Lin (1999), with two remarks:
   F6 means (e.g. WOA 0.769) can only come from that version, so it is available as
   ``VARIANTS['F6c']`` for the reproduction.
 * F7 adds uniform noise in [0, 1) per row; it needs the run's Generator (``rng=`` or
-  :meth:`Benchmark.bind`) so a seeded experiment stays bit-for-bit reproducible.
+  :meth:`Function.bind`) so a seeded experiment stays bit-for-bit reproducible.
 
-Shifted variants (:meth:`Benchmark.shifted`) move the optimum away from the origin with the
+Shifted variants (:meth:`Function.shifted`) move the optimum away from the origin with the
 landscape unchanged, ``f_s(x) = f(x - o)``: IGWO's ACP (eq. 8 scales the population centroid
 by ``r3 < 1``) and LOBL (eq. 10 with ``k > 1`` shrinks toward the box centre) both pull
 agents toward the origin, where most of F1-F13 have their optimum. F8's optimum is already
@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-Function = Callable[[np.ndarray], np.ndarray]
+Formula = Callable[[np.ndarray], np.ndarray]
 SHIFT_SEED = 2026
 F8_ARGMIN = 420.968746359982  # argmin of -x sin(sqrt|x|) on [-500, 500]
 
@@ -138,7 +138,7 @@ def f13(x: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class Benchmark:
+class Function:
     """
     One benchmark function with its box, dimension and known global minimum.
 
@@ -178,7 +178,7 @@ class Benchmark:
             return self.func(x, rng)
         return self.func(x)
 
-    def bind(self, rng: np.random.Generator | None = None) -> Function:
+    def bind(self, rng: np.random.Generator | None = None) -> Formula:
         """Return a plain ``(n, d) -> (n,)`` objective (noise drawn from ``rng``)."""
         if not self.noisy:
             return self.__call__
@@ -186,7 +186,7 @@ class Benchmark:
             raise ValueError(f'{self.name} is noisy: bind it to the Generator of the run')
         return lambda x: self(x, rng)
 
-    def shifted(self, seed: int = SHIFT_SEED) -> 'Benchmark':
+    def shifted(self, seed: int = SHIFT_SEED) -> 'Function':
         """
         Return the same landscape with its optimum moved away from the box centre.
 
@@ -207,14 +207,14 @@ class Benchmark:
 
 
 def _make(name: str, title: str, kind: str, low: float, high: float, func: Callable,
-          argmin: float, dim: int, noisy: bool = False) -> Benchmark:
-    """Build a Benchmark; the optimum is 0 except F8's, evaluated at its minimiser."""
+          argmin: float, dim: int, noisy: bool = False) -> Function:
+    """Build a Function; the optimum is 0 except F8's, evaluated at its minimiser."""
     x = np.full(dim, float(argmin))
     optimum = float(func(x[None])[0]) if name == 'F8' else 0.0
-    return Benchmark(name, title, kind, low, high, dim, optimum, x, func, noisy)
+    return Function(name, title, kind, low, high, dim, optimum, x, func, noisy)
 
 
-def suite(dim: int = 30, shifted: bool = False) -> dict[str, Benchmark]:
+def suite(dim: int = 30, shifted: bool = False) -> dict[str, Function]:
     """Return F1-F13 (optionally their shifted variants) keyed by name."""
     table = [
         ('F1', 'Sphere', 'unimodal', -100, 100, f1, 0.0),
@@ -240,7 +240,7 @@ def suite(dim: int = 30, shifted: bool = False) -> dict[str, Benchmark]:
     return out
 
 
-def variants(dim: int = 30) -> dict[str, Benchmark]:
+def variants(dim: int = 30) -> dict[str, Function]:
     """Functions outside F1-F13 used by the report: F6c, F6 as the reference code has it."""
     return {'F6c': _make('F6c', 'Step as in GWO reference code (sum |x+0.5|^2)', 'unimodal',
                          -100, 100, f6_code, -0.5, dim)}
@@ -251,7 +251,7 @@ SHIFTED = suite(shifted=True)
 VARIANTS = variants()
 
 
-def get(name: str, dim: int = 30) -> Benchmark:
+def get(name: str, dim: int = 30) -> Function:
     """Look a function up by name: 'F1'..'F13', 'F1s'..'F13s' (shifted) or 'F6c'."""
     table = {**suite(dim), **suite(dim, shifted=True), **variants(dim)} if dim != 30 else {
         **FUNCTIONS, **SHIFTED, **VARIANTS}
