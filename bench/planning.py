@@ -42,6 +42,11 @@ Sections (issue 4):
     to the exact any-angle shortest path (:func:`igwo_planner.visibility.shortest_path`),
     median target <= 1.03, with its distribution; the grid-search seed alone for
     comparison; and the paper-faithful mode on the same pairs.
+``anytime``
+    How far past ``max_planning_time`` (0.1, 0.3, 1 s) a plan with unbounded iterations
+    runs on map1, grid-seeded and random-initialised: the slack of the anytime contract,
+    target < 0.1 s; the first plan of the process apart.  (The tests check only that the
+    limit is reached, not by how much it is passed, which depends on the machine's load.)
 
 The machine is shared: times are medians (and minimum over repeats for the preprocessing
 figures); the lead reruns this at the end.  Prints the figures and writes
@@ -370,6 +375,30 @@ def bench_maps(pairs: int, paper_pairs: int) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------ report
+# ------------------------------------------------------------------ anytime
+def bench_anytime(repeats: int) -> dict[str, Any]:
+    """Return how far past ``max_planning_time`` plans run, per init mode and limit."""
+    paper_map = paper_maps.paper_maps()[0]
+    grid = paper_map.grid()
+    # The first plan of a process pays the one-time set-up (JIT compilation, caches) inside
+    # its time limit; reported apart, the rows below are the steady state.
+    first = plan(grid, paper_map.start, paper_map.goal,
+                 PlanConfig(seed=0, iterations=10 ** 6, max_planning_time=0.1))
+    rows: dict[str, Any] = {'first_plan_in_process': {
+        'init': 'grid', 'limit_s': 0.1, 'overshoot_s': _stats([first.time_s - 0.1]),
+        'reasons': [first.reason.value]}}
+    for init in ('grid', 'random'):
+        for limit in (0.1, 0.3, 1.0):
+            results = [plan(grid, paper_map.start, paper_map.goal,
+                            PlanConfig(seed=k, iterations=10 ** 6, max_planning_time=limit,
+                                       init=init)) for k in range(repeats)]
+            rows[f'{init} init, limit {limit:g} s'] = {
+                'init': init, 'limit_s': limit,
+                'overshoot_s': _stats([r.time_s - limit for r in results]),
+                'reasons': sorted({r.reason.value for r in results})}
+    return rows
+
+
 def _print(results: dict[str, Any]) -> None:
     print(f"collision test backend: {results['collision_backend']}")
     grid = results.get('grid')
@@ -430,6 +459,10 @@ def _print(results: dict[str, Any]) -> None:
             sub = row[label]
             print(f"  {label}: success {sub['success_rate']:.0%} of {sub['pairs']}, time "
                   f"median {sub['time_s']['median']:.3f} s")
+    for label, row in results.get('anytime', {}).items():
+        over = row['overshoot_s']
+        print(f"anytime, {label}: overshoot median {over['median'] * 1e3:.1f} ms, max "
+              f"{over['max'] * 1e3:.1f} ms ({', '.join(row['reasons'])})  [target < 100 ms]")
 
 
 def main() -> int:
@@ -437,8 +470,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0].strip())
     parser.add_argument('--out', type=Path, default=Path('results'),
                         help='directory for planning.json (default: results)')
-    parser.add_argument('--sections', nargs='+', default=['grid', 'paper', 'large', 'maps'],
-                        choices=['grid', 'paper', 'large', 'maps'], help='what to run')
+    sections = ['grid', 'paper', 'large', 'maps', 'anytime']
+    parser.add_argument('--sections', nargs='+', default=sections, choices=sections,
+                        help='what to run')
     parser.add_argument('--quick', action='store_true',
                         help='fewer maps, queries and pairs (a smoke run, not the figures)')
     args = parser.parse_args()
@@ -454,6 +488,8 @@ def main() -> int:
         results['large'] = bench_large(4 if quick else 20, 1 if quick else 3)
     if 'maps' in args.sections:
         results['maps'] = bench_maps(10 if quick else 100, 5 if quick else 30)
+    if 'anytime' in args.sections:
+        results['anytime'] = bench_anytime(2 if quick else 5)
     _print(results)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / 'planning.json'

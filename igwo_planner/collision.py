@@ -50,7 +50,8 @@ agents, segments, bands or cells.
 Two implementations of that arithmetic, bit-identical (tested): numpy (~45 whole-batch
 calls per batch) and, when numba is installed, the same operations as compiled loops.  The
 paper's setting is bound by numpy's per-call overhead (600 batches of a few thousand bands
-per plan): 111 ms per plan with numpy, 42 ms with the kernels (bench/planning.py).  Set
+per plan), so the kernels plan it about 2.5 times as fast: the figures are bench/planning.py's,
+in docs/results/bench/planning.json and the README's performance table.  Set
 ``IGWO_PLANNER_JIT=0`` to force numpy.
 """
 
@@ -60,15 +61,14 @@ import math
 import os
 import threading
 from typing import Any
-import weakref
 
 from igwo_planner.grid import Grid
+from igwo_planner.per_grid import PerGrid
 import numpy as np
 
 #: Safe-side tolerance (cells) for a point lying on a grid line.
 EPS = 1e-9
 
-_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _BAND_EPS = np.array([[-EPS], [EPS]])
 
 
@@ -223,12 +223,7 @@ def _paths_loop(table: np.ndarray, stride: float, col_offset: float, interior: n
     return out
 
 
-def _tables(grid: Grid) -> _Tables:
-    tables = _TABLES.get(grid)
-    if tables is None:
-        tables = _Tables(grid)
-        _TABLES[grid] = tables
-    return tables
+_tables: PerGrid[_Tables] = PerGrid(_Tables)
 
 
 def _to_cells(grid: Grid, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -214,8 +214,8 @@ def test_a_spiral_sealed_halfway_gives_no_valid_path_quickly() -> None:
     grid = Grid.from_mask(sealed, resolution)
     config = PlanConfig(**{**FAST, 'iterations': 100000, 'max_planning_time': 20.0})
     result = plan(grid, start, goal, config)
+    # Decided by the search (no evaluation), not by the 20 s time-out.
     assert result.reason is Reason.NO_VALID_PATH and result.evaluations == 0, result.message
-    assert result.time_s < 2.0
 
 
 # ------------------------------------------------------------------ enclosed goal
@@ -244,8 +244,8 @@ def test_an_enclosed_goal_gives_no_valid_path_quickly_not_a_timeout(ring: str) -
     config = PlanConfig(**{**FAST, 'max_planning_time': 20.0, 'iterations': 100000})
     result = plan(grid, start, goal, config)
     assert result.reason is Reason.NO_VALID_PATH, result.message
+    # Decided by the search (no evaluation), not by the 20 s time-out.
     assert result.evaluations == 0 and result.iterations == 0
-    assert result.time_s < 2.0, f'{result.time_s:.2f} s: decided by search, not by time-out'
 
 
 # ------------------------------------------------------------------ empty map

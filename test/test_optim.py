@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The optimizer contract of docs/interfaces.md, for all four algorithms.
+The optimizer contract of docs/architecture.md ("Core interfaces"), for all four algorithms.
 
 Determinism, exact evaluation counts, bounds, early stop, initial population, option
 validation, and the decomposition IGWO(acp=False, lobl=False) == GWO.

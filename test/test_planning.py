@@ -15,7 +15,6 @@
 """plan(): every reason code, anytime behaviour, the final check, seeding, small maps."""
 
 import math
-import time
 
 from conftest import MAPS
 from igwo_planner import objective as objective_module
@@ -116,11 +115,10 @@ def test_enclosed_goal_is_no_valid_path_at_once() -> None:
     occupied[150:160, 150] = occupied[150:160, 159] = True
     occupied[150, 150:160] = occupied[159, 150:160] = True
     grid = Grid.from_mask(occupied, 0.1)
-    started = time.perf_counter()
     result = plan(grid, (1.0, 1.0), (15.5, 15.5), PlanConfig(seed=0))
     assert result.reason is Reason.NO_VALID_PATH and 'reachable' in result.message
+    # At once: decided by the components, not one objective evaluation (how fast: bench/).
     assert result.evaluations == 0 and result.iterations == 0
-    assert time.perf_counter() - started < 1.0
 
 
 def test_diagonal_pinch_is_not_a_passage() -> None:
@@ -142,11 +140,11 @@ def test_no_valid_path_when_the_optimizer_finds_nothing() -> None:
 
 def test_timeout_without_a_feasible_path() -> None:
     config = PlanConfig(init='random', iterations=10 ** 6, max_planning_time=0.1, seed=0)
-    started = time.perf_counter()
     result = plan(_serpentine(), (1.0, 0.5), (1.0, 24.0), config)
     assert result.reason is Reason.TIMEOUT and not result.feasible
-    assert 0 < result.iterations < 10 ** 6
-    assert time.perf_counter() - started < 2.0
+    # Stopped by the clock: it ran to the limit and far short of the iterations.  How far
+    # past the limit a plan may run is a performance figure (bench/planning.py), not a test.
+    assert 0 < result.iterations < 10 ** 6 and result.time_s >= config.max_planning_time
 
 
 def test_canceled() -> None:
@@ -168,12 +166,10 @@ def test_canceled() -> None:
 def test_anytime_returns_the_best_path_when_time_is_up() -> None:
     grid = _serpentine()
     config = PlanConfig(iterations=10 ** 6, max_planning_time=0.3, seed=0)
-    started = time.perf_counter()
     result = plan(grid, (1.0, 0.5), (1.0, 24.0), config)
-    elapsed = time.perf_counter() - started
     _check_feasible(grid, result, (1.0, 0.5), (1.0, 24.0))
     assert 'time limit' in result.message and result.iterations < 10 ** 6
-    assert 0.25 < elapsed < 1.5
+    assert result.time_s >= config.max_planning_time
 
 
 def test_time_up_during_the_grid_search_returns_its_path() -> None:

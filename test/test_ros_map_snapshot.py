@@ -89,8 +89,8 @@ def test_concurrent_readers_share_one_grid() -> None:
 def test_prepare_builds_the_cores_per_map_caches_of_the_grid_in_use() -> None:
     snapshot = MapSnapshot(grid_args(), 'map', OPTIONS)
     grid = snapshot.grid(dict(OPTIONS))
-    assert seeding.cached_index(grid) is None
+    assert seeding.grid_index.cached(grid) is None
     snapshot.prepare(dict(OPTIONS))
-    assert seeding.cached_index(grid) is not None, \
+    assert seeding.grid_index.cached(grid) is not None, \
         'prepare() did not build the index of the grid in use'
     assert snapshot.grid(dict(OPTIONS)) is grid

@@ -17,7 +17,7 @@ Population optimizers behind one scipy-like entry point, :func:`minimize`.
 
 Each algorithm lives in its own module (update rules + one frozen config dataclass holding
 its hyper-parameters) and is registered here by name; :class:`~igwo_planner.optim.base.Problem`
-does the bookkeeping every algorithm shares. Contract: docs/interfaces.md.
+does the bookkeeping every algorithm shares. Contract: docs/architecture.md, "Core interfaces".
 
 >>> import numpy as np
 >>> from igwo_planner.optim import minimize

@@ -16,9 +16,9 @@
 Bookkeeping shared by every algorithm: bounds, seeding, evaluation count, history, stop.
 
 An algorithm module only implements its update rules; :class:`Problem` owns everything the
-contract in docs/interfaces.md promises (exact evaluation count, best-so-far over every
-evaluated row, one callback per iteration, early stop), so the four algorithms cannot
-drift apart on those points.
+contract in docs/architecture.md ("Core interfaces") promises (exact evaluation count,
+best-so-far over every evaluated row, one callback per iteration, early stop), so the four
+algorithms cannot drift apart on those points.
 """
 
 from collections.abc import Callable

@@ -34,10 +34,10 @@ polyline with the exact collision test.
 from __future__ import annotations
 
 import math
-import weakref
 
 from igwo_planner.collision import segments_collide
 from igwo_planner.grid import Grid
+from igwo_planner.per_grid import PerGrid
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import csr_matrix
@@ -98,21 +98,9 @@ class GridIndex:
         return out
 
 
-_INDEX: weakref.WeakKeyDictionary[Grid, GridIndex] = weakref.WeakKeyDictionary()
-
-
-def grid_index(grid: Grid) -> GridIndex:
-    """Return the :class:`GridIndex` of a grid, built on first use and cached with it."""
-    entry = _INDEX.get(grid)
-    if entry is None:
-        entry = GridIndex(grid)
-        _INDEX[grid] = entry
-    return entry
-
-
-def cached_index(grid: Grid) -> GridIndex | None:
-    """Return the grid's index if it has been built (by plan() or prepare()), else None."""
-    return _INDEX.get(grid)
+#: ``grid_index(grid)``: the grid's :class:`GridIndex`, built on first use (by plan() or
+#: prepare()) and cached with the grid; ``grid_index.cached(grid)`` peeks without building.
+grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 
 def _build_graph(free: np.ndarray) -> csr_matrix:
