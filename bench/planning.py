@@ -35,6 +35,9 @@ Sections (issue 4):
     inflation 0.2 m): preprocessing (conversion, inflation, planner index, collision tables)
     reported apart, then plan time for random queries (target < 1 s) against path length
     in cells.
+``large4000``
+    The same generator at 4000 x 4000 cells (120 m x 120 m; issue 12): ``prepare()``
+    target <= 1 s, plan time p90 <= 0.25 s and no query over 0.5 s.
 ``maps``
     Completeness and quality on the shared depot.yaml and tb3_sandbox.yaml (inflation
     0.2 m): seeded random start/goal pairs in the same free connected region (points
@@ -250,9 +253,12 @@ def warehouse(width: int = 1000, height: int = 1700, resolution: float = 0.03,
     return occupied
 
 
-def bench_large(queries: int, repeats: int) -> dict[str, Any]:
-    """Preprocessing and plan time on the 1000 x 1700 warehouse at 0.03 m."""
-    occupied = warehouse()
+def bench_large(queries: int, repeats: int, width: int = 1000,
+                height: int = 1700) -> dict[str, Any]:
+    """Preprocessing and plan time on a generated ``width`` x ``height`` warehouse at 0.03 m."""
+    occupied = warehouse(width, height)
+    paper_map = paper_maps.paper_maps()[0]  # compile the kernels first: a warm process
+    plan(paper_map.grid(), paper_map.start, paper_map.goal, PlanConfig(seed=0))
     data = np.where(occupied, 100, 0).astype(np.int8).reshape(-1)
     height, width = occupied.shape
     out: dict[str, Any] = {'width': width, 'height': height, 'resolution': 0.03,
@@ -268,6 +274,7 @@ def bench_large(queries: int, repeats: int) -> dict[str, Any]:
     started = time.perf_counter()
     prepare(grid)
     out['search_graph_and_tables_s'] = time.perf_counter() - started
+    out['prepare_s'] = out['components_s'] + out['search_graph_and_tables_s']
     out['search_factor'] = index.factor
     rng = np.random.default_rng(1)
     starts, goals = _pairs(grid, index.labels, queries, rng)
@@ -399,6 +406,25 @@ def bench_anytime(repeats: int) -> dict[str, Any]:
     return rows
 
 
+def _print_large(large: dict[str, Any] | None, target: str) -> None:
+    if not large:
+        return
+    print(f"large {large['width']}x{large['height']} at {large['resolution']} m: "
+          f"convert {large['convert_s'] * 1e3:.1f} ms, convert+inflate "
+          f"{large['convert_and_inflate_s'] * 1e3:.1f} ms, components "
+          f"{large['components_s'] * 1e3:.1f} ms, search graph + tables "
+          f"{large['search_graph_and_tables_s'] * 1e3:.1f} ms (factor "
+          f"{large['search_factor']}); prepare() {large['prepare_s']:.3f} s")
+    t = large['plan_time_s']
+    print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
+          f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
+          f"{large['success_rate']:.0%}  {target}")
+    if 'time_vs_length' in large:
+        fit = large['time_vs_length']
+        print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"
+              f' s per 1000 cells of path')
+
+
 def _print(results: dict[str, Any]) -> None:
     print(f"collision test backend: {results['collision_backend']}")
     grid = results.get('grid')
@@ -425,22 +451,9 @@ def _print(results: dict[str, Any]) -> None:
                   f"{fr['objective']:.0%} (collision {fr['collision']:.0%}), grid search "
                   f"{fr['grid_search']:.0%}, string pull {fr['string_pull']:.0%}, "
                   f"optimizer+rest {fr['optimizer_and_rest']:.0%}")
-    large = results.get('large')
-    if large:
-        print(f"large {large['width']}x{large['height']} at {large['resolution']} m: "
-              f"convert {large['convert_s'] * 1e3:.1f} ms, convert+inflate "
-              f"{large['convert_and_inflate_s'] * 1e3:.1f} ms, components "
-              f"{large['components_s'] * 1e3:.1f} ms, search graph + tables "
-              f"{large['search_graph_and_tables_s'] * 1e3:.1f} ms (factor "
-              f"{large['search_factor']})")
-        t = large['plan_time_s']
-        print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
-              f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
-              f"{large['success_rate']:.0%}  [target < 1 s]")
-        if 'time_vs_length' in large:
-            fit = large['time_vs_length']
-            print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"
-                  f' s per 1000 cells of path')
+    for key, target in (('large', '[target < 1 s]'),
+                        ('large4000', '[target p90 <= 0.25 s, max <= 0.5 s]')):
+        _print_large(results.get(key), target)
     for name, row in results.get('maps', {}).items():
         r, s = row['ratio_to_shortest'], row['seed_ratio_to_shortest']
         print(f"{name}: success {row['success_rate']:.1%} of {row['pairs']} [>= 99 %], "
@@ -470,7 +483,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0].strip())
     parser.add_argument('--out', type=Path, default=Path('results'),
                         help='directory for planning.json (default: results)')
-    sections = ['grid', 'paper', 'large', 'maps', 'anytime']
+    sections = ['grid', 'paper', 'large', 'large4000', 'maps', 'anytime']
     parser.add_argument('--sections', nargs='+', default=sections, choices=sections,
                         help='what to run')
     parser.add_argument('--quick', action='store_true',
@@ -486,6 +499,8 @@ def main() -> int:
         results['paper'] = bench_paper(8 if quick else 40)
     if 'large' in args.sections:
         results['large'] = bench_large(4 if quick else 20, 1 if quick else 3)
+    if 'large4000' in args.sections:
+        results['large4000'] = bench_large(4 if quick else 20, 1, 4000, 4000)
     if 'maps' in args.sections:
         results['maps'] = bench_maps(10 if quick else 100, 5 if quick else 30)
     if 'anytime' in args.sections:

@@ -88,16 +88,18 @@ class _Tables:
         height, width = blocked.shape
         stride = max(height, width) + 3
         dtype = np.int32 if blocked.size <= 8_000_000 else np.int16
-        rows = np.zeros((height + 2, stride), dtype=dtype)
+        # Both tables are views into one zeroed buffer (no concatenating copy, which costs
+        # about a fifth of the build on a 4000 x 4000 map).  Zero tail: the junk pair
+        # between two segments may index up to one band row plus one row length past the
+        # column table; it is discarded, but must stay in bounds.
+        n_rows, n_cols = (height + 2) * stride, (width + 2) * stride
+        self.flat = np.zeros(n_rows + n_cols + 2 * stride + 8, dtype=dtype)
+        rows = self.flat[:n_rows].reshape(height + 2, stride)
         np.cumsum(blocked, axis=1, dtype=dtype, out=rows[1:-1, 2:width + 2])
         rows[1:-1, width + 2:] = rows[1:-1, width + 1:width + 2]
-        cols = np.zeros((width + 2, stride), dtype=dtype)
+        cols = self.flat[n_rows:n_rows + n_cols].reshape(width + 2, stride)
         np.cumsum(blocked.T, axis=1, dtype=dtype, out=cols[1:-1, 2:height + 2])
         cols[1:-1, height + 2:] = cols[1:-1, height + 1:height + 2]
-        # Zero tail: the junk pair between two segments may index up to one band row plus
-        # one row length past the column table; it is discarded, but must stay in bounds.
-        tail = np.zeros(2 * stride + 8, dtype=dtype)
-        self.flat = np.concatenate([rows.reshape(-1), cols.reshape(-1), tail])
         self.stride = stride
         self.column_shift = np.array([[1.0 - EPS + stride], [2.0 + EPS + stride]])
         self.col_offset = rows.size
