@@ -15,7 +15,7 @@
 """
 The grid-search seed of ``init='grid'``: a feasible polyline start -> goal, shortcut.
 
-Per grid (built lazily, cached for as long as the grid lives, see :func:`grid_index`):
+Per grid (built lazily, cached for as long as the grid lives, see :data:`grid_index`):
 the 4-connected components of the free cells (``scipy.ndimage.label``), which decide at
 once whether any collision-free path exists, and the search graph.  Four-connected because
 under the closed-cell rule two free cells that share only a corner are joined only if one
