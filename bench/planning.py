@@ -35,6 +35,9 @@ Sections (issue 4):
     inflation 0.2 m): preprocessing (conversion, inflation, planner index, collision tables)
     reported apart, then plan time for random queries (target < 1 s) against path length
     in cells.
+``large4000``
+    The same generator at 4000 x 4000 cells (120 m x 120 m; issue 12): ``prepare()``
+    target <= 1 s, plan time p90 <= 0.25 s and no query over 0.5 s.
 ``maps``
     Completeness and quality on the shared depot.yaml and tb3_sandbox.yaml (inflation
     0.2 m): seeded random start/goal pairs in the same free connected region (points
@@ -42,6 +45,11 @@ Sections (issue 4):
     to the exact any-angle shortest path (:func:`igwo_planner.visibility.shortest_path`),
     median target <= 1.03, with its distribution; the grid-search seed alone for
     comparison; and the paper-faithful mode on the same pairs.
+``anytime``
+    How far past ``max_planning_time`` (0.1, 0.3, 1 s) a plan with unbounded iterations
+    runs on map1, grid-seeded and random-initialised: the slack of the anytime contract,
+    target < 0.1 s; the first plan of the process apart.  (The tests check only that the
+    limit is reached, not by how much it is passed, which depends on the machine's load.)
 
 The machine is shared: times are medians (and minimum over repeats for the preprocessing
 figures); the lead reruns this at the end.  Prints the figures and writes
@@ -60,10 +68,10 @@ import sys
 import time
 from typing import Any
 
-from igwo_planner import collision, mapfile, objective, planning
+from igwo_planner import collision, mapfile, objective
 from igwo_planner.experiments import paper_maps
 from igwo_planner.grid import Grid, inflate
-from igwo_planner.planning import plan, PlanConfig, prepare
+from igwo_planner.planning import plan, PlanConfig, prepare, seeding
 from igwo_planner.visibility import shortest_path
 import numpy as np
 from scipy import ndimage
@@ -160,8 +168,8 @@ class _Timers:
     def __enter__(self) -> _Timers:
         self._wrap(objective.PathObjective, '__call__', 'objective')
         self._wrap(objective, 'cell_path_counts', 'collision')
-        self._wrap(planning, '_grid_polyline', 'grid_search')
-        self._wrap(planning, '_string_pull', 'string_pull')
+        self._wrap(seeding, 'grid_polyline', 'grid_search')
+        self._wrap(seeding, 'string_pull', 'string_pull')
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -245,9 +253,12 @@ def warehouse(width: int = 1000, height: int = 1700, resolution: float = 0.03,
     return occupied
 
 
-def bench_large(queries: int, repeats: int) -> dict[str, Any]:
-    """Preprocessing and plan time on the 1000 x 1700 warehouse at 0.03 m."""
-    occupied = warehouse()
+def bench_large(queries: int, repeats: int, width: int = 1000,
+                height: int = 1700) -> dict[str, Any]:
+    """Preprocessing and plan time on a generated ``width`` x ``height`` warehouse at 0.03 m."""
+    occupied = warehouse(width, height)
+    paper_map = paper_maps.paper_maps()[0]  # compile the kernels first: a warm process
+    plan(paper_map.grid(), paper_map.start, paper_map.goal, PlanConfig(seed=0))
     data = np.where(occupied, 100, 0).astype(np.int8).reshape(-1)
     height, width = occupied.shape
     out: dict[str, Any] = {'width': width, 'height': height, 'resolution': 0.03,
@@ -258,11 +269,12 @@ def bench_large(queries: int, repeats: int) -> dict[str, Any]:
         lambda: Grid.from_occupancy_grid(data, width, height, 0.03, 0.0, 0.0,
                                          inflation_radius=0.2), repeats)
     started = time.perf_counter()
-    index = planning._index(grid)
+    index = seeding.grid_index(grid)
     out['components_s'] = time.perf_counter() - started
     started = time.perf_counter()
     prepare(grid)
     out['search_graph_and_tables_s'] = time.perf_counter() - started
+    out['prepare_s'] = out['components_s'] + out['search_graph_and_tables_s']
     out['search_factor'] = index.factor
     rng = np.random.default_rng(1)
     starts, goals = _pairs(grid, index.labels, queries, rng)
@@ -370,6 +382,49 @@ def bench_maps(pairs: int, paper_pairs: int) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------ report
+# ------------------------------------------------------------------ anytime
+def bench_anytime(repeats: int) -> dict[str, Any]:
+    """Return how far past ``max_planning_time`` plans run, per init mode and limit."""
+    paper_map = paper_maps.paper_maps()[0]
+    grid = paper_map.grid()
+    # The first plan of a process pays the one-time set-up (JIT compilation, caches) inside
+    # its time limit; reported apart, the rows below are the steady state.
+    first = plan(grid, paper_map.start, paper_map.goal,
+                 PlanConfig(seed=0, iterations=10 ** 6, max_planning_time=0.1))
+    rows: dict[str, Any] = {'first_plan_in_process': {
+        'init': 'grid', 'limit_s': 0.1, 'overshoot_s': _stats([first.time_s - 0.1]),
+        'reasons': [first.reason.value]}}
+    for init in ('grid', 'random'):
+        for limit in (0.1, 0.3, 1.0):
+            results = [plan(grid, paper_map.start, paper_map.goal,
+                            PlanConfig(seed=k, iterations=10 ** 6, max_planning_time=limit,
+                                       init=init)) for k in range(repeats)]
+            rows[f'{init} init, limit {limit:g} s'] = {
+                'init': init, 'limit_s': limit,
+                'overshoot_s': _stats([r.time_s - limit for r in results]),
+                'reasons': sorted({r.reason.value for r in results})}
+    return rows
+
+
+def _print_large(large: dict[str, Any] | None, target: str) -> None:
+    if not large:
+        return
+    print(f"large {large['width']}x{large['height']} at {large['resolution']} m: "
+          f"convert {large['convert_s'] * 1e3:.1f} ms, convert+inflate "
+          f"{large['convert_and_inflate_s'] * 1e3:.1f} ms, components "
+          f"{large['components_s'] * 1e3:.1f} ms, search graph + tables "
+          f"{large['search_graph_and_tables_s'] * 1e3:.1f} ms (factor "
+          f"{large['search_factor']}); prepare() {large['prepare_s']:.3f} s")
+    t = large['plan_time_s']
+    print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
+          f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
+          f"{large['success_rate']:.0%}  {target}")
+    if 'time_vs_length' in large:
+        fit = large['time_vs_length']
+        print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"
+              f' s per 1000 cells of path')
+
+
 def _print(results: dict[str, Any]) -> None:
     print(f"collision test backend: {results['collision_backend']}")
     grid = results.get('grid')
@@ -396,22 +451,9 @@ def _print(results: dict[str, Any]) -> None:
                   f"{fr['objective']:.0%} (collision {fr['collision']:.0%}), grid search "
                   f"{fr['grid_search']:.0%}, string pull {fr['string_pull']:.0%}, "
                   f"optimizer+rest {fr['optimizer_and_rest']:.0%}")
-    large = results.get('large')
-    if large:
-        print(f"large {large['width']}x{large['height']} at {large['resolution']} m: "
-              f"convert {large['convert_s'] * 1e3:.1f} ms, convert+inflate "
-              f"{large['convert_and_inflate_s'] * 1e3:.1f} ms, components "
-              f"{large['components_s'] * 1e3:.1f} ms, search graph + tables "
-              f"{large['search_graph_and_tables_s'] * 1e3:.1f} ms (factor "
-              f"{large['search_factor']})")
-        t = large['plan_time_s']
-        print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
-              f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
-              f"{large['success_rate']:.0%}  [target < 1 s]")
-        if 'time_vs_length' in large:
-            fit = large['time_vs_length']
-            print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"
-                  f' s per 1000 cells of path')
+    for key, target in (('large', '[target < 1 s]'),
+                        ('large4000', '[target p90 <= 0.25 s, max <= 0.5 s]')):
+        _print_large(results.get(key), target)
     for name, row in results.get('maps', {}).items():
         r, s = row['ratio_to_shortest'], row['seed_ratio_to_shortest']
         print(f"{name}: success {row['success_rate']:.1%} of {row['pairs']} [>= 99 %], "
@@ -430,6 +472,10 @@ def _print(results: dict[str, Any]) -> None:
             sub = row[label]
             print(f"  {label}: success {sub['success_rate']:.0%} of {sub['pairs']}, time "
                   f"median {sub['time_s']['median']:.3f} s")
+    for label, row in results.get('anytime', {}).items():
+        over = row['overshoot_s']
+        print(f"anytime, {label}: overshoot median {over['median'] * 1e3:.1f} ms, max "
+              f"{over['max'] * 1e3:.1f} ms ({', '.join(row['reasons'])})  [target < 100 ms]")
 
 
 def main() -> int:
@@ -437,8 +483,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0].strip())
     parser.add_argument('--out', type=Path, default=Path('results'),
                         help='directory for planning.json (default: results)')
-    parser.add_argument('--sections', nargs='+', default=['grid', 'paper', 'large', 'maps'],
-                        choices=['grid', 'paper', 'large', 'maps'], help='what to run')
+    sections = ['grid', 'paper', 'large', 'large4000', 'maps', 'anytime']
+    parser.add_argument('--sections', nargs='+', default=sections, choices=sections,
+                        help='what to run')
     parser.add_argument('--quick', action='store_true',
                         help='fewer maps, queries and pairs (a smoke run, not the figures)')
     args = parser.parse_args()
@@ -452,8 +499,12 @@ def main() -> int:
         results['paper'] = bench_paper(8 if quick else 40)
     if 'large' in args.sections:
         results['large'] = bench_large(4 if quick else 20, 1 if quick else 3)
+    if 'large4000' in args.sections:
+        results['large4000'] = bench_large(4 if quick else 20, 1, 4000, 4000)
     if 'maps' in args.sections:
         results['maps'] = bench_maps(10 if quick else 100, 5 if quick else 30)
+    if 'anytime' in args.sections:
+        results['anytime'] = bench_anytime(2 if quick else 5)
     _print(results)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / 'planning.json'

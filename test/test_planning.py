@@ -15,13 +15,12 @@
 """plan(): every reason code, anytime behaviour, the final check, seeding, small maps."""
 
 import math
-import time
 
 from conftest import MAPS
 from igwo_planner import objective as objective_module
 from igwo_planner.collision import path_collides
 from igwo_planner.grid import Grid
-from igwo_planner.planning import plan, PlanConfig, PlanResult, Reason
+from igwo_planner.planning import plan, PlanConfig, PlanResult, Reason, seeding
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -116,11 +115,10 @@ def test_enclosed_goal_is_no_valid_path_at_once() -> None:
     occupied[150:160, 150] = occupied[150:160, 159] = True
     occupied[150, 150:160] = occupied[159, 150:160] = True
     grid = Grid.from_mask(occupied, 0.1)
-    started = time.perf_counter()
     result = plan(grid, (1.0, 1.0), (15.5, 15.5), PlanConfig(seed=0))
     assert result.reason is Reason.NO_VALID_PATH and 'reachable' in result.message
+    # At once: decided by the components, not one objective evaluation (how fast: bench/).
     assert result.evaluations == 0 and result.iterations == 0
-    assert time.perf_counter() - started < 1.0
 
 
 def test_diagonal_pinch_is_not_a_passage() -> None:
@@ -142,11 +140,11 @@ def test_no_valid_path_when_the_optimizer_finds_nothing() -> None:
 
 def test_timeout_without_a_feasible_path() -> None:
     config = PlanConfig(init='random', iterations=10 ** 6, max_planning_time=0.1, seed=0)
-    started = time.perf_counter()
     result = plan(_serpentine(), (1.0, 0.5), (1.0, 24.0), config)
     assert result.reason is Reason.TIMEOUT and not result.feasible
-    assert 0 < result.iterations < 10 ** 6
-    assert time.perf_counter() - started < 2.0
+    # Stopped by the clock: it ran to the limit and far short of the iterations.  How far
+    # past the limit a plan may run is a performance figure (bench/planning.py), not a test.
+    assert 0 < result.iterations < 10 ** 6 and result.time_s >= config.max_planning_time
 
 
 def test_canceled() -> None:
@@ -168,12 +166,10 @@ def test_canceled() -> None:
 def test_anytime_returns_the_best_path_when_time_is_up() -> None:
     grid = _serpentine()
     config = PlanConfig(iterations=10 ** 6, max_planning_time=0.3, seed=0)
-    started = time.perf_counter()
     result = plan(grid, (1.0, 0.5), (1.0, 24.0), config)
-    elapsed = time.perf_counter() - started
     _check_feasible(grid, result, (1.0, 0.5), (1.0, 24.0))
     assert 'time limit' in result.message and result.iterations < 10 ** 6
-    assert 0.25 < elapsed < 1.5
+    assert result.time_s >= config.max_planning_time
 
 
 def test_time_up_during_the_grid_search_returns_its_path() -> None:
@@ -328,12 +324,10 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
                                      used: int | None) -> None:
     # Force the large-map path on a small map: coarse factors 6 then 3, then the full grid
     # when the door is too narrow for both.  The seed must be collision-free in all cases.
-    from igwo_planner import planning
-
-    monkeypatch.setattr(planning, 'FINE_SEARCH_MAX_CELLS', 1000)
-    monkeypatch.setattr(planning, 'COARSE_NODES', 400)
+    monkeypatch.setattr(seeding, 'FINE_SEARCH_MAX_CELLS', 1000)
+    monkeypatch.setattr(seeding, 'COARSE_NODES', 400)
     found = []
-    original = planning._coarse_polyline
+    original = seeding.coarse_polyline
 
     def spy(index: object, coarse: object, *args: object) -> object:
         out = original(index, coarse, *args)
@@ -341,12 +335,12 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
             found.append(coarse.factor)
         return out
 
-    monkeypatch.setattr(planning, '_coarse_polyline', spy)
+    monkeypatch.setattr(seeding, 'coarse_polyline', spy)
     occupied = np.zeros((120, 120), dtype=bool)
     occupied[60:62, :] = True
     occupied[60:62, door[0]:door[0] + door[1]] = False
     grid = Grid.from_mask(occupied, 0.1)
-    assert planning._index(grid).factors() == [6, 3]
+    assert seeding.grid_index(grid).factors() == [6, 3]
     start, goal = (1.05, 1.05), (1.05, 11.05)
     result = plan(grid, start, goal, PlanConfig(seed=0, iterations=10))
     _check_feasible(grid, result, start, goal)
