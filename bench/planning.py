@@ -20,8 +20,9 @@ Sections (issue 4):
 ``grid``
     A 4000 x 4000 OccupancyGrid (the depot map tiled): conversion (thresholds, unknown
     policy) from int8 data and from ``array('b')`` (what rclpy delivers), target < 100 ms;
-    inflation by the separable disk union used by ``Grid`` against the exact EDT and
-    ``binary_dilation`` with a disk, at several radii, target < 2 s.
+    inflation by the separable kernel union used by ``Grid`` against the exact EDT (of the
+    3 x 3-dilated mask: the square-to-square rule) and ``binary_dilation`` with a disk, at
+    several radii, target < 2 s.
 ``paper``
     The paper's setting: 20 m x 20 m at 1 m, 40 agents, 200 iterations, m = 20, start
     (0.5, 0.5), goal (19.5, 19.5), on maps from :mod:`igwo_planner.experiments.paper_maps`
@@ -121,7 +122,9 @@ def _inflation_row(data: np.ndarray, occupied: np.ndarray, radius: float,
     cells = radius / 0.05
     row: dict[str, Any] = {'radius_m': radius, 'radius_cells': cells}
     row['used_s'], used = _best(lambda: inflate(occupied, cells), repeats)
-    row['edt_s'], edt = _best(lambda: ndimage.distance_transform_edt(~occupied) <= cells, 1)
+    near = ndimage.binary_dilation(occupied, structure=np.ones((3, 3), dtype=bool))
+    row['edt_s'], edt = _best(  # square-to-square gap = centre distance to the 3 x 3 ring
+        lambda: ndimage.distance_transform_edt(~near) < cells * (1 - 1e-12), 1)
     row['identical_to_edt'] = bool(np.array_equal(used, edt))
     if cells <= 10:
         k = int(cells)

@@ -15,8 +15,9 @@
 """
 The planning core's property tests at the bench size: 2000 examples per property.
 
-Runs test/test_planning_properties.py under ``HYPOTHESIS_PROFILE=bench`` (the profile of
-test/conftest.py: 2000 examples, not derandomized, so each run explores new inputs) with
+Runs test/test_planning_properties.py and test/test_clearance.py (the ``inflation_radius``
+guarantee) under ``HYPOTHESIS_PROFILE=bench`` (the profile of test/conftest.py: 2000
+examples, not derandomized, so each run explores new inputs) with
 hypothesis' statistics, and reports per property the examples that passed, failed and were
 rejected as invalid, with the time; the adversarial-map tests run alongside. A failure is
 printed with hypothesis' minimal example (the map recipe and draws), which is what to put
@@ -41,7 +42,8 @@ from typing import Any
 from reliability_report import write_report
 
 ROOT = Path(__file__).resolve().parents[1]
-FILES = ['test/test_planning_properties.py', 'test/test_adversarial_maps.py']
+FILES = ['test/test_planning_properties.py', 'test/test_clearance.py',
+         'test/test_adversarial_maps.py']
 _TEST = re.compile(r'^(test/\S+)::(\w+):\s*$')
 _COUNTS = re.compile(r'(\d+) passing, (\d+) failing, and (\d+) invalid')
 _PHASE = re.compile(r'during (\w+) phase \(([\d.]+) seconds\)')
@@ -73,7 +75,9 @@ def report_section(result: dict[str, Any]) -> str:
              f"`HYPOTHESIS_PROFILE={result['profile']}`: random grids 1 x 1 to 300 x 300 "
              '(noise or rectangles, 0-90 % occupied, unknown cells, thresholds, inflation, '
              'odd resolutions and origins), start/goal free, blocked, on cell borders, on '
-             'the extent, outside, NaN, inf.', '',
+             'the extent, outside, NaN, inf; and the inflation_radius guarantee (random '
+             'maps at 0.025-1 m per cell, radii 0-2 m: every feasible path keeps the radius '
+             'from every lethal square, by an independent oracle).', '',
              '| property | examples passed | failed | invalid | time |', '|---|---|---|---|---|']
     for name, s in result['properties'].items():
         lines.append(f"| `{name}` | {s['passing']} | {s['failing']} | {s['invalid']} | "

@@ -22,22 +22,40 @@ at ``origin_y``, -1 unknown, 0-100 occupancy) or from a boolean mask.  Two masks
   message does not define, count as occupied) plus, when ``unknown_is_occupied`` (the
   default: a UAV must not fly into unmapped space), every negative value;
 - ``blocked``: ``occupied`` inflated by ``inflation_radius`` metres.  A cell is blocked when
-  the distance between its centre and the centre of an occupied cell is at most the radius
-  (inclusive, with a 1e-9 relative tolerance), the cell-centre metric of Nav2's inflation
-  layer.  Every collision test uses ``blocked``.  Because the metric is between centres, a
-  point inside a free cell is at least ``inflation_radius - sqrt(2) * resolution`` from any
-  point of an occupied cell: choose the radius as vehicle radius + margin + one diagonal.
-  The map's exterior is not inflated into (as in Nav2); it is never flyable, though (see
-  :mod:`igwo_planner.collision`).
+  its closed square is *closer* than the radius to the closed square of an occupied cell
+  (square-to-square distance, strict).  Every collision test uses ``blocked``.
 
-Inflation is an exact disk dilation computed as a union of shifted row dilations (one
+The guarantee.  A cell left free has its whole square at least ``inflation_radius`` from
+every point of every occupied square.  The collision test (:mod:`igwo_planner.collision`)
+treats cells as closed squares and reports any contact with a blocked one, so every point of
+a path that passes it (segments, waypoints, and the densified poses, which lie on the
+segments and are re-checked) lies in the closed square of a free cell, hence at least
+``inflation_radius`` from every occupied cell (and every unknown one under
+``unknown_is_occupied``).  Set the radius to vehicle radius + margin, nothing more.  The
+comparison is exact in integers (:func:`gap_limit`: squared gaps in whole cells against the
+squared radius in cells, taken 1e-12 relative below so that a radius that is a whole number
+of cells does not lose a cell to rounding): the clearance is ``inflation_radius`` to within
+1e-12 relative.  Radius 0 blocks nothing extra; any positive radius blocks at least the 8
+neighbours of an occupied cell (they touch it).
+
+What it costs.  The square-to-square kernel is the centre-to-centre disk grown by one cell
+on every side (a disk of radius r Minkowski-summed with the 3 x 3 square): the obstacles
+are about one cell thicker than with the centre rule of Nav2's inflation layer, which
+blocked cells whose centre is within r of an occupied centre and so let a path come as
+close as ``r - sqrt(2) * resolution`` (bench/clearance.py measured 0.177 m at 0.2 m on the
+Nav2 maps at 0.05 m).  At 0.2 m that costs depot 1.8 % of its free area and tb3_sandbox
+12.3 % (bench/clearance.py, README).  The narrowest passage between two walls that stays
+open is ``2 * ceil(r / resolution) + 1`` cells wide.  The map's exterior is not inflated
+into (as in Nav2); it is never flyable, though (see
+:mod:`igwo_planner.collision`).
+
+Inflation is a dilation by that kernel computed as a union of shifted row dilations (one
 ``maximum_filter1d`` per distinct half-width, then one in-place OR per row offset), which is
-O(cells x radius-in-cells).  Measured on a 4000 x 4000 grid (bench/planning.py, CPU time,
-best of 3): 0.11 s at a radius of 4 cells, 0.23 s (10), 0.47 s (20), 0.73 s (30), 0.99 s
-(40), 1.27 s (50), against 1.8 s for ``distance_transform_edt`` whatever the radius and
-0.6 s / 4.3 s for ``binary_dilation`` with a disk (4 / 10 cells).  Above
-:data:`SEPARABLE_MAX_RADIUS_CELLS` the exact EDT is used instead, being the cheaper there.
-Both give the identical mask (tested).
+O(cells x radius-in-cells).  Above :data:`SEPARABLE_MAX_RADIUS_CELLS` the exact EDT of the
+3 x 3-dilated mask is used instead (the square-to-square distance to an occupied cell is the
+centre distance to its 3 x 3 neighbourhood), being the cheaper there.  Both give the
+identical mask (tested); times on a 4000 x 4000 grid are in bench/clearance.py's JSON
+(docs/results/bench/clearance.json).
 
 A non-zero origin yaw is refused (:class:`InvalidMapError`) rather than ignored: every
 consumer (collision test, optimizer bounds, plots) assumes an axis-aligned grid.
@@ -137,38 +155,53 @@ def _as_int8(data: Any) -> np.ndarray:
     return flat.astype(np.int8)
 
 
-def disk_offsets_half_widths(radius_cells_sq: float) -> list[int]:
+def gap_limit(radius_cells: float) -> int:
     """
-    Return, for each row offset dy = 0..k, the largest dx with dx^2 + dy^2 <= r^2.
+    Return the largest squared gap (cells, an integer) that is closer than ``radius_cells``.
 
-    Integer arithmetic (``isqrt`` of the floor) keeps the disk identical to the EDT's.
+    A gap of (a, b) whole cells between two squares is a distance of sqrt(a^2 + b^2) cells,
+    blocked when that is below the radius: a^2 + b^2 <= ceil(r^2) - 1.  The square is taken
+    1e-12 relative below so that r = 4 computed as 4.000000000000001 keeps gap 4 free.  -1
+    (nothing) for a radius of 0.
     """
-    limit = math.floor(radius_cells_sq)
-    k = math.isqrt(limit)
-    return [math.isqrt(limit - dy * dy) for dy in range(k + 1)]
+    return math.ceil(radius_cells * radius_cells * (1.0 - 1e-12)) - 1
+
+
+def kernel_half_widths(limit: int) -> list[int]:
+    """
+    Return, for row offset dy = 0..k, the largest dx that the square-to-square kernel holds.
+
+    Offset (dx, dy) is in the kernel when the gap ``max(|dx| - 1, 0)^2 + max(|dy| - 1, 0)^2``
+    is at most ``limit`` (:func:`gap_limit`); integer ``isqrt`` keeps it exact.
+    """
+    if limit < 0:
+        return []
+    k = math.isqrt(limit) + 1
+    return [math.isqrt(limit - max(dy - 1, 0) ** 2) + 1 for dy in range(k + 1)]
 
 
 def inflate(occupied: np.ndarray, radius_cells: float) -> np.ndarray:
     """
-    Dilate ``occupied`` by a Euclidean disk of ``radius_cells`` (centre metric, inclusive).
+    Block the cells whose square is closer than ``radius_cells`` to an occupied cell's square.
 
-    Exactly the cells whose centre is within the radius of an occupied cell's centre.
+    The square-to-square rule of the module docstring (strict, exact in integers).
     """
     occupied = np.ascontiguousarray(occupied, dtype=bool)
-    r_sq = radius_cells * radius_cells * (1.0 + 1e-9)
-    if r_sq < 1.0 or not occupied.any():
+    limit = gap_limit(radius_cells)
+    if limit < 0 or not occupied.any():
         return occupied.copy()
     if radius_cells > SEPARABLE_MAX_RADIUS_CELLS:
-        dist = ndimage.distance_transform_edt(~occupied)
-        return np.rint(dist * dist) <= math.floor(r_sq)
-    half = disk_offsets_half_widths(r_sq)
+        near = ndimage.maximum_filter(occupied.view(np.uint8), size=3, mode='constant',
+                                      cval=0).view(bool)
+        dist = ndimage.distance_transform_edt(~near)
+        return np.rint(dist * dist) <= limit
     height = occupied.shape[0]
     as_u8 = occupied.view(np.uint8)
     rows: dict[int, np.ndarray] = {}
     out = occupied.copy()
-    for dy, width in enumerate(half):
+    for dy, width in enumerate(kernel_half_widths(limit)):
         if width not in rows:
-            rows[width] = occupied if width == 0 else ndimage.maximum_filter1d(
+            rows[width] = ndimage.maximum_filter1d(
                 as_u8, 2 * width + 1, axis=1, mode='constant', cval=0).view(bool)
         dilated = rows[width]
         if dy == 0:

@@ -100,31 +100,38 @@ def test_invalid_map_error_is_a_value_error() -> None:
 
 
 def _brute_inflation(occupied: np.ndarray, radius_cells: float) -> np.ndarray:
-    """Cells whose centre is within radius of an occupied centre, by exhaustive distances."""
+    """Cells whose square is closer than radius to an occupied square, by exhaustive gaps."""
     rows, cols = np.nonzero(occupied)
     yy, xx = np.mgrid[0:occupied.shape[0], 0:occupied.shape[1]]
-    out = np.zeros(occupied.shape, dtype=bool)
+    out = occupied.copy()
     for r, c in zip(rows, cols, strict=True):
-        out |= (yy - r) ** 2 + (xx - c) ** 2 <= radius_cells ** 2 * (1 + 1e-9)
+        gap_x = np.maximum(np.abs(xx - c) - 1, 0)
+        gap_y = np.maximum(np.abs(yy - r) - 1, 0)
+        out |= np.hypot(gap_x, gap_y) < radius_cells * (1 - 1e-13)
     return out
 
 
 @settings(deadline=None, max_examples=60)
-@given(seed=st.integers(0, 10 ** 6), radius=st.sampled_from([0.0, 0.5, 1.0, 1.5, 2.0, 2.5,
-                                                             math.sqrt(5), 3.0, 4.2, 7.0]))
-def test_inflation_is_the_exact_disk(seed: int, radius: float) -> None:
+@given(seed=st.integers(0, 10 ** 6), radius=st.sampled_from([0.0, 1e-6, 0.5, 1.0, 1.5, 2.0,
+                                                             2.5, math.sqrt(5), 3.0, 4.2,
+                                                             7.0]))
+def test_inflation_is_the_exact_square_to_square_rule(seed: int, radius: float) -> None:
     rng = np.random.default_rng(seed)
     occupied = rng.random((rng.integers(1, 25), rng.integers(1, 25))) < rng.random() * 0.2
     assert np.array_equal(inflate(occupied, radius), _brute_inflation(occupied, radius))
 
 
-def test_inflation_boundary_is_inclusive_in_metres() -> None:
+def test_inflation_boundary_is_exclusive_in_metres() -> None:
+    """A square exactly r away stays free (clearance r); any closer one is blocked."""
     occupied = np.zeros((9, 9), dtype=bool)
     occupied[4, 4] = True
     grid = Grid.from_mask(occupied, 0.05, inflation_radius=0.1)  # exactly 2 cells
     assert grid.blocked[4, 6] and grid.blocked[6, 4] and not grid.blocked[4, 7]
-    assert not grid.blocked[6, 6]  # sqrt(8) cells > 2
+    assert grid.blocked[6, 6]  # gap (1, 1): sqrt(2) cells < 2
+    assert not grid.blocked[7, 6]  # gap (2, 1): sqrt(5) cells > 2
     assert grid.inflation_radius == 0.1
+    tiny = Grid.from_mask(occupied, 0.05, inflation_radius=1e-6)
+    assert tiny.blocked.sum() == 9  # any radius blocks the 8 cells touching the square
 
 
 def test_edt_branch_agrees_with_separable(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -134,8 +141,7 @@ def test_edt_branch_agrees_with_separable(monkeypatch: pytest.MonkeyPatch) -> No
     monkeypatch.setattr(grid_module, 'SEPARABLE_MAX_RADIUS_CELLS', 1)
     edt = inflate(occupied, 5.5)
     assert np.array_equal(separable, edt)
-    reference = ndimage.distance_transform_edt(~occupied) <= 5.5
-    assert np.array_equal(edt, reference)
+    assert np.array_equal(edt, _brute_inflation(occupied, 5.5))
 
 
 def test_masks_are_read_only() -> None:
@@ -190,5 +196,6 @@ def test_real_map_inflation_grows_the_obstacles() -> None:
     assert grid.occupied.shape == (307, 604)
     assert grid.blocked.sum() > grid.occupied.sum()
     assert not np.any(grid.occupied & ~grid.blocked)
-    dist = ndimage.distance_transform_edt(~grid.occupied) * grid.resolution
-    assert np.array_equal(grid.blocked, dist <= 0.2 + 1e-9)
+    near = ndimage.binary_dilation(grid.occupied, structure=np.ones((3, 3), dtype=bool))
+    dist = ndimage.distance_transform_edt(~near) * grid.resolution  # gap to the squares
+    assert np.array_equal(grid.blocked, dist < 0.2 - 1e-12)

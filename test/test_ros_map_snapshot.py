@@ -65,7 +65,7 @@ def test_the_grid_is_kept_until_the_grid_options_change() -> None:
     first = snapshot.grid(dict(OPTIONS))
     assert snapshot.grid(dict(OPTIONS)) is first
     inflated = snapshot.grid({**OPTIONS, 'inflation_radius': 0.1})
-    assert inflated is not first and inflated.blocked.sum() == 5  # a disk of one cell
+    assert inflated is not first and inflated.blocked.sum() == 9  # the 8 touching cells
     assert snapshot.grid({**OPTIONS, 'inflation_radius': 0.1}) is inflated
     assert snapshot.grid(dict(OPTIONS)) is not first, 'one Grid is cached, the latest'
     with pytest.raises(InvalidMapError):
