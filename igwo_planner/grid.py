@@ -50,8 +50,9 @@ into (as in Nav2); it is never flyable, though (see
 :mod:`igwo_planner.collision`).
 
 Inflation is a dilation by that kernel computed as a union of shifted row dilations (one
-``maximum_filter1d`` per distinct half-width, then one in-place OR per row offset), which is
-O(cells x radius-in-cells).  Above :data:`SEPARABLE_MAX_RADIUS_CELLS` the exact EDT of the
+difference of per-row prefix counts per distinct half-width, then one in-place OR per row
+offset), which is O(cells x radius-in-cells) in numpy alone: importing ``grid`` does not
+import scipy.  Above :data:`SEPARABLE_MAX_RADIUS_CELLS` the exact EDT of the
 3 x 3-dilated mask is used instead (the square-to-square distance to an occupied cell is the
 centre distance to its 3 x 3 neighbourhood), being the cheaper there.  Both give the
 identical mask (tested); times on a 4000 x 4000 grid are in bench/clearance.py's JSON
@@ -68,10 +69,11 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
-#: Above this inflation radius (in cells) the exact EDT is cheaper than the separable union.
-SEPARABLE_MAX_RADIUS_CELLS = 60
+#: Above this inflation radius (in cells) the exact EDT is cheaper than the separable union
+#: (4000 x 4000 cells, loaded machine: separable 0.2 / 0.6 / 1.1 / 2.4 s at 4 / 40 / 80 / 200
+#: cells, the EDT 3-8 s whatever the radius).
+SEPARABLE_MAX_RADIUS_CELLS = 250
 
 #: Origin yaw below this magnitude (radians, modulo 2 pi) counts as zero.
 YAW_TOLERANCE = 1e-9
@@ -180,30 +182,55 @@ def kernel_half_widths(limit: int) -> list[int]:
     return [math.isqrt(limit - max(dy - 1, 0) ** 2) + 1 for dy in range(k + 1)]
 
 
+def _row_counts(occupied: np.ndarray, pad: int) -> np.ndarray:
+    """
+    Return per-row prefix counts of ``occupied``, edge-padded by ``pad`` columns each side.
+
+    Entry ``[r, pad + 1 + c]`` is the number of occupied cells of row r up to column c; the
+    left pad holds 0 and the right pad the row's total, so that a window clipped at the map's
+    border needs no index clipping.  uint16 when a row's count fits (half the memory and
+    bandwidth of int32).
+    """
+    height, width = occupied.shape
+    dtype = np.uint16 if width < 2 ** 16 else np.int64
+    out = np.empty((height, width + 1 + 2 * pad), dtype=dtype)
+    out[:, :pad + 1] = 0
+    np.cumsum(occupied, axis=1, dtype=dtype, out=out[:, pad + 1:pad + 1 + width])
+    out[:, pad + 1 + width:] = out[:, pad + width:pad + 1 + width]
+    return out
+
+
 def inflate(occupied: np.ndarray, radius_cells: float) -> np.ndarray:
     """
     Block the cells whose square is closer than ``radius_cells`` to an occupied cell's square.
 
-    The square-to-square rule of the module docstring (strict, exact in integers).
+    The square-to-square rule of the module docstring (strict, exact in integers).  Each row
+    offset dy of the kernel is a row dilation by its half-width (a difference of the prefix
+    counts: two slices, no filter), OR-ed in shifted by +dy and -dy; the half-widths do not
+    grow with dy, so one dilated copy is alive at a time.
     """
     occupied = np.ascontiguousarray(occupied, dtype=bool)
     limit = gap_limit(radius_cells)
     if limit < 0 or not occupied.any():
         return occupied.copy()
     if radius_cells > SEPARABLE_MAX_RADIUS_CELLS:
+        from scipy import ndimage  # only here: importing scipy.ndimage costs ~0.2 s
+
         near = ndimage.maximum_filter(occupied.view(np.uint8), size=3, mode='constant',
                                       cval=0).view(bool)
         dist = ndimage.distance_transform_edt(~near)
         return np.rint(dist * dist) <= limit
-    height = occupied.shape[0]
-    as_u8 = occupied.view(np.uint8)
-    rows: dict[int, np.ndarray] = {}
-    out = occupied.copy()
-    for dy, width in enumerate(kernel_half_widths(limit)):
-        if width not in rows:
-            rows[width] = ndimage.maximum_filter1d(
-                as_u8, 2 * width + 1, axis=1, mode='constant', cval=0).view(bool)
-        dilated = rows[width]
+    height, width = occupied.shape
+    half = kernel_half_widths(limit)
+    pad = half[0]
+    counts = _row_counts(occupied, pad)
+    out = np.zeros_like(occupied)
+    dilated, current = occupied, -1
+    for dy, w in enumerate(half):
+        if w != current:
+            dilated = counts[:, pad + w + 1:pad + w + 1 + width] > \
+                counts[:, pad - w:pad - w + width]
+            current = w
         if dy == 0:
             out |= dilated
         elif dy < height:

@@ -28,7 +28,7 @@ from PIL import Image
 import pytest
 
 KEYS = {'feasible', 'reason', 'length', 'path', 'evaluations', 'iterations', 'time_s',
-        'algorithm', 'seed'}
+        'setup_s', 'algorithm', 'seed'}
 
 
 def _run(*args: str | Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:

@@ -21,6 +21,12 @@ file not writable), always with a single-line error on stderr and no traceback.
 
 Without ``--seed`` a random seed is drawn here and reported (text and JSON), so that every
 run can be repeated exactly.
+
+One plan per process: the collision test runs its numpy form unless ``IGWO_PLANNER_JIT`` is
+set.  Loading numba and its compiled kernels costs ~0.5 s per process, more than they save
+on one plan of a usual map (demo.yaml: ~0.3 s of planning with numpy against ~0.12 s
+compiled; bench/startup.py).  ``IGWO_PLANNER_JIT=1`` brings them back for a long plan on
+a large map.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ import secrets
 import sys
 from typing import Any
 
-from igwo_planner import mapfile
+from igwo_planner import collision, mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
     positive_int)
@@ -92,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
                         '(default 5)')
     p.add_argument('--json', action='store_true',
                    help='print one JSON object: feasible, reason, length, path, evaluations, '
-                        'iterations, time_s, algorithm, seed')
+                        'iterations, time_s, setup_s, algorithm, seed')
     p.add_argument('--plot', metavar='PNG', type=Path, default=None,
                    help='write a PNG of the map, inflated cells, the path, start and goal')
     return p
@@ -186,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
             'evaluations': int(result.evaluations),
             'iterations': int(result.iterations),
             'time_s': float(result.time_s),
+            'setup_s': float(result.setup_s),
             'algorithm': args.algorithm,
             'seed': seed,
         })]
@@ -212,6 +219,8 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-plan``."""
     args = build_parser().parse_args(argv)
+    if 'IGWO_PLANNER_JIT' not in os.environ:
+        collision.JIT = False  # one plan per process (see the module docstring)
     try:
         return run(args)
     except BadInputError as exc:

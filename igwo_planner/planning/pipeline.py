@@ -67,7 +67,9 @@ def prepare(grid: Grid) -> None:
 
     Builds (and caches, for as long as the grid lives) the free-space components, the
     search graph plan() seeds from (the coarse one on a large map) and the collision
-    test's prefix sums.  Call it when a new map arrives, off the planning path.
+    test's prefix sums, and, once per process, loads what they need (numba's compiled
+    kernels, scipy).  Call it when a new map arrives, off the planning path; plan() calls
+    it too and reports its time as ``setup_s``.
     """
     index = seeding.grid_index(grid)
     _ = index.coarse(index.factor) if index.factor > 1 else index.graph
@@ -107,13 +109,25 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
 
     Never raises on bad input: a malformed map, pose or unreachable goal is reported in
     ``reason`` / ``message`` (see the module docstring for the pipeline).
+
+    The one-time set-up comes first and is timed apart (``setup_s``, not in ``time_s``, not
+    counted against ``max_planning_time``): per process, loading the compiled collision
+    kernels (numba) and scipy's components and graph search (~0.5 s together, first plan
+    only); per map, what :func:`prepare` builds.  A long-lived caller takes it off the
+    planning path with :func:`prepare` when a map arrives (the planner node also plans
+    once at start-up).
     """
-    started = time.perf_counter()
+    entered = time.perf_counter()
     config = PlanConfig() if config is None else config
+    if isinstance(grid, Grid):
+        prepare(grid)  # one-time set-up, a few microseconds once done: see setup_s
+    started = time.perf_counter()
     try:
-        return _plan(grid, start, goal, config, started)
+        result = _plan(grid, start, goal, config, started)
     except _StopError as stop:
-        return _failure(stop.reason, stop.message, started, algorithm=config.algorithm)
+        result = _failure(stop.reason, stop.message, started, algorithm=config.algorithm)
+    result.setup_s = started - entered
+    return result
 
 
 def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,

@@ -53,6 +53,9 @@ class PlanResult:
     is the path's length (inf without a path).  ``history`` is the optimizer's best-so-far
     objective per iteration.  ``waypoints`` is the m actually optimized, ``initial_length``
     the length of the grid-search seed (nan with ``init='random'``), ``seed`` the seed used.
+    ``time_s`` is the planning time; ``setup_s`` the one-time set-up done before it in the
+    same call (loading kernels and scipy in a fresh process, the per-map caches of a new
+    grid; ~0 once done, see :func:`igwo_planner.planning.prepare`).
     """
 
     path: np.ndarray
@@ -68,3 +71,4 @@ class PlanResult:
     seed: int | None = None
     waypoints: int = 0
     initial_length: float = math.nan
+    setup_s: float = 0.0

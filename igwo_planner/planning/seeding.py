@@ -34,14 +34,15 @@ polyline with the exact collision test.
 from __future__ import annotations
 
 import math
+from typing import Any, TYPE_CHECKING
 import weakref
 
 from igwo_planner.collision import segments_collide
 from igwo_planner.grid import Grid
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 #: Grids up to this many cells are searched at full resolution; larger ones on a coarse
 #: grid of about COARSE_NODES cells (each coarse cell f x f fine cells, free if all are).
@@ -61,7 +62,7 @@ class CoarseGrid:
         self.factor = factor
         self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
         self.graph = _build_graph(self.free)
-        self.labels, _ = ndimage.label(self.free, structure=FOUR_CONNECTED)
+        self.labels = _components(self.free)
 
 
 class GridIndex:
@@ -69,7 +70,7 @@ class GridIndex:
 
     def __init__(self, grid: Grid) -> None:
         free = ~grid.blocked
-        self.labels, _ = ndimage.label(free, structure=FOUR_CONNECTED)
+        self.labels = _components(free)
         self.free = free
         self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(free.size / COARSE_NODES))
@@ -115,6 +116,27 @@ def cached_index(grid: Grid) -> GridIndex | None:
     return _INDEX.get(grid)
 
 
+def _components(free: np.ndarray) -> np.ndarray:
+    """Label the 4-connected components of the free cells (0 = blocked)."""
+    from scipy import ndimage  # here, not at import: scipy.ndimage takes ~0.2 s to import
+
+    return ndimage.label(free, structure=FOUR_CONNECTED)[0]
+
+
+def _graph_search() -> tuple[Any, Any]:
+    """
+    Return scipy's ``csr_matrix`` and ``dijkstra``, imported on first use.
+
+    scipy.sparse.csgraph takes ~0.2 s to import: a cost for the first plan's set-up
+    (:func:`igwo_planner.planning.prepare` builds the graph), not for ``import
+    igwo_planner.planning``.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    return csr_matrix, dijkstra
+
+
 def _build_graph(free: np.ndarray) -> csr_matrix:
     """Edges between free neighbours; a diagonal needs both cells beside it free."""
     height, width = free.shape
@@ -137,6 +159,7 @@ def _build_graph(free: np.ndarray) -> csr_matrix:
     s = np.concatenate(src + dst)
     d = np.concatenate(dst + src)
     w = np.concatenate(cost + cost)
+    csr_matrix, _ = _graph_search()
     return csr_matrix((w, (s, d)), shape=(height * width, height * width))
 
 
@@ -151,6 +174,7 @@ def _shortest(graph: csr_matrix, width: int, source: np.ndarray,
     s = int(source[1]) * width + int(source[0])
     t = int(target[1]) * width + int(target[0])
     limit = 2.0 * float(np.hypot(*(np.asarray(target) - source))) + 16.0
+    _, dijkstra = _graph_search()
     while True:
         dist, pred = dijkstra(graph, directed=True, indices=s, return_predecessors=True,
                               limit=limit)
@@ -183,6 +207,7 @@ def _to_coarse(index: GridIndex, coarse: CoarseGrid, cell: np.ndarray) -> np.nda
     factor = coarse.factor
     height, width = index.free.shape
     col, row = int(cell[0]), int(cell[1])
+    _, dijkstra = _graph_search()
     for half in (2 * factor, 4 * factor, 8 * factor):
         c0, c1 = max(col - half, 0), min(col + half + 1, width)
         r0, r1 = max(row - half, 0), min(row + half + 1, height)
