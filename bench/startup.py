@@ -54,7 +54,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = str(ROOT / 'maps' / 'demo.yaml')
 QUERY = [DEMO, '--start', '1', '1', '--goal', '19', '19', '--json']
-FIRST_PLAN = '''
+FIRST_PLAN = """
 import json, time
 import igwo_planner
 from igwo_planner.mapfile import load_grid
@@ -67,7 +67,7 @@ for seed in range(6):
     runs.append({'wall_s': time.perf_counter() - started, 'time_s': result.time_s,
                  'setup_s': getattr(result, 'setup_s', None), 'feasible': result.feasible})
 print(json.dumps({'package': igwo_planner.__file__, 'runs': runs}))
-'''
+"""
 TARGETS = {'import_s': 0.25, 'cli_s': 0.5, 'first_over_steady': 2.0}
 
 
@@ -162,9 +162,9 @@ def bench(runs: int, baseline: str | None, env: dict[str, str]) -> dict[str, Any
         out[name] = _summary(row)
         out[name]['raw'] = row
     if baseline:
+        pairs = list(zip(rows['current'], rows['baseline'], strict=True))
         out['current_over_baseline'] = {
-            key: _stats([a[key] / b[key] for a, b in zip(rows['current'], rows['baseline'],
-                                                          strict=True)])
+            key: _stats([a[key] / b[key] for a, b in pairs])
             for key in ('import_s', 'cli_s', 'first_plan_s', 'steady_plan_s')}
     return out
 

@@ -64,7 +64,7 @@ settings.register_profile('test', max_examples=200, deadline=None, derandomize=T
 settings.register_profile('bench', max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'test'))
-_used_domains: set[int] = set()
+_used_domains: list[int] = []  # in the order this run used them
 
 
 def _domain_range() -> range:
@@ -83,10 +83,15 @@ def _domain_range() -> range:
 
 
 def _fresh_domain() -> int:
-    """Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux)."""
-    choices = sorted(set(_domain_range()) - _used_domains)
-    domain = random.SystemRandom().choice(choices)
-    _used_domains.add(domain)
+    """
+    Pick a DDS domain id no earlier test of this run used (0-101 are valid on Linux).
+
+    Once the band is used up (a narrow ``IGWO_TEST_DOMAINS`` has fewer ids than the run has
+    ROS tests), the id used longest ago: its test's processes ended long before.
+    """
+    choices = sorted(set(_domain_range()) - set(_used_domains))
+    domain = random.SystemRandom().choice(choices) if choices else _used_domains.pop(0)
+    _used_domains.append(domain)
     return domain
 
 
