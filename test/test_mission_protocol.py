@@ -669,3 +669,114 @@ def test_cli_refuses_an_infeasible_plan(tmp_path: Path) -> None:
     done = _cli('upload', '--connection', 'udpout:127.0.0.1:9', '--path', str(plan),
                 '--origin', '1', '2', '3')
     assert done.returncode == 2 and 'no feasible path (GOAL_OCCUPIED)' in done.stderr
+
+
+# --------------------------------------------------------------------------- mission types
+
+def _fence(vertices: int = 4, mission_type: int = MAV.MAV_MISSION_TYPE_FENCE
+           ) -> list[MissionItem]:
+    """Return one inclusion polygon of `vertices` corners around ORIGIN (a fence upload)."""
+    angles = np.linspace(0.0, 2.0 * np.pi, vertices, endpoint=False)
+    lat = ORIGIN.lat + 1e-3 * np.sin(angles)
+    lon = ORIGIN.lon + 1e-3 * np.cos(angles)
+    return [MissionItem(seq=i, command=MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                        frame=convert.MAV_FRAME_GLOBAL_INT, param1=vertices,
+                        x=round(lat[i] * 1e7), y=round(lon[i] * 1e7), mission_type=mission_type)
+            for i in range(vertices)]
+
+
+class TypedVehicle(FakeVehicle):
+    """
+    Keeps a mission, a fence and rally points apart and answers in each one's type.
+
+    With `decoy`, every reply is preceded by a poisoned one of another mission type (a
+    NACK, a wrong count, an out-of-range request, a different item): taken for the
+    transfer's own, each would fail it, so a transfer that succeeds ignored all of them.
+    """
+
+    def __init__(self, decoy: bool = False) -> None:
+        super().__init__()
+        self.stored: dict[int, list[MissionItem]] = {t: [] for t in range(3)}
+        self.decoy = decoy
+        self.kind = 0  # the mission type being served
+
+    def handle(self, msg: Any) -> None:
+        if msg.get_type() in ('MISSION_ITEM_INT', 'MISSION_ITEM') and self._rx is not None:
+            if msg.mission_type != self.kind:
+                return  # not the transfer in progress
+        elif hasattr(msg, 'mission_type'):
+            self.kind = msg.mission_type
+        self.mission = self.stored[self.kind]
+        if msg.get_type() == 'MISSION_REQUEST_LIST':
+            self.other().mission_count_send(*GCS, 999, self.kind ^ 1)
+            self.conn.mav.mission_count_send(*GCS, len(self.mission), self.kind)
+        else:
+            super().handle(msg)
+
+    def other(self) -> Any:
+        """Return the mav to send decoys on (a sink unless `decoy`)."""
+        return self.conn.mav if self.decoy else _Sink()
+
+    def request(self, seq: int) -> None:
+        self.other().mission_request_int_send(*GCS, 60000, self.kind ^ 1)
+        self.conn.mav.mission_request_int_send(*GCS, seq, self.kind)
+        if self._rx is not None:
+            self._rx['t'] = time.monotonic()
+
+    def store(self, items: list[MissionItem]) -> list[MissionItem]:
+        return [replace(item, mission_type=self.kind) for item in items]
+
+    def send_item(self, item: MissionItem) -> None:
+        for mav, kind, x in ((self.other(), self.kind ^ 1, item.x + 1),
+                             (self.conn.mav, self.kind, item.x)):
+            mav.mission_item_int_send(
+                *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
+                item.param1, item.param2, item.param3, item.param4, x, item.y, item.z, kind)
+
+    def ack(self, result: int, mav: Any = None) -> None:
+        self.stored[self.kind] = self.mission  # every change of it is acknowledged
+        self.other().mission_ack_send(*GCS, MAV.MAV_MISSION_ERROR, self.kind ^ 1)
+        (mav or self.conn.mav).mission_ack_send(*GCS, result, self.kind)
+
+
+class _Sink:
+    """A mav whose sends go nowhere: TypedVehicle without decoys."""
+
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        return lambda *args: None
+
+
+@pytest.mark.parametrize('decoy', [False, True])
+def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
+    mission, fence = _items(8), _fence(5)
+    with TypedVehicle(decoy) as vehicle, MissionClient(_link(vehicle.connection)) as client:
+        client.wait_heartbeat()
+        assert client.upload(mission).verified
+        result = client.upload(fence, mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        assert result.verified and result.message.startswith('fence of 5 items')
+        same = convert.compare_missions
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+        assert same(mission, client.download()) == []
+        assert same(fence, client.download(mission_type=MAV.MAV_MISSION_TYPE_FENCE)) == []
+        client.clear(mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        assert same(mission, client.download()) == []  # clearing the fence left the mission
+        sent = [m for m in vehicle.received if hasattr(m, 'mission_type')]
+    kinds = {(m.get_type(), m.mission_type) for m in sent}
+    for kind in ('MISSION_COUNT', 'MISSION_ITEM_INT', 'MISSION_REQUEST_LIST',
+                 'MISSION_REQUEST_INT', 'MISSION_ACK', 'MISSION_CLEAR_ALL'):
+        assert (kind, MAV.MAV_MISSION_TYPE_FENCE) in kinds, kind
+    assert (client.ignored > 0) == decoy  # every decoy was seen and ignored
+
+
+def test_mission_type_mismatch_is_a_clear_error() -> None:
+    with TypedVehicle() as vehicle, MissionClient(_link(vehicle.connection)) as client:
+        client.wait_heartbeat()
+        with pytest.raises(ValueError, match='item 0 has mission_type 0, the upload is of '
+                                             'mission_type 1'):
+            client.upload(_items(3), mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        with pytest.raises(ValueError, match=r'mission_type must be one of \[0, 1, 2\]'):
+            client.clear(mission_type=7)
+        assert 'MISSION_COUNT' not in vehicle.types()
+        assert 'MISSION_CLEAR_ALL' not in vehicle.types()

@@ -51,6 +51,11 @@ MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_MISSION_TYPE_MISSION = 0
+MAV_MISSION_TYPE_FENCE = 1
+MAV_MISSION_TYPE_RALLY = 2
+#: The mission types the protocol transfers, by the name its messages use for them.
+MISSION_TYPE_NAMES = {MAV_MISSION_TYPE_MISSION: 'mission', MAV_MISSION_TYPE_FENCE: 'fence',
+                      MAV_MISSION_TYPE_RALLY: 'rally'}
 
 #: Frames whose x/y are latitude/longitude in degrees x 1e7 (int32) in MISSION_ITEM_INT.
 GLOBAL_INT_FRAMES = frozenset(

@@ -13,24 +13,21 @@
 # limitations under the License.
 
 """
-The MAVLink mission protocol, ground-station side, over pymavlink (MAVLink 2, no rclpy).
+The MAVLink mission protocol's transactions, ground-station side, on a :mod:`.link`.
 
 Upload (MISSION_COUNT, answer MISSION_REQUEST_INT / legacy MISSION_REQUEST with
 MISSION_ITEM_INT, MISSION_ACK), download (MISSION_REQUEST_LIST, MISSION_COUNT,
 MISSION_REQUEST_INT -> MISSION_ITEM_INT, MISSION_ACK), clear (MISSION_CLEAR_ALL) and set
 current (MISSION_SET_CURRENT -> MISSION_CURRENT), following https://mavlink.io/en/services/
-mission.html. Where this departs from, or fills gaps in, the spec:
+mission.html; the resend timing is the link's (see :mod:`igwo_planner.mission.link`).
+Where this departs from, or fills gaps in, the spec:
 
-Timeouts and retries. The spec recommends 1500 ms (default), 250 ms (mission items) and at
-most 5 retries. With ``adaptive_timeouts`` off, a message is resent after exactly that
-timeout and the operation fails after ``retries`` resends without progress. With it on (the
-default) the first resend comes after the measured retransmission timeout (RFC 6298:
-srtt + 4 rttvar from request/response pairs never resent, Karn's rule, and PING replies;
-at least ``min_timeout``, 20 ms), the second after the same interval, then doubling per
-resend up to the spec timeout, and the operation fails after
-the same (retries + 1) x timeout without progress as with fixed timeouts. A lost datagram
-on loopback then costs tens of milliseconds instead of 250 ms, while a slow vehicle is given
-exactly as long as the spec gives it.
+Mission types. Upload, download and clear take a ``mission_type``: the mission (default),
+the geofence or the rally points, which the spec transfers with the same messages. It is
+sent in every MISSION_COUNT / MISSION_REQUEST_LIST / MISSION_REQUEST_INT / MISSION_ITEM_INT
+/ MISSION_ACK / MISSION_CLEAR_ALL, and a reply of another mission type (e.g. the vehicle's
+MISSION_ACK of a fence transfer during a mission upload) is ignored, so that the mission
+and the fence never overwrite each other. Set current exists for the mission only.
 
 During an upload the vehicle drives the item exchange: the spec starts a GCS timeout only
 for MISSION_COUNT, and the vehicle re-requests what it did not get. The bridge resends
@@ -59,71 +56,51 @@ Lost final ACK. If every item was requested and sent but no MISSION_ACK arrives,
 result is decided by the read-back: identical means the vehicle took the mission. Without
 verify, that is an error. A mission is reported uploaded only when it was acknowledged (or,
 in that case, read back) and, with verify on, read back identical.
-
-Filtering. Only messages from (``target_system``, ``target_component``) addressed to this
-component (or broadcast) and of mission type 0 are considered; anything else, e.g. a
-camera's MISSION_REQUEST on the same link, is ignored.
-
-Signing. With ``signing_key`` (32 bytes as 64 hex digits) every outgoing message is signed
-and incoming unsigned or wrongly signed ones are dropped unless ``accept_unsigned`` (then,
-as in pymavlink, both are let through). pymavlink's own check stores a stream's timestamp
-before checking the signature, so one forged packet with a future timestamp would make the
-genuine stream look like a replay; the check here verifies the signature first.
 """
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 import contextlib
 from dataclasses import dataclass, field
 from functools import partial
-import hashlib
 import logging
-import math
-import os
 import time
 from typing import Any
 
 from igwo_planner.mission.convert import (
-    FLOAT_TO_INT_FRAME, MAV_MISSION_TYPE_MISSION, MissionItem)
+    compare_missions, FLOAT_TO_INT_FRAME, MAV_MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
+    MissionItem)
+from igwo_planner.mission.link import (
+    LinkConfig, mavutil, MissionCancelledError, MissionConnectionError, MissionError,
+    MissionLinkLostError, MissionTimeoutError, parse_signing_key, ResendTimer, VehicleLink)
 
-os.environ.setdefault('MAVLINK20', '1')
-# MAVLINK20 must be set before pymavlink loads, for MAVLink 2 from the first byte.
-from pymavlink import mavutil  # noqa: E402, RUF100 (flake8 only: after MAVLINK20)
-
-if float(mavutil.mavlink.WIRE_PROTOCOL_VERSION) < 2.0:  # loaded earlier as MAVLink 1
-    os.environ['MAVLINK20'] = '1'
-    mavutil.set_dialect(mavutil.current_dialect)
+# The link's names are part of this module's interface: callers import one module.
+__all__ = [
+    'LinkConfig',
+    'MissionCancelledError',
+    'MissionClient',
+    'MissionConnectionError',
+    'MissionError',
+    'MissionLinkLostError',
+    'MissionProtocolError',
+    'MissionRejectedError',
+    'MissionTimeoutError',
+    'MissionVerifyError',
+    'UploadResult',
+    'mavutil',
+    'parse_signing_key',
+    'result_name',
+    'validate_items',
+]
 
 LOG = logging.getLogger('igwo_planner.mission')
 
 MAV_MISSION_ACCEPTED = 0
 MAV_MISSION_INVALID_SEQUENCE = 13
 MAV_MISSION_OPERATION_CANCELLED = 15
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-MAV_STATE_ACTIVE = 4
 _INT32 = (-2 ** 31, 2 ** 31 - 1)
 _AUTOPILOT_NAMES = {3: 'ardupilot', 12: 'px4'}  # MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4
 
-
-class MissionError(RuntimeError):
-    """Base of every failure of a mission operation; the message is one line."""
-
-
-class MissionConnectionError(MissionError):
-    """The connection string cannot be opened."""
-
-
-class MissionTimeoutError(MissionError):
-    """No (further) answer within the timeouts and retries; ``progressed`` if some came."""
-
-    def __init__(self, message: str, progressed: bool = False) -> None:
-        """Keep whether the attempt made progress (a restart makes sense only then)."""
-        super().__init__(message)
-        self.progressed = progressed
-
-
-class MissionLinkLostError(MissionError):
-    """Nothing (HEARTBEAT or other message) came from the vehicle for ``heartbeat_timeout``."""
+Progress = Callable[[str, int, int], None]
 
 
 class MissionRejectedError(MissionError):
@@ -149,76 +126,10 @@ class MissionVerifyError(MissionError):
         self.differences = differences
 
 
-class MissionCancelledError(MissionError):
-    """The caller's cancel hook returned True."""
-
-
 def result_name(code: int) -> str:
     """Return the MAV_MISSION_RESULT name of a code (e.g. 4 -> 'MAV_MISSION_NO_SPACE')."""
     entry = mavutil.mavlink.enums.get('MAV_MISSION_RESULT', {}).get(int(code))
     return entry.name if entry is not None else f'MAV_MISSION_RESULT {code}'
-
-
-def parse_signing_key(key: str | bytes | None) -> bytes | None:
-    """Return the 32-byte key of a 64-hex-digit string (or bytes), None for ''/None."""
-    if key is None or key == '' or key == b'':
-        return None
-    if isinstance(key, bytes):
-        if len(key) != 32:
-            raise ValueError(f'signing key must be 32 bytes, got {len(key)}')
-        return key
-    text = key.strip().lower()
-    if text.startswith('0x'):
-        text = text[2:]
-    if len(text) != 64:
-        raise ValueError(f'signing key must be 64 hex digits (32 bytes), got {len(text)}')
-    try:
-        return bytes.fromhex(text)
-    except ValueError:
-        raise ValueError('signing key is not hexadecimal') from None
-
-
-@dataclass
-class LinkConfig:
-    """Connection, addressing, timing and signing options (defaults follow the spec)."""
-
-    connection: str
-    baud: int = 57600
-    source_system: int = 255
-    source_component: int = 190
-    target_system: int = 1
-    target_component: int = 1
-    signing_key: str | bytes | None = None
-    accept_unsigned: bool = False
-    heartbeat_timeout: float = 5.0
-    heartbeat_interval: float = 1.0
-    timeout: float = 1.5
-    item_timeout: float = 0.25
-    retries: int = 5
-    adaptive_timeouts: bool = True
-    min_timeout: float = 0.02
-    attempts: int = 3
-
-    def validate(self) -> None:
-        """Raise ValueError naming the first bad option."""
-        if not self.connection:
-            raise ValueError('connection must not be empty')
-        for name in ('source_system', 'target_system'):
-            if not 1 <= getattr(self, name) <= 255:
-                raise ValueError(f'{name} must be 1..255, got {getattr(self, name)}')
-        for name in ('source_component', 'target_component'):
-            if not 0 <= getattr(self, name) <= 255:
-                raise ValueError(f'{name} must be 0..255, got {getattr(self, name)}')
-        for name in ('heartbeat_timeout', 'heartbeat_interval', 'timeout', 'item_timeout',
-                     'min_timeout'):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f'{name} must be > 0 seconds, got {value}')
-        if self.retries < 0:
-            raise ValueError(f'retries must be >= 0, got {self.retries}')
-        if self.attempts < 1:
-            raise ValueError(f'attempts must be >= 1, got {self.attempts}')
-        parse_signing_key(self.signing_key)
 
 
 @dataclass
@@ -236,6 +147,7 @@ class UploadResult:
     rtt_ms: float | None
     opaque_id: int = 0
     notes: list[str] = field(default_factory=list)
+    mission_type: int = MAV_MISSION_TYPE_MISSION
 
     @property
     def message(self) -> str:
@@ -243,82 +155,13 @@ class UploadResult:
         state = 'accepted and read back identical' if self.verified else (
             'accepted (not verified)')
         extra = f', {self.attempts} attempts' if self.attempts > 1 else ''
-        return (f'mission of {len(self.items)} items {state} in {self.time_s:.3f} s '
-                f'({self.resends} resends{extra})')
+        return (f'{MISSION_TYPE_NAMES[self.mission_type]} of {len(self.items)} items {state} '
+                f'in {self.time_s:.3f} s ({self.resends} resends{extra})')
 
 
-class _Rtt:
-    """Round-trip estimator of RFC 6298 (alpha 1/8, beta 1/4)."""
-
-    def __init__(self) -> None:
-        self.srtt: float | None = None
-        self.rttvar = 0.0
-        self.samples = 0
-
-    def add(self, rtt: float) -> None:
-        if self.srtt is None:
-            self.srtt, self.rttvar = rtt, rtt / 2.0
-        else:
-            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
-            self.srtt = 0.875 * self.srtt + 0.125 * rtt
-        self.samples += 1
-
-    def rto(self) -> float | None:
-        return None if self.srtt is None else self.srtt + 4.0 * self.rttvar
-
-
-class _Timer:
+class MissionClient(VehicleLink):
     """
-    Resend schedule and give-up deadline of one wait (see the module docstring).
-
-    ``start`` is the last progress; ``resends`` counts resends since the last send, at most
-    ``max_resends`` (None: unlimited until the give-up deadline).
-    """
-
-    def __init__(self, client: 'MissionClient', base: float, give_up: float,
-                 max_resends: int | None = None) -> None:
-        self.client, self.base, self.give_up = client, base, give_up
-        self.max_resends = max_resends
-        now = time.monotonic()
-        self.start = now
-        self.sent(now)
-
-    def progress(self, now: float) -> None:
-        self.start = now
-
-    def sent(self, now: float) -> None:
-        self.resends = 0
-        self._schedule(now)
-
-    def _interval(self) -> float:
-        if not self.client.config.adaptive_timeouts:
-            return self.base
-        rto = self.client._rtt.rto()
-        if rto is None:
-            return self.base
-        first = max(self.client.config.min_timeout, rto)
-        # Random loss, not congestion, is the usual cause on a link this fast: a second
-        # resend at the same interval, then doubling (RFC 6298 backoff) up to the spec value.
-        return min(self.base, first * 2.0 ** max(0, self.resends - 1))
-
-    def _schedule(self, now: float) -> None:
-        deadline = self.start + self.give_up
-        if self.max_resends is not None and self.resends >= self.max_resends:
-            self.next_at = deadline
-        else:
-            self.next_at = min(now + self._interval(), deadline)
-
-    def expired(self, now: float) -> bool:
-        return now - self.start >= self.give_up - 1e-6
-
-    def fired(self, now: float) -> None:
-        self.resends += 1
-        self._schedule(now)
-
-
-class MissionClient:
-    """
-    A ground-station endpoint for the mission protocol on one pymavlink connection.
+    The mission transactions on one link: upload, download, clear, set current.
 
     Use as a context manager: ``with MissionClient(LinkConfig('udpout:127.0.0.1:14540'))
     as client: client.wait_heartbeat(); client.upload(items)``. Not thread-safe; one
@@ -327,234 +170,38 @@ class MissionClient:
 
     def __init__(self, config: LinkConfig, cancel: Callable[[], bool] | None = None) -> None:
         """Validate the options; the connection opens on :meth:`connect` / ``with``."""
-        config.validate()
-        self.config = config
-        self._cancel = cancel
-        self._conn: Any = None
-        self._rtt = _Rtt()
-        self._last_heartbeat: float | None = None
-        self._last_heard = 0.0
-        self._next_heartbeat = 0.0
-        self._key = parse_signing_key(config.signing_key)
-        self.vehicle_autopilot: int | None = None
-        self.resends = 0
-        self.rejected = 0
-        self.ignored = 0
-        self._transfer_active = False
-        self._ping_seq = 0
-        self._pings: dict[int, float] = {}
-
-    # -- connection ---------------------------------------------------------------------
-
-    def connect(self) -> 'MissionClient':
-        """Open the pymavlink connection (``udpin:``, ``udpout:``, ``tcp:``, serial)."""
-        cfg = self.config
-        try:
-            self._conn = mavutil.mavlink_connection(
-                cfg.connection, baud=cfg.baud, source_system=cfg.source_system,
-                source_component=cfg.source_component, retries=1, autoreconnect=False)
-        except Exception as exc:  # pymavlink raises whatever the transport raises
-            raise MissionConnectionError(
-                f'cannot open {cfg.connection!r}: {exc}'.rstrip()) from None
-        self._conn.WIRE_PROTOCOL_VERSION = '2.0'
-        if self._key is not None:
-            self._conn.setup_signing(
-                self._key, sign_outgoing=True,
-                allow_unsigned_callback=(lambda mav, msg_id: True) if cfg.accept_unsigned
-                else None)
-            self._conn.mav.check_signature = self._check_signature
-        return self
-
-    def close(self) -> None:
-        """Close the connection (idempotent)."""
-        if self._conn is not None:
-            with contextlib.suppress(Exception):  # closing must not mask the real error
-                self._conn.close()
-            self._conn = None
-
-    def __enter__(self) -> 'MissionClient':
-        """Open on entering the context."""
-        return self.connect()
-
-    def __exit__(self, *exc: object) -> None:
-        """Close on leaving the context."""
-        self.close()
-
-    def _check_signature(self, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
-        """Verify the signature, then the timestamp; only a valid packet moves the stream."""
-        signing = self._conn.mav.signing
-        digest = hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6]
-        if digest != bytes(msgbuf[-6:]):
-            return False
-        tlow, thigh = self._conn.mav.mav_sign_unpacker.unpack(msgbuf[-12:-6])
-        timestamp = tlow + (thigh << 32)
-        stream = (msgbuf[-13], src_system, src_component)
-        last = signing.stream_timestamps.get(stream)
-        if last is not None and timestamp <= last:
-            return False
-        if last is None and timestamp + 6000 * 1000 < signing.timestamp:
-            return False  # a new stream more than a minute in the past: a replay
-        signing.stream_timestamps[stream] = timestamp
-        signing.timestamp = max(signing.timestamp, timestamp)
-        return True
-
-    @property
-    def rtt_ms(self) -> float | None:
-        """Return the smoothed round-trip time measured so far, in milliseconds."""
-        return None if self._rtt.srtt is None else self._rtt.srtt * 1000.0
-
-    # -- receive loop -------------------------------------------------------------------
-
-    def _send_heartbeat(self) -> None:
-        self._conn.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0,
-                                      MAV_STATE_ACTIVE)
-        if self.config.adaptive_timeouts:
-            # A PING with our heartbeat gives a round-trip sample before the first
-            # operation (PX4, ArduPilot and MAVSDK answer it), so that even a lost first
-            # MISSION_COUNT costs a round trip, not the full 1.5 s.
-            self._ping_seq = (self._ping_seq + 1) & 0xFFFFFFFF
-            self._pings[self._ping_seq] = time.monotonic()
-            if len(self._pings) > 8:
-                self._pings.pop(next(iter(self._pings)))
-            self._conn.mav.ping_send(int(time.time() * 1e6), self._ping_seq, 0, 0)
-
-    def _tick(self, now: float) -> None:
-        if now >= self._next_heartbeat:
-            self._send_heartbeat()
-            self._next_heartbeat = now + self.config.heartbeat_interval
-        if self._cancel is not None and self._cancel():
-            if self._transfer_active:
-                # Tell the vehicle, so that it returns to idle at once instead of timing out.
-                self._send_ack(MAV_MISSION_OPERATION_CANCELLED)
-            raise MissionCancelledError('operation cancelled')
+        super().__init__(config, cancel)
+        self._mission_type = MAV_MISSION_TYPE_MISSION  # of the running operation
 
     def _accept(self, msg: Any, now: float) -> bool:
-        mtype = msg.get_type()
-        if mtype == 'BAD_DATA':
-            if 'signature' in str(getattr(msg, 'reason', '')).lower():
-                self.rejected += 1
+        """Take what the link accepts, unless it belongs to another mission type."""
+        if not super()._accept(msg, now):
             return False
-        cfg = self.config
-        if msg.get_srcSystem() != cfg.target_system:
-            self.ignored += 1
-            return False
-        if cfg.target_component and msg.get_srcComponent() != cfg.target_component:
-            self.ignored += 1
-            return False
-        self._last_heard = now
-        if mtype == 'HEARTBEAT':
-            if msg.type != MAV_TYPE_GCS:
-                self._last_heartbeat = now
-                self.vehicle_autopilot = msg.autopilot
-            return True
-        if mtype == 'PING':
-            if (msg.target_system == cfg.source_system
-                    and msg.target_component == cfg.source_component):
-                sent = self._pings.pop(msg.seq, None)
-                if sent is not None:
-                    self._rtt.add(now - sent)
-            return False
-        target_system = getattr(msg, 'target_system', None)
-        if target_system not in (None, 0, cfg.source_system):
-            self.ignored += 1
-            return False
-        target_component = getattr(msg, 'target_component', None)
-        if target_component not in (None, 0, cfg.source_component):
-            self.ignored += 1
-            return False
-        if getattr(msg, 'mission_type', MAV_MISSION_TYPE_MISSION) != MAV_MISSION_TYPE_MISSION:
+        if getattr(msg, 'mission_type', self._mission_type) != self._mission_type:
             self.ignored += 1
             return False
         return True
 
-    def _poll(self, until: float) -> Any:
-        """Return the next accepted message, or None once ``until`` (monotonic) has passed."""
-        conn = self._conn
-        if conn is None:
-            raise MissionConnectionError('connection is not open')
-        while True:
-            now = time.monotonic()
-            self._tick(now)
-            if self._last_heartbeat is not None and (
-                    now - self._last_heard > self.config.heartbeat_timeout):
-                raise MissionLinkLostError(
-                    f'lost the vehicle: no HEARTBEAT or other message from {self._who()} '
-                    f'for {self.config.heartbeat_timeout:g} s')
-            try:
-                msg = self._recv()
-            except OSError as exc:
-                raise MissionConnectionError(
-                    f'link error on {self.config.connection}: {exc}') from None
-            if msg is None:
-                remaining = until - now
-                if remaining <= 0:
-                    return None
-                conn.select(max(0.0, min(remaining, self._next_heartbeat - now, 0.1)))
-                continue
-            if self._accept(msg, now):
-                return msg
+    @contextlib.contextmanager
+    def _operation(self, mission_type: int) -> Iterator[None]:
+        """Run one operation on ``mission_type``: sent in its messages, required in replies."""
+        if mission_type not in MISSION_TYPE_NAMES:
+            raise ValueError(f'mission_type must be one of {sorted(MISSION_TYPE_NAMES)} '
+                             f'({", ".join(MISSION_TYPE_NAMES.values())}), got {mission_type}')
+        self._mission_type = mission_type
+        try:
+            yield
+        finally:
+            self._mission_type = MAV_MISSION_TYPE_MISSION
 
-    def _recv(self) -> Any:
-        """
-        Return the next parsed message (BAD_DATA included), or None if none is buffered.
-
-        pymavlink parses every link as one byte stream. On UDP one datagram carries whole
-        frames (MAVLink never splits a frame across datagrams), but pymavlink keeps the tail
-        of a truncated or garbage frame and completes it with the next datagram: a valid
-        HEARTBEAT after it is swallowed as part of a bad frame. Under a flood of garbage
-        most of the vehicle's messages were lost that way (2 s without a parsed HEARTBEAT
-        happened). Here, on datagram links, the frames still buffered from the last
-        datagram are parsed first, and what is left of it then is dropped before the next
-        datagram is read, so garbage costs only its own datagram.
-        """
-        conn = self._conn
-        if not isinstance(conn, mavutil.mavudp):
-            return conn.recv_msg()
-        mav = conn.mav
-        conn.pre_message()
-        msg = mav.parse_char(b'') if mav.buf_len() else None
-        if msg is None:
-            if mav.buf_len():
-                mav.buf, mav.buf_index = bytearray(), 0  # a frame cut short: never completed
-                mav.expected_length = mavutil.mavlink.HEADER_LEN_V1 + 2  # pymavlink's reset
-            data = conn.recv()
-            if not data:
-                return None
-            if conn.first_byte:
-                conn.auto_mavlink_version(data)
-            msg = mav.parse_char(data)
-        if msg is not None:
-            conn.post_message(msg)
-        return msg
-
-    def _who(self) -> str:
-        return f'system {self.config.target_system} component {self.config.target_component}'
-
-    def _rejected_note(self) -> str:
-        if self.rejected:
-            return f' ({self.rejected} messages dropped for missing or bad signatures)'
-        return ''
-
-    def wait_heartbeat(self, timeout: float | None = None) -> Any:
-        """
-        Wait for the target's HEARTBEAT (sending ours at 1 Hz so that udpout peers learn us).
-
-        Raises MissionTimeoutError after ``timeout`` (default ``heartbeat_timeout``).
-        """
-        timeout = self.config.heartbeat_timeout if timeout is None else timeout
-        deadline = time.monotonic() + timeout
-        self._next_heartbeat = 0.0
-        # Waiting for the vehicle is not losing it: a client whose vehicle went away must be
-        # able to take it back after a restart, so link-loss detection restarts from here.
-        self._last_heartbeat = None
-        while True:
-            msg = self._poll(deadline)
-            if msg is None:
-                raise MissionTimeoutError(
-                    f'no HEARTBEAT from {self._who()} on {self.config.connection} within '
-                    f'{timeout:g} s{self._rejected_note()}')
-            if msg.get_type() == 'HEARTBEAT' and msg.type != MAV_TYPE_GCS:
-                return msg
+    @contextlib.contextmanager
+    def _transfer(self) -> Iterator[None]:
+        """Within a transfer, a cancel tells the vehicle MAV_MISSION_OPERATION_CANCELLED."""
+        self._abort = partial(self._send_ack, MAV_MISSION_OPERATION_CANCELLED)
+        try:
+            yield
+        finally:
+            self._abort = None
 
     # -- sending --------------------------------------------------------------------------
 
@@ -563,64 +210,43 @@ class MissionClient:
         self._conn.mav.mission_item_int_send(
             cfg.target_system, cfg.target_component, item.seq, item.frame, item.command,
             item.current, item.autocontinue, item.param1, item.param2, item.param3,
-            item.param4, item.x, item.y, item.z, item.mission_type)
+            item.param4, item.x, item.y, item.z, self._mission_type)
 
     def _send_ack(self, result: int) -> None:
         cfg = self.config
         self._conn.mav.mission_ack_send(cfg.target_system, cfg.target_component, result,
-                                        MAV_MISSION_TYPE_MISSION)
-
-    def _request(self, send: Callable[[], None], answer: Callable[[Any], Any], timeout: float,
-                 waiting_for: str, *, progressed: bool = False, measure_rtt: bool = False
-                 ) -> Any:
-        """
-        Send, and resend on ``timeout`` (with backoff), until ``answer`` takes a message.
-
-        ``answer(msg)`` returns None for a message that is not the answer (it may raise, e.g.
-        on a NACK); the first other value is returned. After (retries + 1) timeouts without
-        an answer: MissionTimeoutError '``waiting_for`` within N s (k resends)'. With
-        ``measure_rtt`` the round trip is sampled only when the first send was answered
-        (Karn's rule: an answer after a resend cannot be matched to its request).
-        """
-        send()
-        sent_at: float | None = time.monotonic()
-        timer = _Timer(self, timeout, timeout * (self.config.retries + 1))
-        while True:
-            msg = self._poll(timer.next_at)
-            now = time.monotonic()
-            if msg is None:
-                if timer.expired(now):
-                    raise MissionTimeoutError(
-                        f'{waiting_for} within {timer.give_up:g} s ({timer.resends} resends)'
-                        f'{self._rejected_note()}', progressed)
-                send()
-                self.resends += 1
-                sent_at = None
-                timer.fired(now)
-                continue
-            result = answer(msg)
-            if result is not None:
-                if measure_rtt and sent_at is not None:
-                    self._rtt.add(now - sent_at)
-                return result
+                                        self._mission_type)
 
     def _nack(self, msg: Any, stage: str) -> MissionRejectedError:
         name = result_name(msg.type)
         return MissionRejectedError(f'{stage} rejected by the vehicle: {name}', msg.type, name)
 
+    @staticmethod
+    def _with_attempts(exc: MissionError, attempts: int, what: str = 'attempts'
+                       ) -> MissionError:
+        if attempts > 1:
+            exc.args = (f'{exc.args[0]} (after {attempts} {what})',)
+        return exc
+
     # -- upload -------------------------------------------------------------------------
 
     def upload(self, items: Sequence[MissionItem], verify: bool = True,
-               autopilot: str = 'px4',
-               progress: Callable[[str, int, int], None] | None = None) -> UploadResult:
+               autopilot: str = 'px4', progress: Progress | None = None,
+               mission_type: int = MAV_MISSION_TYPE_MISSION) -> UploadResult:
         """
         Upload a mission and (by default) verify it by download; raise MissionError if not.
 
         ``progress(stage, done, total)`` is called with stage 'upload' or 'verify'.
         ``autopilot`` selects how the read-back is compared (see ``compare_missions``).
+        ``mission_type`` uploads a fence or rally points instead (every item must carry it).
         """
-        from igwo_planner.mission.convert import compare_missions
-        items = validate_items(items)
+        items = validate_items(items, mission_type)
+        with self._operation(mission_type):
+            return self._upload(items, verify, autopilot, progress)
+
+    def _upload(self, items: list[MissionItem], verify: bool, autopilot: str,
+                progress: Progress | None) -> UploadResult:
+        """Run the upload's attempts (see the module docstring) for :meth:`upload`."""
         started = time.monotonic()
         upload_s = verify_s = 0.0
         notes: list[str] = []
@@ -632,11 +258,18 @@ class MissionClient:
             notes.append(note)
         last_error: MissionError | None = None
         resends_before = self.resends
+
+        def result(attempt: int, verified: bool, ack_lost: bool, opaque_id: int
+                   ) -> UploadResult:
+            return UploadResult(items, verified, attempt, ack_lost, time.monotonic() - started,
+                                upload_s, verify_s, self.resends - resends_before,
+                                self.rtt_ms, opaque_id, notes, self._mission_type)
+
         for attempt in range(1, self.config.attempts + 1):
             t0 = time.monotonic()
             try:
-                self._transfer_active = True
-                acked, opaque_id = self._upload_once(items, progress, verify)
+                with self._transfer():
+                    acked, opaque_id = _Upload(self, items, progress, verify).run()
             except MissionTimeoutError as exc:
                 upload_s += time.monotonic() - t0
                 if not exc.progressed or attempt == self.config.attempts:
@@ -645,18 +278,13 @@ class MissionClient:
                 notes.append(f'attempt {attempt}: {exc}')
                 last_error = exc
                 continue
-            finally:
-                self._transfer_active = False
             upload_s += time.monotonic() - t0
             if not acked and not verify:
                 raise MissionTimeoutError(
                     f'no MISSION_ACK after the last of {len(items)} items and verify is off, '
                     'so acceptance is unknown')
             if not verify:
-                return UploadResult(list(items), False, attempt, False,
-                                    time.monotonic() - started, upload_s, 0.0,
-                                    self.resends - resends_before, self.rtt_ms, opaque_id,
-                                    notes)
+                return result(attempt, False, False, opaque_id)
             t1 = time.monotonic()
             try:
                 received = self._download(progress, stage='verify')
@@ -670,10 +298,7 @@ class MissionClient:
             if not diffs:
                 if not acked:
                     notes.append('MISSION_ACK lost; the read-back shows the mission was taken')
-                return UploadResult(list(items), True, attempt, not acked,
-                                    time.monotonic() - started, upload_s, verify_s,
-                                    self.resends - resends_before, self.rtt_ms, opaque_id,
-                                    notes)
+                return result(attempt, True, not acked, opaque_id)
             if not acked:
                 last_error = MissionTimeoutError(
                     f'no MISSION_ACK after the last of {len(items)} items, and the mission '
@@ -686,136 +311,35 @@ class MissionClient:
         assert last_error is not None
         raise self._with_attempts(last_error, self.config.attempts)
 
-    @staticmethod
-    def _with_attempts(exc: MissionError, attempts: int, what: str = 'attempts'
-                       ) -> MissionError:
-        if attempts > 1:
-            exc.args = (f'{exc.args[0]} (after {attempts} {what})',)
-        return exc
-
-    def _upload_once(self, items: Sequence[MissionItem],
-                     progress: Callable[[str, int, int], None] | None,
-                     verify: bool) -> tuple[bool, int]:
-        """
-        Run one transfer; return (acknowledged, opaque_id); acknowledged is False without ACK.
-
-        Phases: MISSION_COUNT until the first request (resent with backoff); items, where
-        the vehicle drives and at most one early resend of the answered item is made (a
-        vehicle such as MAVSDK restarts its own re-request timer on every item it receives,
-        so repeated resends would hold its re-request back); the final ACK, where resending
-        the last item is always what the vehicle needs. Without progress for (retries + 1)
-        default timeouts the attempt ends; after the last item, with ``verify``, already
-        after (retries + 1) item timeouts, leaving it to the read-back whether the vehicle
-        took it (MAVSDK ignores a repeated last item once it has acknowledged).
-        """
-        cfg = self.config
-        count = len(items)
-        give_up = cfg.timeout * (cfg.retries + 1)
-        ack_give_up = cfg.item_timeout * (cfg.retries + 1) if verify else give_up
-        early = 1 if cfg.adaptive_timeouts else 0
-        timer = _Timer(self, cfg.timeout, give_up)
-        highest = -1
-        last_sent: int | None = None
-        sent_at: float | None = time.monotonic()
-        early_acks = 0
-
-        def send_count() -> None:
-            self._conn.mav.mission_count_send(cfg.target_system, cfg.target_component, count,
-                                              MAV_MISSION_TYPE_MISSION)
-
-        send_count()
-        if progress:
-            progress('upload', 0, count)
-        while True:
-            msg = self._poll(timer.next_at)
-            now = time.monotonic()
-            if msg is None:
-                if timer.expired(now):
-                    if count and highest == count - 1:
-                        return False, 0
-                    what = ('no MISSION_REQUEST for MISSION_COUNT' if highest < 0 else
-                            f'vehicle stopped requesting items after seq {highest} of {count}')
-                    if early_acks:
-                        what += f' (it sent {early_acks} early MISSION_ACK ACCEPTED)'
-                    raise MissionTimeoutError(
-                        f'upload timed out: {what} within {timer.give_up:g} s'
-                        f'{self._rejected_note()}', highest >= 0)
-                if now >= timer.next_at:
-                    if last_sent is None:
-                        send_count()
-                    else:
-                        self._send_item(items[last_sent])
-                    self.resends += 1
-                    sent_at = None
-                    timer.fired(now)
-                continue
-            mtype = msg.get_type()
-            if mtype in ('MISSION_REQUEST_INT', 'MISSION_REQUEST'):
-                seq = int(msg.seq)
-                if seq >= count:
-                    self._send_ack(MAV_MISSION_OPERATION_CANCELLED)
-                    raise MissionProtocolError(
-                        f'vehicle requested item seq {seq} of a {count}-item mission; '
-                        'upload cancelled')
-                if sent_at is not None and seq == (0 if last_sent is None else last_sent + 1):
-                    self._rtt.add(now - sent_at)
-                if seq > highest:
-                    highest = seq
-                    timer.progress(now)
-                    if progress:
-                        progress('upload', seq, count)
-                self._send_item(items[seq])
-                sent_at = now if seq != last_sent else None
-                last_sent = seq
-                if seq == count - 1:
-                    timer.base, timer.give_up, timer.max_resends = (
-                        cfg.timeout, ack_give_up, None)
-                else:
-                    timer.base, timer.give_up, timer.max_resends = (
-                        cfg.item_timeout, give_up, early)
-                timer.sent(now)
-            elif mtype == 'MISSION_ACK':
-                if msg.type == MAV_MISSION_ACCEPTED:
-                    if count == 0 or highest == count - 1:
-                        if progress:
-                            progress('upload', count, count)
-                        return True, int(getattr(msg, 'opaque_id', 0) or 0)
-                    early_acks += 1
-                elif msg.type != MAV_MISSION_INVALID_SEQUENCE:
-                    raise self._nack(msg, 'upload')
-
     # -- download -------------------------------------------------------------------------
 
-    def download(self, progress: Callable[[str, int, int], None] | None = None
-                 ) -> list[MissionItem]:
-        """Download the vehicle's mission (progress stage 'download')."""
-        return self._download(progress, stage='download')
+    def download(self, progress: Progress | None = None,
+                 mission_type: int = MAV_MISSION_TYPE_MISSION) -> list[MissionItem]:
+        """Download the vehicle's mission, or its fence / rally points (stage 'download')."""
+        with self._operation(mission_type):
+            return self._download(progress, stage='download')
 
-    def _download(self, progress: Callable[[str, int, int], None] | None,
-                  stage: str) -> list[MissionItem]:
+    def _download(self, progress: Progress | None, stage: str) -> list[MissionItem]:
         for attempt in range(1, self.config.attempts + 1):
             try:
-                self._transfer_active = True
-                return self._download_once(progress, stage)
+                with self._transfer():
+                    return self._download_once(progress, stage)
             except MissionTimeoutError as exc:
                 if not exc.progressed or attempt == self.config.attempts:
                     raise self._with_attempts(exc, attempt, 'download attempts') from None
                 LOG.warning('%s attempt %d: %s; restarting the download', stage, attempt, exc)
-            finally:
-                self._transfer_active = False
         raise AssertionError('unreachable')
 
-    def _download_once(self, progress: Callable[[str, int, int], None] | None,
-                       stage: str) -> list[MissionItem]:
+    def _download_once(self, progress: Progress | None, stage: str) -> list[MissionItem]:
         cfg = self.config
 
         def request_list() -> None:
             self._conn.mav.mission_request_list_send(cfg.target_system, cfg.target_component,
-                                                     MAV_MISSION_TYPE_MISSION)
+                                                     self._mission_type)
 
         def request(seq: int) -> None:
             self._conn.mav.mission_request_int_send(cfg.target_system, cfg.target_component,
-                                                    seq, MAV_MISSION_TYPE_MISSION)
+                                                    seq, self._mission_type)
 
         def count_of(msg: Any) -> int | None:
             if msg.get_type() == 'MISSION_COUNT':
@@ -850,13 +374,13 @@ class MissionClient:
 
     # -- clear, set current -------------------------------------------------------------
 
-    def clear(self) -> None:
-        """Delete the vehicle's mission (MISSION_CLEAR_ALL, wait for MISSION_ACK)."""
+    def clear(self, mission_type: int = MAV_MISSION_TYPE_MISSION) -> None:
+        """Delete the vehicle's mission, or fence / rally points (MISSION_CLEAR_ALL, ACK)."""
         cfg = self.config
 
         def send() -> None:
             self._conn.mav.mission_clear_all_send(cfg.target_system, cfg.target_component,
-                                                  MAV_MISSION_TYPE_MISSION)
+                                                  self._mission_type)
 
         def accepted(msg: Any) -> bool | None:
             if msg.get_type() != 'MISSION_ACK':
@@ -865,7 +389,8 @@ class MissionClient:
                 return True
             raise self._nack(msg, 'clear')
 
-        self._request(send, accepted, cfg.timeout, 'clear timed out: no MISSION_ACK')
+        with self._operation(mission_type):
+            self._request(send, accepted, cfg.timeout, 'clear timed out: no MISSION_ACK')
 
     def set_current(self, seq: int) -> None:
         """Make ``seq`` the current item (MISSION_SET_CURRENT, wait for MISSION_CURRENT)."""
@@ -884,6 +409,122 @@ class MissionClient:
                       f'set current timed out: no MISSION_CURRENT with seq {seq}')
 
 
+class _Upload:
+    """
+    One transfer of an upload; :meth:`run` returns (acknowledged, opaque_id).
+
+    Phases: MISSION_COUNT until the first request (resent with backoff); items, where the
+    vehicle drives and at most one early resend of the answered item is made (a vehicle
+    such as MAVSDK restarts its own re-request timer on every item it receives, so repeated
+    resends would hold its re-request back); the final ACK, where resending the last item
+    is always what the vehicle needs. Without progress for (retries + 1) default timeouts
+    the attempt ends; after the last item, with ``verify``, already after (retries + 1)
+    item timeouts, leaving it to the read-back whether the vehicle took it (MAVSDK ignores
+    a repeated last item once it has acknowledged): ``run`` then returns (False, 0).
+    """
+
+    def __init__(self, client: MissionClient, items: list[MissionItem],
+                 progress: Progress | None, verify: bool) -> None:
+        cfg = client.config
+        self.client, self.items, self.progress = client, items, progress
+        self.count = len(items)
+        self.give_up = cfg.timeout * (cfg.retries + 1)
+        self.ack_give_up = cfg.item_timeout * (cfg.retries + 1) if verify else self.give_up
+        self.early = 1 if cfg.adaptive_timeouts else 0
+        self.highest = -1              # the highest seq requested so far
+        self.last_sent: int | None = None
+        self.sent_at: float | None = None  # when the last item went out, unless resent
+        self.early_acks = 0            # ACCEPTED before every item was requested
+        self.timer = ResendTimer(client, cfg.timeout, self.give_up)
+
+    def run(self) -> tuple[bool, int]:
+        """Send MISSION_COUNT and answer the vehicle until it acknowledges or goes quiet."""
+        self._send_count()
+        self.sent_at = time.monotonic()
+        self._report(0)
+        while True:
+            msg = self.client._poll(self.timer.next_at)
+            now = time.monotonic()
+            if msg is None:
+                if self._quiet(now):
+                    return False, 0
+                continue
+            mtype = msg.get_type()
+            if mtype in ('MISSION_REQUEST_INT', 'MISSION_REQUEST'):
+                self._on_request(int(msg.seq), now)
+            elif mtype == 'MISSION_ACK':
+                if msg.type == MAV_MISSION_ACCEPTED:
+                    if self.count == 0 or self.highest == self.count - 1:
+                        self._report(self.count)
+                        return True, int(getattr(msg, 'opaque_id', 0) or 0)
+                    self.early_acks += 1
+                elif msg.type != MAV_MISSION_INVALID_SEQUENCE:
+                    raise self.client._nack(msg, 'upload')
+
+    def _report(self, done: int) -> None:
+        if self.progress:
+            self.progress('upload', done, self.count)
+
+    def _send_count(self) -> None:
+        client = self.client
+        client._conn.mav.mission_count_send(
+            client.config.target_system, client.config.target_component, self.count,
+            client._mission_type)
+
+    def _quiet(self, now: float) -> bool:
+        """
+        Resend on schedule; return True when every item went out and no ACK came in time.
+
+        Raises MissionTimeoutError when the vehicle stopped asking before the last item.
+        """
+        timer = self.timer
+        if timer.expired(now):
+            if self.count and self.highest == self.count - 1:
+                return True
+            what = ('no MISSION_REQUEST for MISSION_COUNT' if self.highest < 0 else
+                    f'vehicle stopped requesting items after seq {self.highest} of '
+                    f'{self.count}')
+            if self.early_acks:
+                what += f' (it sent {self.early_acks} early MISSION_ACK ACCEPTED)'
+            raise MissionTimeoutError(
+                f'upload timed out: {what} within {timer.give_up:g} s'
+                f'{self.client._rejected_note()}', self.highest >= 0)
+        if now >= timer.next_at:
+            if self.last_sent is None:
+                self._send_count()
+            else:
+                self.client._send_item(self.items[self.last_sent])
+            self.client.resends += 1
+            self.sent_at = None
+            timer.fired(now)
+        return False
+
+    def _on_request(self, seq: int, now: float) -> None:
+        """Answer a request for item ``seq`` (duplicates and out-of-order ones included)."""
+        client, cfg, timer = self.client, self.client.config, self.timer
+        if seq >= self.count:
+            client._send_ack(MAV_MISSION_OPERATION_CANCELLED)
+            raise MissionProtocolError(
+                f'vehicle requested item seq {seq} of a {self.count}-item '
+                f'{MISSION_TYPE_NAMES[client._mission_type]}; upload cancelled')
+        expected = 0 if self.last_sent is None else self.last_sent + 1
+        if self.sent_at is not None and seq == expected:
+            client._rtt.add(now - self.sent_at)
+        if seq > self.highest:
+            self.highest = seq
+            timer.progress(now)
+            self._report(seq)
+        client._send_item(self.items[seq])
+        self.sent_at = now if seq != self.last_sent else None
+        self.last_sent = seq
+        if seq == self.count - 1:
+            timer.base, timer.give_up, timer.max_resends = cfg.timeout, self.ack_give_up, None
+        else:
+            timer.base, timer.give_up, timer.max_resends = (
+                cfg.item_timeout, self.give_up, self.early)
+        timer.sent(now)
+
+
 def _item_from_message(msg: Any) -> MissionItem:
     """Build an item from MISSION_ITEM_INT, or from a legacy float MISSION_ITEM."""
     frame, x, y = int(msg.frame), msg.x, msg.y
@@ -899,8 +540,13 @@ def _item_from_message(msg: Any) -> MissionItem:
                        mission_type=int(getattr(msg, 'mission_type', 0)))
 
 
-def validate_items(items: Sequence[MissionItem]) -> list[MissionItem]:
-    """Check that items fit MISSION_ITEM_INT and are numbered 0..n-1; return them as a list."""
+def validate_items(items: Sequence[MissionItem],
+                   mission_type: int = MAV_MISSION_TYPE_MISSION) -> list[MissionItem]:
+    """
+    Check that items fit MISSION_ITEM_INT, are numbered 0..n-1 and of ``mission_type``.
+
+    Return them as a list.
+    """
     items = list(items)
     if len(items) > 65535:
         raise ValueError(f'a mission holds at most 65535 items, got {len(items)}')
@@ -911,4 +557,7 @@ def validate_items(items: Sequence[MissionItem]) -> list[MissionItem]:
             raise ValueError(f'item {index}: x/y outside int32')
         if not 0 <= item.command <= 65535 or not 0 <= item.frame <= 255:
             raise ValueError(f'item {index}: command or frame out of range')
+        if item.mission_type != mission_type:
+            raise ValueError(f'item {index} has mission_type {item.mission_type}, the upload '
+                             f'is of mission_type {mission_type}')
     return items
