@@ -39,8 +39,8 @@ import sys
 import time
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
 import numpy as np
 
@@ -59,7 +59,7 @@ def mission(waypoints: int, seed: int = 0) -> list[MissionItem]:
     """Return a mission of ``waypoints`` NAV_WAYPOINTs on a random walk (no simplification)."""
     rng = np.random.default_rng(seed)
     path = np.cumsum(rng.uniform(-20.0, 20.0, (waypoints, 2)), axis=0)
-    return convert.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
+    return mission_items.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
 
 
 def run_once(items: list[MissionItem], loss: float, seed: int,
@@ -92,7 +92,7 @@ def run_once(items: list[MissionItem], loss: float, seed: int,
                       rtt_ms=result.rtt_ms)
         received = [m for m in autopilot.missions() if m['result'] == 'SUCCESS']
         got = [MissionItem.from_dict(i) for i in received[-1]['items']] if received else []
-        record['silently_wrong'] = bool(convert.compare_missions(items, got))
+        record['silently_wrong'] = bool(mission_items.compare_missions(items, got))
         if relay is not None:
             record['relay'] = relay.stats()
         return record

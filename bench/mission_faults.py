@@ -49,8 +49,8 @@ import time
 from types import ModuleType
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
 import numpy as np
 from reliability_report import rerender, write_report
@@ -75,7 +75,7 @@ def mission(waypoints: int, seed: int) -> list[MissionItem]:
     rng = np.random.default_rng(seed)
     path = np.cumsum(rng.uniform(-25.0, 25.0, (waypoints, 2)), axis=0)
     config = MissionConfig(ORIGIN, simplify=False, takeoff=True, end='rtl')
-    return convert.path_to_items(path, config)
+    return mission_items.path_to_items(path, config)
 
 
 def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
@@ -102,16 +102,16 @@ def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
             fresh = [m for m in autopilot.missions()[seen:] if m.get('result') == 'SUCCESS']
             if fresh:
                 received = [MissionItem.from_dict(i) for i in fresh[-1]['items']]
-                if not convert.compare_missions(items, received):
+                if not mission_items.compare_missions(items, received):
                     break
             time.sleep(0.02)
-        same = received is not None and not convert.compare_missions(items, received)
+        same = received is not None and not mission_items.compare_missions(items, received)
         outcome = {'outcome': 'verified' if result.verified and same else 'silently_wrong',
                    'attempts': result.attempts, 'resends': result.resends,
                    'ack_lost': result.ack_lost, 'rtt_ms': result.rtt_ms}
         if not same:
             outcome['message'] = ('MAVSDK holds nothing new' if received is None else
-                                  '; '.join(convert.compare_missions(items, received)[:3]))
+                                  '; '.join(mission_items.compare_missions(items, received)[:3]))
     outcome['time_s'] = time.monotonic() - began
     return outcome
 

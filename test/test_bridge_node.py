@@ -33,7 +33,7 @@ from typing import Any
 
 from conftest import executable, ProbeNode, ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem
+from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem
 from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import DIAGNOSTICS_QOS, PARAMETERS, PLAN_QOS
 from mavsdk_autopilot import AutopilotProcess, BridgeProcess

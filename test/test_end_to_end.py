@@ -35,7 +35,7 @@ from typing import Any
 
 from conftest import executable, make_map, pose, ProbeNode
 from geometry_msgs.msg import PoseStamped
-from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem, simplify_path
+from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem, simplify_path
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import MAP_QOS, PATH_QOS, POSE_QOS
 from mavsdk_autopilot import AutopilotProcess, BridgeProcess

@@ -19,8 +19,8 @@ from pathlib import Path
 import subprocess
 
 from conftest import executable
-from igwo_planner.mission import convert, files
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import files, items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 import numpy as np
 from pymavlink import mavwp
 import pytest
@@ -32,12 +32,12 @@ PATH = np.array([[0.0, 0.0], [12.3456, 0.0], [20.0, 7.77], [3.3, 15.0]])
 def _items(autopilot: str = 'px4') -> list[MissionItem]:
     config = MissionConfig(ORIGIN, altitude=12.3, acceptance_radius=0.7, hold_time=1.1,
                            takeoff=True, end='land', autopilot=autopilot, simplify=False)
-    return convert.path_to_items(PATH, config)
+    return mission_items.path_to_items(PATH, config)
 
 
 def _same(a: list[MissionItem], b: list[MissionItem]) -> bool:
     """Return whether two item lists are equal field by field, NaN equal to NaN."""
-    return len(a) == len(b) and not convert.compare_missions(a, b) and all(
+    return len(a) == len(b) and not mission_items.compare_missions(a, b) and all(
         x.current == y.current for x, y in zip(a, b, strict=True))
 
 
@@ -59,7 +59,7 @@ def test_wpl_uses_float_degree_frames_that_mavwp_reads(tmp_path: Path) -> None:
     loader = mavwp.MAVWPLoader()
     assert loader.load(str(target)) == len(items)
     first = loader.wp(1)
-    assert first.frame == convert.MAV_FRAME_GLOBAL_RELATIVE_ALT  # 3, degrees as floats
+    assert first.frame == mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT  # 3, degrees as floats
     assert first.x == pytest.approx(items[1].x / 1e7, abs=1e-9)
     assert first.z == pytest.approx(12.3, abs=1e-5)
 
@@ -91,9 +91,9 @@ def test_mission_planner_style_file(tmp_path: Path) -> None:
     target.write_text(text)
     items = files.read_wpl(target)
     assert [i.command for i in items] == [16, 22, 16, 20]
-    assert items[0].frame == convert.MAV_FRAME_GLOBAL_INT
+    assert items[0].frame == mission_items.MAV_FRAME_GLOBAL_INT
     assert (items[0].x, items[0].y) == (-353632620, 1491652370)
-    assert items[2].frame == convert.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT and items[2].z == 20.5
+    assert items[2].frame == mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT and items[2].z == 20.5
     # mavwp numbers items in file order, whatever the seq column says.
     target.write_text(text.replace('\n2\t0\t3', '\n7\t0\t3'))
     assert [i.seq for i in files.read_wpl(target)] == [0, 1, 2, 3]

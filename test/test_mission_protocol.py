@@ -33,8 +33,8 @@ import time
 from typing import Any
 
 from conftest import executable
-from igwo_planner.mission import convert, files
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import files, items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, mavutil, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
@@ -54,7 +54,7 @@ def _items(n: int = 20, autopilot: str = 'px4', **options: Any) -> list[MissionI
     rng = np.random.default_rng(n)
     path = np.cumsum(rng.uniform(-15.0, 15.0, (n, 2)), axis=0)
     config = MissionConfig(ORIGIN, simplify=False, autopilot=autopilot, **options)
-    return convert.path_to_items(path, config)
+    return mission_items.path_to_items(path, config)
 
 
 def _link(connection: str, **options: Any) -> LinkConfig:
@@ -89,17 +89,17 @@ def test_upload_is_received_verified_downloaded_and_cleared(
         result = client.upload(items, progress=lambda *a: stages.append(a))
         assert result.verified and result.attempts == 1 and not result.ack_lost
         received = _received(autopilot.wait_for_mission(5.0))
-        assert convert.compare_missions(items, received) == []
+        assert mission_items.compare_missions(items, received) == []
         assert [item.current for item in received] == [item.current for item in items]
         assert stages[0] == ('upload', 0, len(items)) and stages[-1][0] == 'verify'
         assert ('upload', len(items), len(items)) in stages
-        assert convert.compare_missions(items, client.download()) == []
+        assert mission_items.compare_missions(items, client.download()) == []
         client.set_current(3)
         assert autopilot.wait_event('current', 5.0, lambda e: e['seq'] == 3)
         client.clear()
         autopilot.wait_event('clear', 5.0)
         assert client.download() == []
-    back = convert.items_to_path(received, ORIGIN)
+    back = mission_items.items_to_path(received, ORIGIN)
     assert len(back) == 100
 
 
@@ -113,7 +113,7 @@ def test_upload_completes_and_verifies_over_a_lossy_link(autopilot: AutopilotPro
     assert result.verified and result.resends > 0
     assert stats['up']['dropped'] > 0 and stats['down']['dropped'] > 0
     missions = [m for m in autopilot.missions() if m['result'] == 'SUCCESS']
-    assert convert.compare_missions(items, _received(missions[-1]['items'])) == []
+    assert mission_items.compare_missions(items, _received(missions[-1]['items'])) == []
 
 
 def test_empty_mission_upload_clears(autopilot: AutopilotProcess) -> None:
@@ -265,7 +265,7 @@ def test_fake_vehicle_baseline() -> None:
     items = _items(10)
     with FakeVehicle() as vehicle:
         result = _upload(vehicle, items)
-        assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+        assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
         assert result.notes == []
         generic = _upload(vehicle, items, autopilot='generic')
     assert generic.verified and 'vehicle reports a px4 autopilot' in generic.notes[0]
@@ -368,7 +368,7 @@ def test_only_the_target_component_is_heard_and_addressed() -> None:
         result = _upload(vehicle, items)
         targets = {(m.target_system, m.target_component) for m in vehicle.received
                    if m.get_type().startswith('MISSION')}
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
     assert targets == {(1, 1)}
 
 
@@ -438,7 +438,7 @@ def test_rogue_peer_on_a_signed_link_is_ignored(signed_forgery: bool) -> None:
         client.wait_heartbeat()
         result = client.upload(items)
         dropped = client.rejected
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
     assert dropped >= 12
 
 
@@ -451,7 +451,7 @@ class ArduPilotVehicle(FakeVehicle):
     def store(self, items: list[MissionItem]) -> list[MissionItem]:
         stored = [self.HOME]
         for item in items[1:]:
-            frame = convert.INT_TO_FLOAT_FRAME.get(item.frame, item.frame)
+            frame = mission_items.INT_TO_FLOAT_FRAME.get(item.frame, item.frame)
             stored.append(replace(item, frame=frame, param4=0.0, current=0,
                                   z=round(item.z * 100) / 100.0))
         return stored
@@ -459,12 +459,12 @@ class ArduPilotVehicle(FakeVehicle):
 
 def test_ardupilot_seq0_home_is_skipped_and_waypoints_start_at_seq1() -> None:
     items = _items(8, autopilot='ardupilot', altitude=12.345)
-    assert items[0].frame == convert.MAV_FRAME_GLOBAL_INT
+    assert items[0].frame == mission_items.MAV_FRAME_GLOBAL_INT
     with ArduPilotVehicle() as vehicle:
         result = _upload(vehicle, items, autopilot='ardupilot')
         assert result.verified
-        back = convert.items_to_path(vehicle.mission, ORIGIN, 'ardupilot')
-        assert np.abs(back - convert.items_to_path(items, ORIGIN, 'ardupilot')).max() < 1e-9
+        back = mission_items.items_to_path(vehicle.mission, ORIGIN, 'ardupilot')
+        assert np.abs(back - mission_items.items_to_path(items, ORIGIN, 'ardupilot')).max() < 1e-9
         # The same read-back is a mismatch for a PX4-style comparison.
         with pytest.raises(MissionVerifyError, match='seq 0'):
             _upload(vehicle, items, autopilot='px4')
@@ -500,7 +500,7 @@ def test_duplicate_and_out_of_order_requests_are_answered() -> None:
     items = _items(12)
     with ShuffledVehicle() as vehicle:
         result = _upload(vehicle, items)
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
 
 
 class NoAckVehicle(FakeVehicle):
@@ -627,13 +627,13 @@ def test_cli_upload_download_clear(autopilot: AutopilotProcess, tmp_path: Path) 
     assert 'upload' in done.stderr and 'verify' in done.stderr  # the progress bars
     received = _received(autopilot.wait_for_mission(5.0))
     assert [item.command for item in received] == [22, 16, 16, 16, 16, 20]
-    assert np.abs(convert.items_to_path(received, ORIGIN) - path).max() < 0.01
+    assert np.abs(mission_items.items_to_path(received, ORIGIN) - path).max() < 0.01
     saved = tmp_path / 'back.plan'
     done = _cli('download', '--connection', autopilot.connection, '--out', str(saved),
                 '--quiet')
     assert done.returncode == 0 and done.stderr == '', done.stderr
     items, _ = files.read_plan(saved)
-    assert convert.compare_missions(received, items) == []
+    assert mission_items.compare_missions(received, items) == []
     done = _cli('upload', '--connection', autopilot.connection, '--path', str(saved))
     assert done.returncode == 0 and 'read back identical' in done.stdout
     done = _cli('clear', '--connection', autopilot.connection)
@@ -680,7 +680,7 @@ def _fence(vertices: int = 4, mission_type: int = MAV.MAV_MISSION_TYPE_FENCE
     lat = ORIGIN.lat + 1e-3 * np.sin(angles)
     lon = ORIGIN.lon + 1e-3 * np.cos(angles)
     return [MissionItem(seq=i, command=MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                        frame=convert.MAV_FRAME_GLOBAL_INT, param1=vertices,
+                        frame=mission_items.MAV_FRAME_GLOBAL_INT, param1=vertices,
                         x=round(lat[i] * 1e7), y=round(lon[i] * 1e7), mission_type=mission_type)
             for i in range(vertices)]
 
@@ -754,7 +754,7 @@ def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
         assert client.upload(mission).verified
         result = client.upload(fence, mission_type=MAV.MAV_MISSION_TYPE_FENCE)
         assert result.verified and result.message.startswith('fence of 5 items')
-        same = convert.compare_missions
+        same = mission_items.compare_missions
         assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
         assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
         assert same(mission, client.download()) == []

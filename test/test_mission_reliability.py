@@ -53,8 +53,8 @@ from typing import Any
 
 from conftest import executable
 from geometry_msgs.msg import PoseStamped
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, mavutil, MissionClient, MissionError, MissionLinkLostError)
 from igwo_planner.ros.bridge_node import PLAN_QOS
@@ -81,7 +81,7 @@ GCS = (255, 190)
 def mission(n: int, seed: int) -> list[MissionItem]:
     rng = np.random.default_rng(seed)
     path = np.cumsum(rng.uniform(-20.0, 20.0, (n, 2)), axis=0)
-    return convert.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
+    return mission_items.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
 
 
 def fast_link(connection: str, **options: Any) -> LinkConfig:
@@ -344,7 +344,7 @@ def test_a_rogue_peer_on_a_signed_link_changes_nothing(rogue_key: bytes | None) 
         sent = rogue.sent - before
         stored = list(vehicle.mission)
     assert result.verified and result.attempts == 1, result.notes
-    assert convert.compare_missions(items, stored) == []
+    assert mission_items.compare_missions(items, stored) == []
     assert sent >= 10 and result.rejected >= sent // 2, (sent, result.rejected)
 
 
@@ -372,7 +372,7 @@ def test_foreign_and_garbage_traffic_changes_nothing(seed: int) -> None:
                 result = upload(f'udpout:127.0.0.1:{relay.port}', items)
                 assert rogue.sent > 0
             assert result.verified and result.attempts == 1, (kind, result.notes)
-            assert convert.compare_missions(items, vehicle.mission) == [], kind
+            assert mission_items.compare_missions(items, vehicle.mission) == [], kind
             vehicle.mission = []
 
 
@@ -431,7 +431,7 @@ def test_impostor_traffic_fails_cleanly_or_the_accepted_mission_is_the_vehicles(
                 else:
                     assert result.verified
                     # Accepted means the vehicle holds exactly this mission.
-                    assert convert.compare_missions(items, vehicle.mission) == [], (
+                    assert mission_items.compare_missions(items, vehicle.mission) == [], (
                         f'upload reported verified but the vehicle holds '
                         f'{len(vehicle.mission)} other items')
                     outcomes.append(('verified', result.attempts))
@@ -475,7 +475,7 @@ def test_the_autopilot_killed_mid_upload_gives_a_clear_error_and_a_restart_takes
             result = client.upload(items)
         assert result.verified
         received = [MissionItem.from_dict(i) for i in restarted.wait_for_mission(timeout=5.0)]
-        assert convert.compare_missions(items, received) == []
+        assert mission_items.compare_missions(items, received) == []
     finally:
         autopilot.stop()
         if restarted is not None:
@@ -556,7 +556,7 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
         assert done.wait(60.0), 'upload_mission did not answer after the restart'
         assert future.result().success, future.result().message
         received = [MissionItem.from_dict(i) for i in restarted.wait_for_mission(10.0)]
-        back = convert.items_to_path(received, ORIGIN)
+        back = mission_items.items_to_path(received, ORIGIN)
         np.testing.assert_allclose(back, points, atol=0.01)
     finally:
         bridge.stop()
@@ -593,6 +593,6 @@ def test_a_client_that_lost_the_vehicle_takes_it_back_after_its_restart() -> Non
             client.wait_heartbeat(timeout=2.0)
             items = mission(5, seed=2)
             assert client.upload(items).verified
-        assert convert.compare_missions(items, vehicle.mission) == []
+        assert mission_items.compare_missions(items, vehicle.mission) == []
     finally:
         vehicle.__exit__()

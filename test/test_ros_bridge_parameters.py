@@ -17,7 +17,7 @@
 
 import math
 
-from igwo_planner.mission.convert import MissionConfigError
+from igwo_planner.mission.items import MissionConfigError
 from igwo_planner.ros import bridge_parameters
 from igwo_planner.ros.bridge_parameters import configs, PARAMETERS, refusal
 from igwo_planner.ros.parameters import descriptor as planner_descriptor, float_range

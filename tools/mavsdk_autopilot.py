@@ -399,7 +399,7 @@ def run_mission_demo(path_xy: Any, origin: tuple[float, float, float] = DEMO_ORI
     """
     import numpy as np
 
-    from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem
+    from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem
     from nav_msgs.msg import Path as PathMsg
     import rclpy
     from rclpy.context import Context

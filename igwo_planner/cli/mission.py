@@ -43,10 +43,10 @@ from typing import Any
 from igwo_planner.cli.arguments import (
     BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
     positive)
-from igwo_planner.mission.convert import (
-    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem, path_to_items)
 from igwo_planner.mission.files import (
     FORMATS, MissionFileError, read_mission, write_mission)
+from igwo_planner.mission.items import (
+    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem, path_to_items)
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
 import numpy as np

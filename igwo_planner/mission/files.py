@@ -37,7 +37,7 @@ import math
 import os
 from pathlib import Path
 
-from igwo_planner.mission.convert import (
+from igwo_planner.mission.items import (
     FLOAT_TO_INT_FRAME, GLOBAL_INT_FRAMES, INT_TO_FLOAT_FRAME, MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL_INT, MissionItem, renumber)
 

@@ -66,7 +66,7 @@ import logging
 import time
 from typing import Any
 
-from igwo_planner.mission.convert import (
+from igwo_planner.mission.items import (
     compare_missions, FLOAT_TO_INT_FRAME, MAV_MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
     MissionItem)
 from igwo_planner.mission.link import (

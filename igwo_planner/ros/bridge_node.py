@@ -46,7 +46,7 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from igwo_planner.mission.convert import MissionConfig, path_to_items
+from igwo_planner.mission.items import MissionConfig, path_to_items
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError, UploadResult
 from igwo_planner.ros import bridge_parameters, convert, entry
 from igwo_planner.ros.bridge_parameters import PARAMETERS

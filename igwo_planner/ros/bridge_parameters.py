@@ -28,7 +28,7 @@ from collections.abc import Mapping
 import math
 from typing import Any
 
-from igwo_planner.mission.convert import (
+from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.protocol import LinkConfig, parse_signing_key
 from igwo_planner.ros.parameters import float_range, int_range

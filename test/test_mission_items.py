@@ -18,8 +18,8 @@ from dataclasses import replace
 import math
 
 from hypothesis import given, settings, strategies as st
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 import numpy as np
 import pymap3d
 import pytest
@@ -34,16 +34,16 @@ def test_round_trip_through_int32_is_under_1cm_within_10km(origin: GeoOrigin) ->
     rng = np.random.default_rng(7)
     points = rng.uniform(-10_000.0, 10_000.0, (20_000, 2))
     points = points[np.hypot(points[:, 0], points[:, 1]) <= 10_000.0]
-    lat, lon = convert.map_to_geodetic(points, origin)
-    back = convert.geodetic_to_map(convert.to_deg_e7(lat) / 1e7,
-                                   convert.to_deg_e7(lon) / 1e7, origin)
+    lat, lon = mission_items.map_to_geodetic(points, origin)
+    back = mission_items.geodetic_to_map(mission_items.to_deg_e7(lat) / 1e7,
+                                         mission_items.to_deg_e7(lon) / 1e7, origin)
     assert np.linalg.norm(back - points, axis=1).max() < 0.01
 
 
 def test_inverse_is_exact_on_the_tangent_plane_where_the_naive_one_is_not() -> None:
     points = np.array([[10_000.0, 0.0], [0.0, -10_000.0], [7071.0, 7071.0]])
-    lat, lon = convert.map_to_geodetic(points, ZURICH)
-    back = convert.geodetic_to_map(lat, lon, ZURICH)
+    lat, lon = mission_items.map_to_geodetic(points, ZURICH)
+    back = mission_items.geodetic_to_map(lat, lon, ZURICH)
     assert np.abs(back - points).max() < 1e-6
     # geodetic2enu at the origin's height instead of the plane's is off by > 1 cm here,
     # which is why geodetic_to_map solves for u = 0.
@@ -52,7 +52,7 @@ def test_inverse_is_exact_on_the_tangent_plane_where_the_naive_one_is_not() -> N
 
 
 def test_east_and_north_are_rep103_x_and_y() -> None:
-    lat, lon = convert.map_to_geodetic([[100.0, 0.0], [0.0, 100.0]], ZURICH)
+    lat, lon = mission_items.map_to_geodetic([[100.0, 0.0], [0.0, 100.0]], ZURICH)
     assert lon[0] > ZURICH.lon and lat[0] == pytest.approx(ZURICH.lat, abs=1e-6)
     assert lat[1] > ZURICH.lat and lon[1] == pytest.approx(ZURICH.lon, abs=1e-9)
 
@@ -62,8 +62,8 @@ def test_east_and_north_are_rep103_x_and_y() -> None:
        x=st.floats(-10_000.0, 10_000.0), y=st.floats(-10_000.0, 10_000.0))
 def test_round_trip_property(lat: float, lon: float, x: float, y: float) -> None:
     origin = GeoOrigin(lat, lon, 100.0)
-    items = convert.path_to_items([[x, y]], MissionConfig(origin, simplify=False))
-    back = convert.items_to_path(items, origin)
+    items = mission_items.path_to_items([[x, y]], MissionConfig(origin, simplify=False))
+    back = mission_items.items_to_path(items, origin)
     assert np.hypot(back[0, 0] - x, back[0, 1] - y) < 0.01
 
 
@@ -74,68 +74,68 @@ def _path() -> np.ndarray:
 def test_px4_items_layout() -> None:
     config = MissionConfig(ZURICH, altitude=15.0, acceptance_radius=2.0, hold_time=1.5,
                            simplify=False)
-    items = convert.path_to_items(_path(), config)
+    items = mission_items.path_to_items(_path(), config)
     assert [item.seq for item in items] == list(range(5))
     assert [item.current for item in items] == [1, 0, 0, 0, 0]
     for item in items:
-        assert item.command == convert.MAV_CMD_NAV_WAYPOINT
-        assert item.frame == convert.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        assert item.command == mission_items.MAV_CMD_NAV_WAYPOINT
+        assert item.frame == mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
         assert (item.param1, item.param2, item.param3) == (1.5, 2.0, 0.0)
         assert math.isnan(item.param4)  # PX4: NaN yaw keeps the heading mode
         assert item.z == 15.0 and item.autocontinue == 1
     assert items[0].x == round(ZURICH.lat * 1e7) and items[0].y == round(ZURICH.lon * 1e7)
-    back = convert.items_to_path(items, ZURICH)
+    back = mission_items.items_to_path(items, ZURICH)
     assert np.abs(back - _path()).max() < 0.01
 
 
 def test_takeoff_first_and_rtl_or_land_last() -> None:
     config = MissionConfig(ZURICH, altitude=12.0, takeoff=True, takeoff_altitude=5.0,
                            end='rtl')
-    items = convert.path_to_items(_path(), config)
-    assert items[0].command == convert.MAV_CMD_NAV_TAKEOFF and items[0].z == 5.0
+    items = mission_items.path_to_items(_path(), config)
+    assert items[0].command == mission_items.MAV_CMD_NAV_TAKEOFF and items[0].z == 5.0
     assert (items[0].x, items[0].y) == (items[1].x, items[1].y)
-    assert items[-1].command == convert.MAV_CMD_NAV_RETURN_TO_LAUNCH
-    assert items[-1].frame == convert.MAV_FRAME_MISSION and items[-1].x == 0
-    land = convert.path_to_items(_path(), replace(config, end='land', takeoff=False))
-    assert land[-1].command == convert.MAV_CMD_NAV_LAND and land[-1].z == 0.0
+    assert items[-1].command == mission_items.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    assert items[-1].frame == mission_items.MAV_FRAME_MISSION and items[-1].x == 0
+    land = mission_items.path_to_items(_path(), replace(config, end='land', takeoff=False))
+    assert land[-1].command == mission_items.MAV_CMD_NAV_LAND and land[-1].z == 0.0
     assert (land[-1].x, land[-1].y) == (land[-2].x, land[-2].y)
-    assert len(land) == 1 + len(convert.waypoint_items(land))
+    assert len(land) == 1 + len(mission_items.waypoint_items(land))
 
 
 def test_ardupilot_starts_with_a_home_placeholder_at_seq_0() -> None:
     config = MissionConfig(ZURICH, hold_time=2.4, acceptance_radius=300.0, autopilot='ardupilot',
                            takeoff=True, simplify=False)
-    items = convert.path_to_items(_path(), config)
+    items = mission_items.path_to_items(_path(), config)
     home = items[0]
-    assert home.seq == 0 and home.command == convert.MAV_CMD_NAV_WAYPOINT
-    assert home.frame == convert.MAV_FRAME_GLOBAL_INT and home.z == ZURICH.alt
+    assert home.seq == 0 and home.command == mission_items.MAV_CMD_NAV_WAYPOINT
+    assert home.frame == mission_items.MAV_FRAME_GLOBAL_INT and home.z == ZURICH.alt
     assert (home.x, home.y) == (round(ZURICH.lat * 1e7), round(ZURICH.lon * 1e7))
-    assert items[1].command == convert.MAV_CMD_NAV_TAKEOFF and items[1].seq == 1
-    waypoints = convert.waypoint_items(items, 'ardupilot')
+    assert items[1].command == mission_items.MAV_CMD_NAV_TAKEOFF and items[1].seq == 1
+    waypoints = mission_items.waypoint_items(items, 'ardupilot')
     assert len(waypoints) == 5
     # As ArduPilot stores them: whole seconds, a byte of radius, no yaw.
     assert {(w.param1, w.param2, w.param4) for w in waypoints} == {(2.0, 255.0, 0.0)}
-    back = convert.items_to_path(items, ZURICH, 'ardupilot')
+    back = mission_items.items_to_path(items, ZURICH, 'ardupilot')
     assert np.abs(back - _path()).max() < 0.01
 
 
 def test_simplify_drops_collinear_points_only() -> None:
     dense = np.column_stack([np.linspace(0, 10, 11), np.zeros(11)])
     path = np.vstack([dense, [[10.0, 5.0], [10.0, 10.0]]])
-    kept = convert.simplify_path(path, 0.01)
+    kept = mission_items.simplify_path(path, 0.01)
     assert kept.tolist() == [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]
     # A path that doubles back keeps its turning point (distance to the segment, not line).
     back = np.array([[0.0, 0.0], [10.0, 0.0], [5.0, 0.0]])
-    assert convert.simplify_path(back, 0.01).tolist() == back.tolist()
+    assert mission_items.simplify_path(back, 0.01).tolist() == back.tolist()
     # Consecutive duplicates go; a single point stays.
-    assert len(convert.simplify_path([[1.0, 1.0], [1.0, 1.0], [2.0, 2.0]], 0.01)) == 2
-    assert convert.simplify_path([[1.0, 2.0]], 0.01).tolist() == [[1.0, 2.0]]
+    assert len(mission_items.simplify_path([[1.0, 1.0], [1.0, 1.0], [2.0, 2.0]], 0.01)) == 2
+    assert mission_items.simplify_path([[1.0, 2.0]], 0.01).tolist() == [[1.0, 2.0]]
 
 
 def test_simplify_keeps_a_curve_within_tolerance_of_every_point() -> None:
     t = np.linspace(0.0, math.pi, 400)
     arc = np.column_stack([100.0 * np.cos(t), 100.0 * np.sin(t)])
-    kept = convert.simplify_path(arc, 0.05)
+    kept = mission_items.simplify_path(arc, 0.05)
     assert 10 < len(kept) < len(arc)
     segments = np.stack([kept[:-1], kept[1:]], axis=1)
     a, b = segments[:, 0], segments[:, 1]
@@ -148,8 +148,8 @@ def test_simplify_keeps_a_curve_within_tolerance_of_every_point() -> None:
 
 def test_simplify_option_in_path_to_items() -> None:
     dense = np.column_stack([np.linspace(0, 10, 11), np.zeros(11)])
-    assert len(convert.path_to_items(dense, MissionConfig(ZURICH))) == 2
-    assert len(convert.path_to_items(dense, MissionConfig(ZURICH, simplify=False))) == 11
+    assert len(mission_items.path_to_items(dense, MissionConfig(ZURICH))) == 2
+    assert len(mission_items.path_to_items(dense, MissionConfig(ZURICH, simplify=False))) == 11
 
 
 @pytest.mark.parametrize('kwargs, path, words', [
@@ -161,14 +161,14 @@ def test_simplify_option_in_path_to_items() -> None:
     ({}, [[0.0, math.nan]], 'NaN'),
 ])
 def test_bad_options_and_paths_are_refused(kwargs: dict, path: object, words: str) -> None:
-    with pytest.raises(convert.MissionConfigError, match=words):
-        convert.path_to_items(path, MissionConfig(ZURICH, **kwargs))
+    with pytest.raises(mission_items.MissionConfigError, match=words):
+        mission_items.path_to_items(path, MissionConfig(ZURICH, **kwargs))
 
 
 def test_bad_origin_is_refused() -> None:
-    with pytest.raises(convert.MissionConfigError, match='latitude'):
+    with pytest.raises(mission_items.MissionConfigError, match='latitude'):
         GeoOrigin(91.0, 0.0)
-    with pytest.raises(convert.MissionConfigError, match='finite'):
+    with pytest.raises(mission_items.MissionConfigError, match='finite'):
         GeoOrigin(math.nan, 0.0)
 
 
@@ -181,25 +181,26 @@ def test_items_carry_float32_like_the_wire() -> None:
 
 
 def test_compare_missions_finds_each_difference() -> None:
-    items = convert.path_to_items(_path(), MissionConfig(ZURICH, simplify=False))
-    assert convert.compare_missions(items, list(items)) == []  # NaN yaw equals NaN yaw
+    items = mission_items.path_to_items(_path(), MissionConfig(ZURICH, simplify=False))
+    assert mission_items.compare_missions(items, list(items)) == []  # NaN yaw equals NaN yaw
     moved = list(items)
     moved[2] = replace(moved[2], x=moved[2].x + 1)
-    assert convert.compare_missions(items, moved) == [f'seq 2: x {items[2].x + 1} != {items[2].x}']
-    assert 'count 4 read back, 5 sent' in convert.compare_missions(items, items[:4])[0]
+    assert mission_items.compare_missions(items, moved) == [
+        f'seq 2: x {items[2].x + 1} != {items[2].x}']
+    assert 'count 4 read back, 5 sent' in mission_items.compare_missions(items, items[:4])[0]
     current = [replace(item, current=0) for item in items]
-    assert convert.compare_missions(items, current) == []  # vehicles rewrite `current`
+    assert mission_items.compare_missions(items, current) == []  # vehicles rewrite `current`
     many = [replace(item, z=item.z + 1) for item in items]
-    assert len(convert.compare_missions(items, many, limit=2)) == 3
+    assert len(mission_items.compare_missions(items, many, limit=2)) == 3
 
 
 def test_compare_as_ardupilot_stores_missions() -> None:
-    items = convert.path_to_items(_path(), MissionConfig(ZURICH, autopilot='ardupilot'))
+    items = mission_items.path_to_items(_path(), MissionConfig(ZURICH, autopilot='ardupilot'))
     stored = [replace(items[0], x=0, y=0, z=0.0)]  # the vehicle's real home at seq 0
-    stored += [replace(item, frame=convert.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    stored += [replace(item, frame=mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                        z=round(item.z * 100) / 100 + 0.004) for item in items[1:]]
-    assert convert.compare_missions(items, stored, 'ardupilot') == []
-    assert convert.compare_missions(items, stored, 'px4') != []
+    assert mission_items.compare_missions(items, stored, 'ardupilot') == []
+    assert mission_items.compare_missions(items, stored, 'px4') != []
     off = list(stored)
     off[1] = replace(off[1], z=off[1].z + 0.02)
-    assert convert.compare_missions(items, off, 'ardupilot')[0].startswith('seq 1: z')
+    assert mission_items.compare_missions(items, off, 'ardupilot')[0].startswith('seq 1: z')
