@@ -41,7 +41,8 @@ from typing import Any
 
 from igwo_planner.mission import items as mission_items
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,14 +79,12 @@ def run_once(items: list[MissionItem], loss: float, seed: int,
                                           reorder=0.02 if loss > 0 else 0.0,
                                           latency=latency, seed=seed).start()
             connection = f'udpout:127.0.0.1:{relay.port}'
-        with MissionClient(LinkConfig(connection, adaptive_timeouts=adaptive)) as client:
-            client.wait_heartbeat()
-            started = time.monotonic()
-            try:
-                result = client.upload(items)
-            except MissionError as exc:
-                record.update(ok=False, error=str(exc), time_s=time.monotonic() - started)
-                return record
+        started = time.monotonic()
+        try:
+            result = upload(items, LinkConfig(connection, adaptive_timeouts=adaptive))
+        except MissionError as exc:  # its time includes the wait for the heartbeat
+            record.update(ok=False, error=str(exc), time_s=time.monotonic() - started)
+            return record
         record.update(ok=True, time_s=result.time_s, upload_s=result.upload_s,
                       verify_s=result.verify_s, attempts=result.attempts,
                       resends=result.resends, ack_lost=result.ack_lost,

@@ -17,9 +17,10 @@ Fault matrix of mission uploads: MAVSDK autopilot behind the lossy relay.
 
 For each cell (datagram loss each way x added latency each way) the same number of
 missions is uploaded through tools/lossy_relay.py to a MAVSDK 4.x autopilot process
-(tools/mavsdk_autopilot.py), each by a fresh :class:`MissionClient` with the default link
-settings (the spec's timeouts and retries, adaptive timeouts, verify on), as the bridge
-node and the CLI do. Every upload ends in one of:
+(tools/mavsdk_autopilot.py), each on a fresh connection by the mission front door
+(:func:`igwo_planner.mission.upload.upload`) with the default link settings (the spec's
+timeouts and retries, adaptive timeouts, verify on), as the bridge node and the CLI do.
+Every upload ends in one of:
 
 - ``verified``: the client reported it accepted and read back identical, and the mission
   MAVSDK itself reports having received is the one sent;
@@ -51,7 +52,8 @@ from typing import Any
 
 from igwo_planner.mission import items as mission_items
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload
 import numpy as np
 from reliability_report import rerender, write_report
 from tqdm import tqdm
@@ -85,9 +87,7 @@ def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
     seen = len(autopilot.missions())
     outcome: dict[str, Any] = {}
     try:
-        with MissionClient(LinkConfig(connection, **link_options)) as client:
-            client.wait_heartbeat()
-            result = client.upload(items)
+        result = upload(items, LinkConfig(connection, **link_options))
     except MissionError as exc:
         message = str(exc)
         outcome = {'outcome': 'failed', 'error': type(exc).__name__, 'message': message,

@@ -28,13 +28,12 @@ as it is). Exit codes: 0 success, 1 the operation failed (no heartbeat, timeout,
 read-back differs), 2 bad input, 130 interrupted. Errors are one line on stderr; upload
 and download progress is a tqdm bar on stderr (``--quiet`` hides it).
 
-:func:`upload_path` does an upload from Python without ROS (see its docstring).
+The upload is :mod:`igwo_planner.mission.upload`'s, which does the same from Python.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
 import json
 from pathlib import Path
 import sys
@@ -43,13 +42,12 @@ from typing import Any
 from igwo_planner.cli.arguments import (
     BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
     positive)
-from igwo_planner.mission.files import (
-    FORMATS, MissionFileError, read_mission, write_mission)
+from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission
 from igwo_planner.mission.items import (
-    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem, path_to_items)
+    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
-import numpy as np
+from igwo_planner.mission.upload import load, OriginRequiredError, upload
 
 EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROG = 'igwo-mission'
@@ -179,70 +177,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ------------------------------------------------------------------------------ inputs
 
-def read_path_file(path: Path) -> np.ndarray:
-    """Read the (k, 2) path of an ``igwo-plan --json`` file (or a bare [[x, y], ...] list)."""
-    try:
-        data = json.loads(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise BadInputError(f'cannot read {path}: {exc.strerror or exc}') from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise BadInputError(f'{path}: not JSON ({exc})') from None
-    if isinstance(data, dict):
-        if data.get('feasible') is False:
-            reason = data.get('reason') or 'no reason given'
-            raise BadInputError(f'{path}: the plan has no feasible path ({reason})')
-        data = data.get('path')
-    try:
-        points = np.asarray(data, dtype=float)
-    except (TypeError, ValueError):
-        points = np.zeros((0,))
-    if points.ndim != 2 or points.shape[1] < 2 or len(points) == 0:
-        raise BadInputError(f'{path}: no path: expected "path": [[x, y], ...]')
-    if not np.all(np.isfinite(points[:, :2])):
-        raise BadInputError(f'{path}: the path has NaN or infinite coordinates')
-    return points[:, :2]
-
-
-def _is_plan_json(path: Path) -> bool:
-    try:
-        with open(path, encoding='utf-8') as handle:
-            head = handle.read(4096)
-    except (OSError, UnicodeDecodeError):
-        return False
-    return head.lstrip().startswith('{') and '"fileType"' in head
-
-
 def load_mission(args: argparse.Namespace) -> tuple[list[MissionItem], str]:
     """Return (items, autopilot) for ``--path``: a mission file, or a path to convert."""
-    path: Path = args.path
-    if not path.exists():
-        raise BadInputError(f'{path}: no such file')
-    is_mission = _is_plan_json(path)
-    if not is_mission:
-        try:
-            with open(path, 'rb') as handle:
-                is_mission = handle.read(7) == b'QGC WPL'
-        except OSError as exc:
-            raise BadInputError(f'cannot read {path}: {exc.strerror or exc}') from None
-    if is_mission:
-        try:
-            items, file_autopilot = read_mission(path)
-        except MissionFileError as exc:
-            raise BadInputError(str(exc)) from None
-        return items, args.autopilot or file_autopilot or 'px4'
-    points = read_path_file(path)
-    if args.origin is None:
-        raise BadInputError('--origin LAT LON ALT is required to convert a path')
     try:
-        config = MissionConfig(
+        mission = None if args.origin is None else MissionConfig(
             origin=GeoOrigin(*args.origin), altitude=args.altitude,
             acceptance_radius=args.acceptance_radius, hold_time=args.hold,
             takeoff=args.takeoff, takeoff_altitude=args.takeoff_altitude,
             end='rtl' if args.rtl else 'land' if args.land else 'none',
             autopilot=args.autopilot or 'px4', simplify=not args.no_simplify,
             simplify_tolerance=args.simplify_tolerance)
-        return path_to_items(points, config), config.autopilot
-    except MissionConfigError as exc:
+        return load(args.path, mission, args.autopilot)
+    except OriginRequiredError:
+        raise BadInputError('--origin LAT LON ALT is required to convert a path') from None
+    except (MissionConfigError, MissionFileError) as exc:
         raise BadInputError(str(exc)) from None
 
 
@@ -290,27 +238,6 @@ class _Progress:
 
 # ------------------------------------------------------------------------------ commands
 
-def upload_path(path_xy: Sequence[Sequence[float]] | np.ndarray, connection: str,
-                origin: tuple[float, float, float], altitude: float = 10.0, *,
-                verify: bool = True, progress: Callable[[str, int, int], None] | None = None,
-                mission: dict | None = None, link: dict | None = None) -> UploadResult:
-    """
-    Upload a map-frame path as a mission from Python, without ROS; return the result.
-
-    ``origin`` is (lat, lon, alt) of the map origin; ``mission`` holds further
-    :class:`MissionConfig` fields (``takeoff``, ``end``, ``autopilot``, ...), ``link``
-    further :class:`LinkConfig` fields (``signing_key``, ``timeout``, ...). Raises
-    :class:`MissionError` when the vehicle does not take the mission (or it reads back
-    different), :class:`ValueError` for bad options.
-    """
-    config = MissionConfig(origin=GeoOrigin(*origin), altitude=altitude, **(mission or {}))
-    items = path_to_items(path_xy, config)
-    with MissionClient(LinkConfig(connection=connection, **(link or {}))) as client:
-        client.wait_heartbeat()
-        return client.upload(items, verify=verify, autopilot=config.autopilot,
-                             progress=progress)
-
-
 def _result_json(result: UploadResult) -> str:
     return json.dumps({
         'success': True, 'message': result.message, 'items': len(result.items),
@@ -340,14 +267,15 @@ def run(args: argparse.Namespace) -> int:
     config = link_config(args)
     progress = _Progress(enabled=not args.quiet)
     try:
+        if args.command == 'upload':
+            result = upload(items, config, autopilot=autopilot, verify=not args.no_verify,
+                            progress=progress)
+            progress.close()
+            print(_result_json(result) if args.json else result.message)
+            return EXIT_OK
         with MissionClient(config) as client:
             client.wait_heartbeat()
-            if args.command == 'upload':
-                result = client.upload(items, verify=not args.no_verify, autopilot=autopilot,
-                                       progress=progress)
-                progress.close()
-                print(_result_json(result) if args.json else result.message)
-            elif args.command == 'download':
+            if args.command == 'download':
                 items = client.download(progress=progress)
                 progress.close()
                 try:

@@ -46,8 +46,9 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from igwo_planner.mission.items import MissionConfig, path_to_items
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError, UploadResult
+from igwo_planner.mission.items import MissionConfig
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload_path
 from igwo_planner.ros import bridge_parameters, convert, entry
 from igwo_planner.ros.bridge_parameters import PARAMETERS
 from igwo_planner.ros.qos import DIAGNOSTICS_QOS, PATH_QOS
@@ -229,11 +230,8 @@ class MissionBridgeNode(Node):
         started = time.monotonic()
         try:
             mission, link = self._configs()
-            items = path_to_items(job.path, mission)
-            with MissionClient(link, cancel=self._stop.is_set) as client:
-                client.wait_heartbeat()
-                result: UploadResult = client.upload(
-                    items, verify=self._param('verify'), autopilot=mission.autopilot)
+            result = upload_path(job.path, mission, link, verify=self._param('verify'),
+                                 cancel=self._stop.is_set)
         except (MissionError, ValueError) as exc:
             job.success, job.message = False, f'upload failed: {exc}'
             with self._lock:
