@@ -36,6 +36,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 from igwo_planner.mission.items import (
     FLOAT_TO_INT_FRAME, GLOBAL_INT_FRAMES, INT_TO_FLOAT_FRAME, MAV_CMD_NAV_WAYPOINT,
@@ -195,6 +196,16 @@ def _plan_float(value: object, what: str) -> float:
     return float(value)
 
 
+def read_json(path: str | Path) -> Any:
+    """Return the JSON document of a file; MissionFileError if unreadable or not JSON."""
+    try:
+        return json.loads(Path(path).read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f'{path}: not JSON ({exc})') from None
+
+
 def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
     """
     Read a QGroundControl ``.plan``; return (items, autopilot) with seq renumbered from 0.
@@ -203,12 +214,7 @@ def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
     converted to simple items in QGroundControl first). The autopilot is 'ardupilot' for
     ``firmwareType`` 3, 'px4' for 12, else 'generic'.
     """
-    try:
-        document = json.loads(Path(path).read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f'{path}: not JSON ({exc})') from None
+    document = read_json(path)
     try:
         if document.get('fileType') != 'Plan':
             raise MissionFileError(f'{path}: fileType is not "Plan"')

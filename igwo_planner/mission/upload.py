@@ -40,10 +40,9 @@ message.
 """
 
 from collections.abc import Callable, Sequence
-import json
 from pathlib import Path
 
-from igwo_planner.mission.files import MissionFileError, read_mission
+from igwo_planner.mission.files import MissionFileError, read_json, read_mission
 from igwo_planner.mission.items import (
     MAV_MISSION_TYPE_MISSION, MissionConfig, MissionConfigError, MissionItem, path_to_items)
 from igwo_planner.mission.protocol import LinkConfig, MissionClient, UploadResult
@@ -63,12 +62,7 @@ def read_path_file(path: str | Path) -> np.ndarray:
     Raises MissionFileError for an unreadable file, one that is not JSON, an infeasible
     plan (with its reason) and a missing or non-finite path.
     """
-    try:
-        data = json.loads(Path(path).read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f'{path}: not JSON ({exc})') from None
+    data = read_json(path)
     if isinstance(data, dict):
         if data.get('feasible') is False:
             reason = data.get('reason') or 'no reason given'
