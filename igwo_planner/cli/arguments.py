@@ -22,10 +22,12 @@ that the CLI's ``main`` prints with :func:`one_line`.
 """
 
 import argparse
+from collections.abc import Callable
 import math
+import sys
 from typing import NoReturn
 
-EXIT_BAD_INPUT = 2
+EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 1, 2, 130
 
 
 class BadInputError(Exception):
@@ -35,6 +37,28 @@ class BadInputError(Exception):
 def one_line(message: object) -> str:
     """Return ``message`` as one line: runs of white space, newlines included, become one."""
     return ' '.join(str(message).split())
+
+
+def run_command(prog: str, run: Callable[[], int],
+                failures: tuple[type[Exception], ...] = (), what: str = '') -> int:
+    """
+    Return ``run()``'s exit code, or report why it ended early as one line on stderr.
+
+    Bad input is ``PROG: error: ...`` (:data:`EXIT_BAD_INPUT`); an exception of
+    `failures` (the operation was tried and failed) ``PROG: WHAT failed: ...``
+    (:data:`EXIT_FAILED`); Ctrl-C ``PROG: interrupted`` (:data:`EXIT_INTERRUPTED`).
+    """
+    try:
+        return run()
+    except BadInputError as exc:
+        print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except failures as exc:
+        print(f'{prog}: {what} failed: {one_line(exc)}', file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print(f'{prog}: interrupted', file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 class Parser(argparse.ArgumentParser):

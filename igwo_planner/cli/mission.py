@@ -40,8 +40,7 @@ import sys
 from typing import Any
 
 from igwo_planner.cli.arguments import (
-    BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
-    positive)
+    BadInputError, finite, non_negative, non_negative_int, Parser, positive, run_command)
 from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission
 from igwo_planner.mission.items import (
     AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
@@ -49,7 +48,7 @@ from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
 from igwo_planner.mission.upload import load, OriginRequiredError, upload
 
-EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
+EXIT_OK = 0
 PROG = 'igwo-mission'
 
 
@@ -297,17 +296,7 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-mission``."""
     args = build_parser().parse_args(argv)
-    try:
-        return run(args)
-    except BadInputError as exc:
-        print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except MissionError as exc:
-        print(f'{PROG}: {args.command} failed: {one_line(exc)}', file=sys.stderr)
-        return EXIT_FAILED
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted', file=sys.stderr)
-        return EXIT_INTERRUPTED
+    return run_command(PROG, lambda: run(args), (MissionError,), args.command)
 
 
 if __name__ == '__main__':

@@ -36,8 +36,7 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
-    positive_int)
+    BadInputError, finite, non_negative, non_negative_int, Parser, positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
 from igwo_planner.planning import plan, PlanConfig
 import numpy as np
@@ -212,14 +211,7 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-plan``."""
     args = build_parser().parse_args(argv)
-    try:
-        return run(args)
-    except BadInputError as exc:
-        print(f'igwo-plan: error: {one_line(exc)}', file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print('igwo-plan: interrupted', file=sys.stderr)
-        return 130
+    return run_command('igwo-plan', lambda: run(args))
 
 
 if __name__ == '__main__':
