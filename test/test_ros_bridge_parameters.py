@@ -38,11 +38,14 @@ def test_the_defaults_need_a_geodetic_origin_and_then_map_to_the_library_configs
 
 
 def test_refusals_name_the_problem_and_accept_the_defaults() -> None:
-    assert all(refusal(name, value) == '' for name, value in DEFAULTS.items())
-    assert 'autopilot must be one of' in refusal('autopilot', 'inav')
-    assert refusal('origin_lat', 91.0) and refusal('origin_lon', -180.5)
-    assert refusal('origin_alt', math.inf) and refusal('connection', '')
-    assert refusal('signing_key', 'xyz')
+    assert refusal({}, DEFAULTS) == ''
+    assert refusal(DEFAULTS, {'autopilot': 'inav'}).startswith(
+        'parameter autopilot: autopilot must be one of')
+    for name, value in (('origin_lat', 91.0), ('origin_lon', -180.5),
+                        ('origin_alt', math.inf), ('connection', ''), ('signing_key', 'xyz')):
+        assert refusal(DEFAULTS, {name: value}).startswith(f'parameter {name}: '), name
+    assert refusal({}, {**DEFAULTS, 'end_action': 'loiter'}).startswith('parameter end_action')
+    assert refusal(DEFAULTS, {'use_sim_time': True}) == ''  # not ours: rclpy's to check
 
 
 def test_descriptors_carry_the_ranges_built_as_the_planners_are() -> None:

@@ -169,3 +169,18 @@ def test_yaw_quaternion_round_trip() -> None:
     for yaw in np.linspace(-3.1, 3.1, 13):
         assert convert.yaw_from_quaternion(convert.quaternion_from_yaw(yaw)) == pytest.approx(
             yaw)
+
+
+def test_a_plan_to_upload_must_be_named_in_the_map_frame_non_empty_and_finite() -> None:
+    points = np.array([[0.0, 0.0], [3.0, 4.0]])
+    msg = convert.path_msg(points, 'map', convert.Time())
+    assert np.array_equal(convert.plan_points(msg, 'map'), points)
+    for frame in ('odom', ''):  # unlike a pose, a plan's empty frame is not the map's
+        msg.header.frame_id = frame
+        with pytest.raises(convert.MessageError, match=f"frame_id '{frame}' is not the map"):
+            convert.plan_points(msg, 'map')
+    with pytest.raises(convert.MessageError, match='no poses'):
+        convert.plan_points(convert.path_msg(np.empty((0, 2)), 'map', convert.Time()), 'map')
+    bad = convert.path_msg(np.array([[0.0, 0.0], [math.nan, 1.0]]), 'map', convert.Time())
+    with pytest.raises(convert.MessageError, match='NaN or infinite'):
+        convert.plan_points(bad, 'map')

@@ -38,7 +38,7 @@ WAIT_S = 5.0  # generous on a loaded 2-core machine; every wait normally ends in
 class Worker:
     """A scheduler whose jobs run until released (by goal), their duration, or canceled."""
 
-    def __init__(self) -> None:
+    def __init__(self, preempt: bool = True) -> None:
         self.started: queue.Queue[Job] = queue.Queue()
         self.durations: dict[Any, float] = {}
         self.runs = 0
@@ -47,7 +47,8 @@ class Worker:
         self.threads: set[str] = set()
         self._released: set[Any] = set()
         self._lock = threading.Lock()
-        self.scheduler = Scheduler(self._run, self.errors.append, name='test_worker')
+        self.scheduler = Scheduler(self._run, self.errors.append, name='test_worker',
+                                   preempt=preempt)
         self.scheduler.start()
 
     def _run(self, job: Job) -> None:
@@ -320,3 +321,51 @@ def test_a_failing_background_task_is_reported_and_none_runs_after_stop(
     worker.scheduler.background('prepare', lambda: ran.append('late'))
     time.sleep(0.1)
     assert not ran
+
+
+def test_without_preemption_a_request_waits_for_the_running_goal_which_runs_once() -> None:
+    worker = Worker(preempt=False)  # the mission bridge's: an upload is never redone
+    try:
+        worker.scheduler.submit('A', 'auto_upload')
+        first = worker.next_started()
+        thread, answer = worker.call('S')
+        worker.assert_idle()
+        assert not first.cancel.is_set(), 'the running goal was preempted'
+        worker.release('A')
+        assert worker.next_started().goal == 'S'
+        worker.release('S')
+        thread.join(WAIT_S)
+        assert answer == ['path to S']
+        worker.assert_idle()
+        assert worker.ended == [('A', 'auto_upload', False), ('S', 'make_plan', False)]
+    finally:
+        worker.scheduler.stop()
+
+
+@pytest.mark.parametrize('goal_first', [True, False])
+def test_without_preemption_pending_jobs_run_in_the_order_they_arrived(
+        goal_first: bool) -> None:
+    worker = Worker(preempt=False)
+    try:
+        busy, _ = worker.call('S1')
+        assert worker.next_started().goal == 'S1'
+        if goal_first:
+            worker.scheduler.submit('A', 'auto_upload')
+            time.sleep(0.01)  # arrival times a clock tick apart
+            later, answer = worker.call('S2')
+        else:
+            later, answer = worker.call('S2')
+            wait_until(lambda: worker.scheduler._pending_service is not None, 'S2 queued')
+            time.sleep(0.01)
+            worker.scheduler.submit('A', 'auto_upload')
+        worker.release('S1')
+        busy.join(WAIT_S)
+        order = [worker.next_started().goal]
+        worker.release(order[0])
+        order.append(worker.next_started().goal)
+        worker.release(order[1])
+        later.join(WAIT_S)
+        assert order == (['A', 'S2'] if goal_first else ['S2', 'A'])
+        assert answer == ['path to S2']
+    finally:
+        worker.scheduler.stop()

@@ -12,4 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""MAVLink side: path to mission items, mission files, mission protocol (no rclpy)."""
+"""
+MAVLink side (no rclpy): the front door :mod:`.upload`, and what it is built of.
+
+:mod:`.items` (map-frame path <-> mission items), :mod:`.files` (.plan and WPL files),
+:mod:`.protocol` (the mission transactions) on :mod:`.link` (the link to one vehicle).
+"""

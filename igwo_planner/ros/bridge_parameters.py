@@ -31,56 +31,55 @@ from typing import Any
 from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.protocol import LinkConfig, parse_signing_key
-from igwo_planner.ros.parameters import float_range, int_range
+from igwo_planner.ros import parameter_table
+from igwo_planner.ros.parameter_table import Spec
 from rcl_interfaces.msg import ParameterDescriptor
 
-# name: (default, description, descriptor extras). Defaults equal config/mission_bridge.yaml.
-PARAMETERS: dict[str, tuple[Any, str, dict]] = {
-    'connection': ('udpin:0.0.0.0:14550', 'pymavlink connection string: udpin:HOST:PORT, '
-                   'udpout:HOST:PORT, tcp:HOST:PORT or a serial device (with baud)', {}),
-    'baud': (57600, 'serial baud rate', int_range(1, 4000000)),
-    'source_system': (255, 'our MAVLink system id', int_range(1, 255)),
-    'source_component': (190, 'our MAVLink component id (190 = mission planner)',
-                         int_range(0, 255)),
-    'target_system': (1, "the vehicle's system id", int_range(1, 255)),
-    'target_component': (1, "the autopilot's component id (0 = any)", int_range(0, 255)),
-    'map_frame': ('map', 'the only frame_id a plan may have', {}),
-    'origin_lat': (math.nan, 'WGS84 latitude of the map origin, degrees (required)', {}),
-    'origin_lon': (math.nan, 'WGS84 longitude of the map origin, degrees (required)', {}),
-    'origin_alt': (0.0, 'height of the map origin, m (geodesy, ArduPilot home placeholder)',
-                   {}),
-    'altitude': (10.0, 'waypoint altitude relative to home, m', float_range(-1000.0, 10000.0)),
-    'acceptance_radius': (1.0, 'NAV_WAYPOINT acceptance radius, m', float_range(0.0, 1000.0)),
-    'hold_time': (0.0, 'NAV_WAYPOINT hold time, s', float_range(0.0, 3600.0)),
-    'takeoff': (False, 'start the mission with NAV_TAKEOFF at the first point', {}),
-    'takeoff_altitude': (0.0, 'NAV_TAKEOFF altitude relative to home, m; 0 = altitude',
-                         float_range(0.0, 10000.0)),
-    'end_action': ('none', "after the last waypoint: 'none', 'rtl' or 'land'", {}),
-    'autopilot': ('px4', "'px4', 'ardupilot' (seq 0 is home) or 'generic'", {}),
-    'simplify': (True, 'drop collinear interior waypoints', {}),
-    'simplify_tolerance': (0.01, 'max distance of a dropped point from the kept path, m',
-                           float_range(0.0, 100.0)),
-    'verify': (True, 'download the mission after upload and compare item by item', {}),
-    'auto_upload': (False, 'upload every new plan, not only on upload_mission', {}),
-    'timeout': (1.5, 'mission protocol default timeout, s (spec: 1.5)',
-                float_range(0.01, 60.0)),
-    'item_timeout': (0.25, 'mission item timeout, s (spec: 0.25)', float_range(0.01, 60.0)),
-    'retries': (5, 'resends without progress before giving up (spec: 5)', int_range(0, 100)),
-    'attempts': (3, 'whole-transfer attempts when the vehicle abandons a transfer',
-                 int_range(1, 20)),
-    'adaptive_timeouts': (True, 'resend early, after the measured round-trip timeout', {}),
-    'heartbeat_timeout': (5.0, "wait for / lose the vehicle's HEARTBEAT after this, s",
-                          float_range(0.1, 600.0)),
-    'signing_key': ('', 'MAVLink 2 signing key, 64 hex digits; empty = no signing', {}),
-    'accept_unsigned': (False, 'with a key, still accept unsigned/wrongly signed messages',
-                        {}),
-    'diagnostics_period': (1.0, 'seconds between /diagnostics messages',
-                           float_range(0.1, 3600.0)),
+# Defaults equal config/mission_bridge.yaml (a test checks it).
+PARAMETERS: dict[str, Spec] = {
+    'connection': Spec('udpin:0.0.0.0:14550', 'pymavlink connection string: udpin:HOST:PORT, '
+                       'udpout:HOST:PORT, tcp:HOST:PORT or a serial device (with baud)'),
+    'baud': Spec(57600, 'serial baud rate', (1, 4000000)),
+    'source_system': Spec(255, 'our MAVLink system id', (1, 255)),
+    'source_component': Spec(190, 'our MAVLink component id (190 = mission planner)',
+                             (0, 255)),
+    'target_system': Spec(1, "the vehicle's system id", (1, 255)),
+    'target_component': Spec(1, "the autopilot's component id (0 = any)", (0, 255)),
+    'map_frame': Spec('map', 'the only frame_id a plan may have'),
+    'origin_lat': Spec(math.nan, 'WGS84 latitude of the map origin, degrees (required)'),
+    'origin_lon': Spec(math.nan, 'WGS84 longitude of the map origin, degrees (required)'),
+    'origin_alt': Spec(0.0, 'height of the map origin, m (geodesy, ArduPilot home placeholder)'),
+    'altitude': Spec(10.0, 'waypoint altitude relative to home, m', (-1000.0, 10000.0)),
+    'acceptance_radius': Spec(1.0, 'NAV_WAYPOINT acceptance radius, m', (0.0, 1000.0)),
+    'hold_time': Spec(0.0, 'NAV_WAYPOINT hold time, s', (0.0, 3600.0)),
+    'takeoff': Spec(False, 'start the mission with NAV_TAKEOFF at the first point'),
+    'takeoff_altitude': Spec(0.0, 'NAV_TAKEOFF altitude relative to home, m; 0 = altitude',
+                             (0.0, 10000.0)),
+    'end_action': Spec('none', "after the last waypoint: 'none', 'rtl' or 'land'"),
+    'autopilot': Spec('px4', "'px4', 'ardupilot' (seq 0 is home) or 'generic'"),
+    'simplify': Spec(True, 'drop collinear interior waypoints'),
+    'simplify_tolerance': Spec(0.01, 'max distance of a dropped point from the kept path, m',
+                               (0.0, 100.0)),
+    'verify': Spec(True, 'download the mission after upload and compare item by item'),
+    'auto_upload': Spec(False, 'upload every new plan, not only on upload_mission'),
+    'timeout': Spec(1.5, 'mission protocol default timeout, s (spec: 1.5)',
+                    (0.01, 60.0)),
+    'item_timeout': Spec(0.25, 'mission item timeout, s (spec: 0.25)', (0.01, 60.0)),
+    'retries': Spec(5, 'resends without progress before giving up (spec: 5)', (0, 100)),
+    'attempts': Spec(3, 'whole-transfer attempts when the vehicle abandons a transfer',
+                     (1, 20)),
+    'adaptive_timeouts': Spec(True, 'resend early, after the measured round-trip timeout'),
+    'heartbeat_timeout': Spec(5.0, "wait for / lose the vehicle's HEARTBEAT after this, s",
+                              (0.1, 600.0)),
+    'signing_key': Spec('', 'MAVLink 2 signing key, 64 hex digits; empty = no signing'),
+    'accept_unsigned': Spec(False, 'with a key, still accept unsigned/wrongly signed messages'),
+    'diagnostics_period': Spec(1.0, 'seconds between /diagnostics messages',
+                               (0.1, 3600.0)),
 }
 
 
-def refusal(name: str, value: Any) -> str:
-    """Return why a parameter value is unacceptable, or '' if it is fine."""
+def _problem(name: str, value: Any) -> str:
+    """Return why one value of parameter `name` is unacceptable, or '' if it is fine."""
     if name == 'autopilot' and value not in AUTOPILOTS:
         return f'autopilot must be one of {", ".join(AUTOPILOTS)}'
     if name == 'end_action' and value not in END_ACTIONS:
@@ -101,10 +100,25 @@ def refusal(name: str, value: Any) -> str:
     return ''
 
 
+def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
+    """
+    Return why setting `changes` on top of the `current` values is refused, or ''.
+
+    The planner's signature (:func:`igwo_planner.ros.parameters.refusal`): at start-up no
+    current values and all values as changes. Each value is checked on its own (the
+    origin may stay unset: uploads are refused until it is set, see :func:`configs`), and
+    the reason names the parameter.
+    """
+    for name, value in changes.items():
+        problem = _problem(name, value) if name in PARAMETERS else ''
+        if problem:
+            return f'parameter {name}: {problem}'
+    return ''
+
+
 def descriptor(name: str) -> ParameterDescriptor:
     """Return the ParameterDescriptor of parameter `name`: description and range."""
-    _, description, extra = PARAMETERS[name]
-    return ParameterDescriptor(name=name, description=description, **extra)
+    return parameter_table.descriptor(name, PARAMETERS[name])
 
 
 def configs(values: Mapping[str, Any]) -> tuple[MissionConfig, LinkConfig]:

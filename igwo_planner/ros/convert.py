@@ -238,3 +238,23 @@ def path_to_array(msg: Path) -> np.ndarray:
     """Return the (k, 2) planar points of a nav_msgs/Path (the inverse of path_msg)."""
     return np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses],
                     dtype=float).reshape(-1, 2)
+
+
+def plan_points(msg: Path, map_frame: str) -> np.ndarray:
+    """
+    Return the (k, 2) points of a plan to upload as a mission; MessageError if unusable.
+
+    Stricter than :func:`check_frame`: the frame must be ``map_frame`` by name, an empty
+    one included, since a mission must not silently depend on a transform. A path with no
+    poses, or a NaN or infinite coordinate, is refused too.
+    """
+    frame = msg.header.frame_id
+    if frame != map_frame:
+        raise MessageError(
+            f"frame_id '{frame}' is not the map frame '{map_frame}' (no TF lookup)")
+    if not msg.poses:
+        raise MessageError('the path has no poses')
+    points = path_to_array(msg)
+    if not np.all(np.isfinite(points)):
+        raise MessageError('the path has NaN or infinite coordinates')
+    return points

@@ -24,14 +24,12 @@ what the last plan did, and it counts the plans finished.
 
 from __future__ import annotations
 
-import threading
-
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from igwo_planner.ros.request import Outcome
+from igwo_planner.ros.status import NodeStatus
 
 
-class Status:
+class Status(NodeStatus):
     """
     The node's one diagnostics status, set from any thread.
 
@@ -41,16 +39,10 @@ class Status:
     """
 
     def __init__(self, name: str) -> None:
-        self._name = name
-        self._lock = threading.Lock()
+        super().__init__(name, 'planner')
         self._last_plan: dict[str, str] = {}
         self._plans = 0  # plans finished (not canceled): 'plan' in the values
         self._status = self._message(DiagnosticStatus.WARN, 'waiting for a map', {})
-
-    def _message(self, level: int, message: str, values: dict[str, str]) -> DiagnosticStatus:
-        return DiagnosticStatus(
-            level=level, name=f'{self._name}: planner', message=message,
-            hardware_id=self._name, values=[KeyValue(key=k, value=v) for k, v in values.items()])
 
     def update(self, level: int, message: str, map_description: str,
                plan: dict[str, str] | None = None) -> None:
@@ -77,9 +69,5 @@ class Status:
         message = f'{outcome.reason}: {outcome.message}' if outcome.message else outcome.reason
         self.update(level, message, map_description, values)
 
-    def array(self, stamp: Time) -> DiagnosticArray:
-        """Return the DiagnosticArray to publish now."""
-        with self._lock:
-            msg = DiagnosticArray(status=[self._status])
-        msg.header.stamp = stamp
-        return msg
+    def _current(self) -> DiagnosticStatus:
+        return self._status

@@ -28,21 +28,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 import math
-from typing import Any, NamedTuple
+from typing import Any
 
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
+from igwo_planner.ros import parameter_table
+# Spec, int_range and float_range are the shared table's; imported from here too.
+from igwo_planner.ros.parameter_table import float_range, int_range, Spec  # noqa: F401
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-
-
-class Spec(NamedTuple):
-    """One parameter: its default (which fixes its type), description and closed bounds."""
-
-    default: Any
-    description: str
-    bounds: tuple[float, float] | None = None
+from rcl_interfaces.msg import ParameterDescriptor
 
 
 PARAMETERS: dict[str, Spec] = {
@@ -73,26 +68,9 @@ PARAMETERS: dict[str, Spec] = {
 GRID_PARAMETERS = ('occupied_threshold', 'unknown_is_occupied', 'inflation_radius')
 
 
-def int_range(low: int, high: int) -> dict[str, Any]:
-    """Return the ParameterDescriptor keywords of the closed integer range [low, high]."""
-    return {'integer_range': [IntegerRange(from_value=low, to_value=high, step=1)]}
-
-
-def float_range(low: float, high: float) -> dict[str, Any]:
-    """Return the ParameterDescriptor keywords of the closed range [low, high], any step."""
-    return {'floating_point_range': [FloatingPointRange(from_value=low, to_value=high,
-                                                        step=0.0)]}
-
-
 def descriptor(name: str) -> ParameterDescriptor:
     """Return the ParameterDescriptor of parameter `name`: description and range."""
-    spec = PARAMETERS[name]
-    extra: dict[str, Any] = {}
-    if spec.bounds is not None:
-        low, high = spec.bounds
-        extra = (int_range(low, high) if isinstance(spec.default, int)
-                 else float_range(low, high))
-    return ParameterDescriptor(name=name, description=spec.description, **extra)
+    return parameter_table.descriptor(name, PARAMETERS[name])
 
 
 def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:

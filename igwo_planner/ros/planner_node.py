@@ -38,10 +38,11 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner.grid import InvalidMapError
-from igwo_planner.ros import convert, entry, parameters
+from igwo_planner.ros import convert, entry, parameter_table, parameters
 from igwo_planner.ros.diagnostics import Status
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import PARAMETERS
+from igwo_planner.ros.publishing import publish
 from igwo_planner.ros.qos import (
     DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
     subscription_events)
@@ -50,7 +51,6 @@ from igwo_planner.ros.scheduling import Job, Scheduler
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -85,12 +85,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('igwo_planner', **kwargs)
-        for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, spec.default, parameters.descriptor(name))
-        problem = parameters.refusal({}, self._param_values())
-        if problem:
-            raise ValueError(problem)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._param_values = parameter_table.declare(self, PARAMETERS, parameters.refusal)
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
         self._jobs = Scheduler(self._run, self._on_worker_error, name='igwo_planner_worker')
@@ -131,13 +126,6 @@ class PlannerNode(Node):
             f"'{self.resolve_service_name('make_plan')}'")
 
     # ---------------------------------------------------------------- parameters
-
-    def _param_values(self) -> dict[str, Any]:
-        return {name: self.get_parameter(name).value for name in PARAMETERS}
-
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        problem = parameters.refusal(self._param_values(), {p.name: p.value for p in params})
-        return SetParametersResult(successful=not problem, reason=problem)
 
     def _after_set_parameters(self, params: list[Parameter]) -> None:
         changes = ', '.join(f'{p.name}={p.value}' for p in params)
@@ -325,22 +313,8 @@ class PlannerNode(Node):
         return self._jobs.stopping or not self.context.ok()
 
     def _safe_publish(self, publisher: Any, msg: Any) -> bool:
-        """
-        Publish unless shutting down; return whether it was published.
-
-        SIGINT shuts the context down before main() destroys the node, so a timer or the
-        worker may publish in between: that publish is dropped quietly, not logged as an
-        error (the context may also go away during the call itself).
-        """
-        if self._shutting_down():
-            return False
-        try:
-            publisher.publish(msg)
-        except Exception as exc:  # e.g. the context shut down meanwhile
-            if not self._shutting_down():
-                self.get_logger().error(f'publish failed: {exc!r}')
-            return False
-        return True
+        """Publish unless shutting down, logging a failure (see :mod:`.publishing`)."""
+        return publish(publisher, msg, self.get_logger(), self._shutting_down)
 
     def _map_text(self) -> str:
         snapshot = self._map

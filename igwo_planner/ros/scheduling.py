@@ -74,12 +74,16 @@ class Scheduler:
 
     `run(job)` plans one job (for a service request it sets ``job.response``); an exception
     it raises goes to `on_error` and the worker carries on. One condition variable guards
-    the queue; the callbacks run without it held.
+    the queue; the callbacks run without it held. With `preempt` off, a service request
+    neither preempts a running topic goal nor goes before a pending one: the jobs run in
+    the order they arrived (the mission bridge: an upload is never redone, and the plan
+    that came last is the last one on the vehicle).
     """
 
     def __init__(self, run: Callable[[Job], None], on_error: Callable[[Exception], None],
-                 name: str = 'scheduler') -> None:
+                 name: str = 'scheduler', preempt: bool = True) -> None:
         self._run, self._on_error = run, on_error
+        self._preempt = preempt
         self._cond = threading.Condition()  # guards everything below up to the worker
         self._stopping = False
         self._current_goal: Job | None = None   # newest topic goal (pending or running)
@@ -190,7 +194,7 @@ class Scheduler:
             running = self._running
             # Preempt a topic goal once; a goal preempted before runs to its end, so
             # that a steady stream of requests cannot starve the topic goals.
-            if running is not None and not running.service and (
+            if self._preempt and running is not None and not running.service and (
                     not running.preempted and running is self._current_goal
                     and self._pending_goal is None):
                 self._queue_goal(running.requeued(preempted_by=job))
@@ -238,6 +242,8 @@ class Scheduler:
                     pending = self._pending_goal
                     goal_first = (pending is not None and pending.preempted
                                   and pending.preempted_by is not self._pending_service)
+                    if not self._preempt and pending and self._pending_service:
+                        goal_first = pending.received < self._pending_service.received
                     if self._pending_service is not None and not goal_first:
                         job, self._pending_service = self._pending_service, None
                     else:

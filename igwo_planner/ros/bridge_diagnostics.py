@@ -1,0 +1,93 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The mission bridge's ``/diagnostics`` status: the last upload, the plans, the counts.
+
+The level is the last upload's: OK when the vehicle took it (read back identical with
+``verify``), ERROR when it did not, with the reason as the message. A refused plan
+(another frame, no poses, NaN) turns an OK into a WARN naming the reason until the next
+plan is taken, since the mission on the vehicle is then older than the newest plan. The
+hardware_id is the link's connection string, read when the status is published, so that
+a monitor sees which vehicle link the status is about even after it was changed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from igwo_planner.mission.protocol import UploadResult
+from igwo_planner.ros.status import NodeStatus
+
+_COUNTS = ('plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed')
+
+
+class UploadStatus(NodeStatus):
+    """The bridge's one status, '<node>: mission upload', set from any thread."""
+
+    def __init__(self, name: str, connection: Callable[[], str]) -> None:
+        super().__init__(name, 'mission upload')
+        self._connection = connection
+        self._counts = dict.fromkeys(_COUNTS, 0)
+        self._level = DiagnosticStatus.OK
+        self._text = 'no upload yet'
+        self._items, self._time_s, self._rtt_ms = 0, 0.0, ''
+        self._refused = ''
+        self._busy = False
+        self._plan_points = 0
+
+    def plan_received(self, points: int) -> None:
+        """Count a plan taken (it clears the last refusal)."""
+        with self._lock:
+            self._counts['plans_received'] += 1
+            self._plan_points, self._refused = points, ''
+
+    def plan_refused(self, reason: str) -> None:
+        """Count a refused plan and keep why (the previous plan stays)."""
+        with self._lock:
+            self._counts['plans_refused'] += 1
+            self._refused = reason
+
+    def upload_started(self) -> None:
+        """Mark an upload running ('busy')."""
+        with self._lock:
+            self._busy = True
+
+    def upload_succeeded(self, result: UploadResult) -> None:
+        """Set the status of an upload the vehicle took."""
+        with self._lock:
+            self._counts['uploads_ok'] += 1
+            self._level, self._text = DiagnosticStatus.OK, result.message
+            self._items, self._time_s = len(result.items), result.time_s
+            self._rtt_ms = '' if result.rtt_ms is None else f'{result.rtt_ms:.2f}'
+            self._busy = False
+
+    def upload_failed(self, message: str, time_s: float) -> None:
+        """Set the status of an upload that failed after `time_s` seconds."""
+        with self._lock:
+            self._counts['uploads_failed'] += 1
+            self._level, self._text = DiagnosticStatus.ERROR, message
+            self._items, self._time_s, self._rtt_ms = 0, time_s, ''
+            self._busy = False
+
+    def _current(self) -> DiagnosticStatus:
+        level, text = self._level, self._text
+        if self._refused and level == DiagnosticStatus.OK:
+            level, text = DiagnosticStatus.WARN, f'plan refused: {self._refused}'
+        values = {'busy': str(self._busy).lower(), 'plan_points': str(self._plan_points),
+                  'last_items': str(self._items), 'last_time_s': f'{self._time_s:.3f}',
+                  'rtt_ms': self._rtt_ms, 'last_refused': self._refused,
+                  **{key: str(count) for key, count in self._counts.items()}}
+        return self._message(level, text[:500], values, hardware_id=self._connection())
