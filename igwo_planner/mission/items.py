@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Map-frame paths to MAVLink mission items and back (no pymavlink, no rclpy).
+Map-frame paths to MAVLink mission items and back, and valid items (no pymavlink, no rclpy).
 
 The map frame is ROS REP-103 ENU: x east, y north, metres, a local tangent plane whose
 geodetic origin is configured (``origin_lat``, ``origin_lon``, ``origin_alt``). Geodesy is
@@ -34,6 +34,7 @@ from a vehicle compares equal to the one that was sent.
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields, replace
 import math
+from typing import Any
 
 import numpy as np
 import pymap3d
@@ -56,6 +57,7 @@ MAV_MISSION_TYPE_RALLY = 2
 #: The mission types the protocol transfers, by the name its messages use for them.
 MISSION_TYPE_NAMES = {MAV_MISSION_TYPE_MISSION: 'mission', MAV_MISSION_TYPE_FENCE: 'fence',
                       MAV_MISSION_TYPE_RALLY: 'rally'}
+_INT32 = (-2 ** 31, 2 ** 31 - 1)  # MISSION_ITEM_INT's x and y
 
 #: Frames whose x/y are latitude/longitude in degrees x 1e7 (int32) in MISSION_ITEM_INT.
 GLOBAL_INT_FRAMES = frozenset(
@@ -439,3 +441,41 @@ def compare_missions(sent: Sequence[MissionItem], received: Sequence[MissionItem
     if len(diffs) > limit:
         diffs = [*diffs[:limit], f'... and {len(diffs) - limit} more items differ']
     return diffs
+
+
+def item_from_message(msg: Any) -> MissionItem:
+    """Build an item from a pymavlink MISSION_ITEM_INT, or a legacy float MISSION_ITEM."""
+    frame, x, y = int(msg.frame), msg.x, msg.y
+    if msg.get_type() == 'MISSION_ITEM':
+        if frame in FLOAT_TO_INT_FRAME:
+            frame, x, y = FLOAT_TO_INT_FRAME[frame], round(x * 1e7), round(y * 1e7)
+        else:
+            x, y = round(x), round(y)
+    return MissionItem(seq=int(msg.seq), command=int(msg.command), frame=frame,
+                       param1=msg.param1, param2=msg.param2, param3=msg.param3,
+                       param4=msg.param4, x=int(x), y=int(y), z=msg.z,
+                       current=int(msg.current), autocontinue=int(msg.autocontinue),
+                       mission_type=int(getattr(msg, 'mission_type', 0)))
+
+
+def validate_items(items: Sequence[MissionItem],
+                   mission_type: int = MAV_MISSION_TYPE_MISSION) -> list[MissionItem]:
+    """
+    Check that items fit MISSION_ITEM_INT, are numbered 0..n-1 and of ``mission_type``.
+
+    Return them as a list.
+    """
+    items = list(items)
+    if len(items) > 65535:
+        raise ValueError(f'a mission holds at most 65535 items, got {len(items)}')
+    for index, item in enumerate(items):
+        if item.seq != index:
+            raise ValueError(f'item {index} has seq {item.seq}; items must be numbered 0..n-1')
+        if not (_INT32[0] <= item.x <= _INT32[1] and _INT32[0] <= item.y <= _INT32[1]):
+            raise ValueError(f'item {index}: x/y outside int32')
+        if not 0 <= item.command <= 65535 or not 0 <= item.frame <= 255:
+            raise ValueError(f'item {index}: command or frame out of range')
+        if item.mission_type != mission_type:
+            raise ValueError(f'item {index} has mission_type {item.mission_type}, the upload '
+                             f'is of mission_type {mission_type}')
+    return items

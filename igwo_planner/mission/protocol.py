@@ -67,8 +67,8 @@ import time
 from typing import Any
 
 from igwo_planner.mission.items import (
-    compare_missions, FLOAT_TO_INT_FRAME, MAV_MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
-    MissionItem)
+    compare_missions, item_from_message, MAV_MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
+    MissionItem, validate_items)
 from igwo_planner.mission.link import (
     LinkConfig, mavutil, MissionCancelledError, MissionConnectionError, MissionError,
     MissionLinkLostError, MissionTimeoutError, parse_signing_key, ResendTimer, VehicleLink)
@@ -97,7 +97,6 @@ LOG = logging.getLogger('igwo_planner.mission')
 MAV_MISSION_ACCEPTED = 0
 MAV_MISSION_INVALID_SEQUENCE = 13
 MAV_MISSION_OPERATION_CANCELLED = 15
-_INT32 = (-2 ** 31, 2 ** 31 - 1)
 _AUTOPILOT_NAMES = {3: 'ardupilot', 12: 'px4'}  # MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4
 
 Progress = Callable[[str, int, int], None]
@@ -351,7 +350,7 @@ class MissionClient(VehicleLink):
         def item_of(seq: int, msg: Any) -> MissionItem | None:
             mtype = msg.get_type()
             if mtype in ('MISSION_ITEM_INT', 'MISSION_ITEM') and int(msg.seq) == seq:
-                return _item_from_message(msg)
+                return item_from_message(msg)
             if mtype == 'MISSION_ACK' and msg.type != MAV_MISSION_ACCEPTED:
                 raise self._nack(msg, 'download')
             return None
@@ -523,41 +522,3 @@ class _Upload:
             timer.base, timer.give_up, timer.max_resends = (
                 cfg.item_timeout, self.give_up, self.early)
         timer.sent(now)
-
-
-def _item_from_message(msg: Any) -> MissionItem:
-    """Build an item from MISSION_ITEM_INT, or from a legacy float MISSION_ITEM."""
-    frame, x, y = int(msg.frame), msg.x, msg.y
-    if msg.get_type() == 'MISSION_ITEM':
-        if frame in FLOAT_TO_INT_FRAME:
-            frame, x, y = FLOAT_TO_INT_FRAME[frame], round(x * 1e7), round(y * 1e7)
-        else:
-            x, y = round(x), round(y)
-    return MissionItem(seq=int(msg.seq), command=int(msg.command), frame=frame,
-                       param1=msg.param1, param2=msg.param2, param3=msg.param3,
-                       param4=msg.param4, x=int(x), y=int(y), z=msg.z,
-                       current=int(msg.current), autocontinue=int(msg.autocontinue),
-                       mission_type=int(getattr(msg, 'mission_type', 0)))
-
-
-def validate_items(items: Sequence[MissionItem],
-                   mission_type: int = MAV_MISSION_TYPE_MISSION) -> list[MissionItem]:
-    """
-    Check that items fit MISSION_ITEM_INT, are numbered 0..n-1 and of ``mission_type``.
-
-    Return them as a list.
-    """
-    items = list(items)
-    if len(items) > 65535:
-        raise ValueError(f'a mission holds at most 65535 items, got {len(items)}')
-    for index, item in enumerate(items):
-        if item.seq != index:
-            raise ValueError(f'item {index} has seq {item.seq}; items must be numbered 0..n-1')
-        if not (_INT32[0] <= item.x <= _INT32[1] and _INT32[0] <= item.y <= _INT32[1]):
-            raise ValueError(f'item {index}: x/y outside int32')
-        if not 0 <= item.command <= 65535 or not 0 <= item.frame <= 255:
-            raise ValueError(f'item {index}: command or frame out of range')
-        if item.mission_type != mission_type:
-            raise ValueError(f'item {index} has mission_type {item.mission_type}, the upload '
-                             f'is of mission_type {mission_type}')
-    return items
