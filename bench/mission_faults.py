@@ -17,9 +17,10 @@ Fault matrix of mission uploads: MAVSDK autopilot behind the lossy relay.
 
 For each cell (datagram loss each way x added latency each way) the same number of
 missions is uploaded through the harness's lossy relay to a MAVSDK 4.x autopilot process
-(igwo_planner.testing), each by a fresh :class:`MissionClient` with the default link
-settings (the spec's timeouts and retries, adaptive timeouts, verify on), as the bridge
-node and the CLI do. Every upload ends in one of:
+(igwo_planner.testing), each on a fresh connection by the mission front door
+(:func:`igwo_planner.mission.upload.upload`) with the default link settings (the spec's
+timeouts and retries, adaptive timeouts, verify on), as the bridge node and the CLI do.
+Every upload ends in one of:
 
 - ``verified``: the client reported it accepted and read back identical, and the mission
   MAVSDK itself reports having received is the one sent;
@@ -47,9 +48,10 @@ import sys
 import time
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import MissionItem
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import MissionItem
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.lossy_relay import LossyRelay
 from igwo_planner.testing.missions import random_mission
@@ -72,9 +74,7 @@ def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
     seen = len(autopilot.missions())
     outcome: dict[str, Any] = {}
     try:
-        with MissionClient(LinkConfig(connection, **link_options)) as client:
-            client.wait_heartbeat()
-            result = client.upload(items)
+        result = upload(items, LinkConfig(connection, **link_options))
     except MissionError as exc:
         message = str(exc)
         outcome = {'outcome': 'failed', 'error': type(exc).__name__, 'message': message,
@@ -89,16 +89,16 @@ def upload_once(autopilot: Any, connection: str, items: list[MissionItem],
             fresh = [m for m in autopilot.missions()[seen:] if m.get('result') == 'SUCCESS']
             if fresh:
                 received = [MissionItem.from_dict(i) for i in fresh[-1]['items']]
-                if not convert.compare_missions(items, received):
+                if not mission_items.compare_missions(items, received):
                     break
             time.sleep(0.02)
-        same = received is not None and not convert.compare_missions(items, received)
+        same = received is not None and not mission_items.compare_missions(items, received)
         outcome = {'outcome': 'verified' if result.verified and same else 'silently_wrong',
                    'attempts': result.attempts, 'resends': result.resends,
                    'ack_lost': result.ack_lost, 'rtt_ms': result.rtt_ms}
         if not same:
             outcome['message'] = ('MAVSDK holds nothing new' if received is None else
-                                  '; '.join(convert.compare_missions(items, received)[:3]))
+                                  '; '.join(mission_items.compare_missions(items, received)[:3]))
     outcome['time_s'] = time.monotonic() - began
     return outcome
 

@@ -32,7 +32,7 @@ from typing import Any
 
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from igwo_planner.mission.convert import items_to_path, MissionItem
+from igwo_planner.mission.items import items_to_path, MissionItem
 from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import DIAGNOSTICS_QOS, PARAMETERS, PLAN_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess

@@ -33,7 +33,7 @@ import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
-from igwo_planner.mission.convert import items_to_path, MissionItem, simplify_path
+from igwo_planner.mission.items import items_to_path, MissionItem, simplify_path
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import MAP_QOS, PATH_QOS, POSE_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess

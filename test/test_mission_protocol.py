@@ -33,8 +33,8 @@ import time
 from typing import Any
 
 from conftest import executable
-from igwo_planner.mission import convert, files
-from igwo_planner.mission.convert import MissionItem
+from igwo_planner.mission import files, items as mission_items
+from igwo_planner.mission.items import MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
@@ -86,17 +86,17 @@ def test_upload_is_received_verified_downloaded_and_cleared(
         result = client.upload(items, progress=lambda *a: stages.append(a))
         assert result.verified and result.attempts == 1 and not result.ack_lost
         received = _received(autopilot.wait_for_mission(5.0))
-        assert convert.compare_missions(items, received) == []
+        assert mission_items.compare_missions(items, received) == []
         assert [item.current for item in received] == [item.current for item in items]
         assert stages[0] == ('upload', 0, len(items)) and stages[-1][0] == 'verify'
         assert ('upload', len(items), len(items)) in stages
-        assert convert.compare_missions(items, client.download()) == []
+        assert mission_items.compare_missions(items, client.download()) == []
         client.set_current(3)
         assert autopilot.wait_event('current', 5.0, lambda e: e['seq'] == 3)
         client.clear()
         autopilot.wait_event('clear', 5.0)
         assert client.download() == []
-    back = convert.items_to_path(received, ORIGIN)
+    back = mission_items.items_to_path(received, ORIGIN)
     assert len(back) == 100
 
 
@@ -110,7 +110,7 @@ def test_upload_completes_and_verifies_over_a_lossy_link(autopilot: AutopilotPro
     assert result.verified and result.resends > 0
     assert stats['up']['dropped'] > 0 and stats['down']['dropped'] > 0
     missions = [m for m in autopilot.missions() if m['result'] == 'SUCCESS']
-    assert convert.compare_missions(items, _received(missions[-1]['items'])) == []
+    assert mission_items.compare_missions(items, _received(missions[-1]['items'])) == []
 
 
 def test_empty_mission_upload_clears(autopilot: AutopilotProcess) -> None:
@@ -135,7 +135,7 @@ def test_fake_vehicle_baseline() -> None:
     items = _items(10)
     with FakeVehicle() as vehicle:
         result = _upload(vehicle, items)
-        assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+        assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
         assert result.notes == []
         generic = _upload(vehicle, items, autopilot='generic')
     assert generic.verified and 'vehicle reports a px4 autopilot' in generic.notes[0]
@@ -238,7 +238,7 @@ def test_only_the_target_component_is_heard_and_addressed() -> None:
         result = _upload(vehicle, items)
         targets = {(m.target_system, m.target_component) for m in vehicle.received
                    if m.get_type().startswith('MISSION')}
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
     assert targets == {(1, 1)}
 
 
@@ -308,7 +308,7 @@ def test_rogue_peer_on_a_signed_link_is_ignored(signed_forgery: bool) -> None:
         client.wait_heartbeat()
         result = client.upload(items)
         dropped = client.rejected
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
     assert dropped >= 12
 
 
@@ -321,7 +321,7 @@ class ArduPilotVehicle(FakeVehicle):
     def store(self, items: list[MissionItem]) -> list[MissionItem]:
         stored = [self.HOME]
         for item in items[1:]:
-            frame = convert.INT_TO_FLOAT_FRAME.get(item.frame, item.frame)
+            frame = mission_items.INT_TO_FLOAT_FRAME.get(item.frame, item.frame)
             stored.append(replace(item, frame=frame, param4=0.0, current=0,
                                   z=round(item.z * 100) / 100.0))
         return stored
@@ -329,12 +329,12 @@ class ArduPilotVehicle(FakeVehicle):
 
 def test_ardupilot_seq0_home_is_skipped_and_waypoints_start_at_seq1() -> None:
     items = _items(8, autopilot='ardupilot', altitude=12.345)
-    assert items[0].frame == convert.MAV_FRAME_GLOBAL_INT
+    assert items[0].frame == mission_items.MAV_FRAME_GLOBAL_INT
     with ArduPilotVehicle() as vehicle:
         result = _upload(vehicle, items, autopilot='ardupilot')
         assert result.verified
-        back = convert.items_to_path(vehicle.mission, ORIGIN, 'ardupilot')
-        assert np.abs(back - convert.items_to_path(items, ORIGIN, 'ardupilot')).max() < 1e-9
+        back = mission_items.items_to_path(vehicle.mission, ORIGIN, 'ardupilot')
+        assert np.abs(back - mission_items.items_to_path(items, ORIGIN, 'ardupilot')).max() < 1e-9
         # The same read-back is a mismatch for a PX4-style comparison.
         with pytest.raises(MissionVerifyError, match='seq 0'):
             _upload(vehicle, items, autopilot='px4')
@@ -370,7 +370,7 @@ def test_duplicate_and_out_of_order_requests_are_answered() -> None:
     items = _items(12)
     with ShuffledVehicle() as vehicle:
         result = _upload(vehicle, items)
-    assert result.verified and convert.compare_missions(items, vehicle.mission) == []
+    assert result.verified and mission_items.compare_missions(items, vehicle.mission) == []
 
 
 class NoAckVehicle(FakeVehicle):
@@ -497,13 +497,13 @@ def test_cli_upload_download_clear(autopilot: AutopilotProcess, tmp_path: Path) 
     assert 'upload' in done.stderr and 'verify' in done.stderr  # the progress bars
     received = _received(autopilot.wait_for_mission(5.0))
     assert [item.command for item in received] == [22, 16, 16, 16, 16, 20]
-    assert np.abs(convert.items_to_path(received, ORIGIN) - path).max() < 0.01
+    assert np.abs(mission_items.items_to_path(received, ORIGIN) - path).max() < 0.01
     saved = tmp_path / 'back.plan'
     done = _cli('download', '--connection', autopilot.connection, '--out', str(saved),
                 '--quiet')
     assert done.returncode == 0 and done.stderr == '', done.stderr
     items, _ = files.read_plan(saved)
-    assert convert.compare_missions(received, items) == []
+    assert mission_items.compare_missions(received, items) == []
     done = _cli('upload', '--connection', autopilot.connection, '--path', str(saved))
     assert done.returncode == 0 and 'read back identical' in done.stdout
     done = _cli('clear', '--connection', autopilot.connection)
@@ -539,3 +539,114 @@ def test_cli_refuses_an_infeasible_plan(tmp_path: Path) -> None:
     done = _cli('upload', '--connection', 'udpout:127.0.0.1:9', '--path', str(plan),
                 '--origin', '1', '2', '3')
     assert done.returncode == 2 and 'no feasible path (GOAL_OCCUPIED)' in done.stderr
+
+
+# --------------------------------------------------------------------------- mission types
+
+def _fence(vertices: int = 4, mission_type: int = MAV.MAV_MISSION_TYPE_FENCE
+           ) -> list[MissionItem]:
+    """Return one inclusion polygon of `vertices` corners around ORIGIN (a fence upload)."""
+    angles = np.linspace(0.0, 2.0 * np.pi, vertices, endpoint=False)
+    lat = ORIGIN.lat + 1e-3 * np.sin(angles)
+    lon = ORIGIN.lon + 1e-3 * np.cos(angles)
+    return [MissionItem(seq=i, command=MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                        frame=mission_items.MAV_FRAME_GLOBAL_INT, param1=vertices,
+                        x=round(lat[i] * 1e7), y=round(lon[i] * 1e7), mission_type=mission_type)
+            for i in range(vertices)]
+
+
+class TypedVehicle(FakeVehicle):
+    """
+    Keeps a mission, a fence and rally points apart and answers in each one's type.
+
+    With `decoy`, every reply is preceded by a poisoned one of another mission type (a
+    NACK, a wrong count, an out-of-range request, a different item): taken for the
+    transfer's own, each would fail it, so a transfer that succeeds ignored all of them.
+    """
+
+    def __init__(self, decoy: bool = False) -> None:
+        super().__init__()
+        self.stored: dict[int, list[MissionItem]] = {t: [] for t in range(3)}
+        self.decoy = decoy
+        self.kind = 0  # the mission type being served
+
+    def handle(self, msg: Any) -> None:
+        if msg.get_type() in ('MISSION_ITEM_INT', 'MISSION_ITEM') and self._rx is not None:
+            if msg.mission_type != self.kind:
+                return  # not the transfer in progress
+        elif hasattr(msg, 'mission_type'):
+            self.kind = msg.mission_type
+        self.mission = self.stored[self.kind]
+        if msg.get_type() == 'MISSION_REQUEST_LIST':
+            self.other().mission_count_send(*GCS, 999, self.kind ^ 1)
+            self.conn.mav.mission_count_send(*GCS, len(self.mission), self.kind)
+        else:
+            super().handle(msg)
+
+    def other(self) -> Any:
+        """Return the mav to send decoys on (a sink unless `decoy`)."""
+        return self.conn.mav if self.decoy else _Sink()
+
+    def request(self, seq: int) -> None:
+        self.other().mission_request_int_send(*GCS, 60000, self.kind ^ 1)
+        self.conn.mav.mission_request_int_send(*GCS, seq, self.kind)
+        if self._rx is not None:
+            self._rx['t'] = time.monotonic()
+
+    def store(self, items: list[MissionItem]) -> list[MissionItem]:
+        return [replace(item, mission_type=self.kind) for item in items]
+
+    def send_item(self, item: MissionItem) -> None:
+        for mav, kind, x in ((self.other(), self.kind ^ 1, item.x + 1),
+                             (self.conn.mav, self.kind, item.x)):
+            mav.mission_item_int_send(
+                *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
+                item.param1, item.param2, item.param3, item.param4, x, item.y, item.z, kind)
+
+    def ack(self, result: int, mav: Any = None) -> None:
+        self.stored[self.kind] = self.mission  # every change of it is acknowledged
+        self.other().mission_ack_send(*GCS, MAV.MAV_MISSION_ERROR, self.kind ^ 1)
+        (mav or self.conn.mav).mission_ack_send(*GCS, result, self.kind)
+
+
+class _Sink:
+    """A mav whose sends go nowhere: TypedVehicle without decoys."""
+
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        return lambda *args: None
+
+
+@pytest.mark.parametrize('decoy', [False, True])
+def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
+    mission, fence = _items(8), _fence(5)
+    with TypedVehicle(decoy) as vehicle, MissionClient(_link(vehicle.connection)) as client:
+        client.wait_heartbeat()
+        assert client.upload(mission).verified
+        result = client.upload(fence, mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        assert result.verified and result.message.startswith('fence of 5 items')
+        same = mission_items.compare_missions
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+        assert same(mission, client.download()) == []
+        assert same(fence, client.download(mission_type=MAV.MAV_MISSION_TYPE_FENCE)) == []
+        client.clear(mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        assert same(mission, client.download()) == []  # clearing the fence left the mission
+        sent = [m for m in vehicle.received if hasattr(m, 'mission_type')]
+    kinds = {(m.get_type(), m.mission_type) for m in sent}
+    for kind in ('MISSION_COUNT', 'MISSION_ITEM_INT', 'MISSION_REQUEST_LIST',
+                 'MISSION_REQUEST_INT', 'MISSION_ACK', 'MISSION_CLEAR_ALL'):
+        assert (kind, MAV.MAV_MISSION_TYPE_FENCE) in kinds, kind
+    assert (client.ignored > 0) == decoy  # every decoy was seen and ignored
+
+
+def test_mission_type_mismatch_is_a_clear_error() -> None:
+    with TypedVehicle() as vehicle, MissionClient(_link(vehicle.connection)) as client:
+        client.wait_heartbeat()
+        with pytest.raises(ValueError, match='item 0 has mission_type 0, the upload is of '
+                                             'mission_type 1'):
+            client.upload(_items(3), mission_type=MAV.MAV_MISSION_TYPE_FENCE)
+        with pytest.raises(ValueError, match=r'mission_type must be one of \[0, 1, 2\]'):
+            client.clear(mission_type=7)
+        assert 'MISSION_COUNT' not in vehicle.types()
+        assert 'MISSION_CLEAR_ALL' not in vehicle.types()

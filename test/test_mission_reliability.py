@@ -50,8 +50,8 @@ import threading
 import time
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, MissionLinkLostError)
 from igwo_planner.ros import convert as ros_convert
@@ -241,7 +241,7 @@ def test_a_rogue_peer_on_a_signed_link_changes_nothing(rogue_key: bytes | None) 
         sent = rogue.sent - before
         stored = list(vehicle.mission)
     assert result.verified and result.attempts == 1, result.notes
-    assert convert.compare_missions(items, stored) == []
+    assert mission_items.compare_missions(items, stored) == []
     assert sent >= 10 and result.rejected >= sent // 2, (sent, result.rejected)
 
 
@@ -269,7 +269,7 @@ def test_foreign_and_garbage_traffic_changes_nothing(seed: int) -> None:
                 result = upload(f'udpout:127.0.0.1:{relay.port}', items)
                 assert rogue.sent > 0
             assert result.verified and result.attempts == 1, (kind, result.notes)
-            assert convert.compare_missions(items, vehicle.mission) == [], kind
+            assert mission_items.compare_missions(items, vehicle.mission) == [], kind
             vehicle.mission = []
 
 
@@ -328,7 +328,7 @@ def test_impostor_traffic_fails_cleanly_or_the_accepted_mission_is_the_vehicles(
                 else:
                     assert result.verified
                     # Accepted means the vehicle holds exactly this mission.
-                    assert convert.compare_missions(items, vehicle.mission) == [], (
+                    assert mission_items.compare_missions(items, vehicle.mission) == [], (
                         f'upload reported verified but the vehicle holds '
                         f'{len(vehicle.mission)} other items')
                     outcomes.append(('verified', result.attempts))
@@ -372,7 +372,7 @@ def test_the_autopilot_killed_mid_upload_gives_a_clear_error_and_a_restart_takes
             result = client.upload(items)
         assert result.verified
         received = [MissionItem.from_dict(i) for i in restarted.wait_for_mission(timeout=5.0)]
-        assert convert.compare_missions(items, received) == []
+        assert mission_items.compare_missions(items, received) == []
     finally:
         autopilot.stop()
         if restarted is not None:
@@ -435,7 +435,7 @@ def test_the_bridge_node_reports_a_killed_autopilot_and_uploads_after_its_restar
         assert done.wait(60.0), 'upload_mission did not answer after the restart'
         assert future.result().success, future.result().message
         received = [MissionItem.from_dict(i) for i in restarted.wait_for_mission(10.0)]
-        back = convert.items_to_path(received, ORIGIN)
+        back = mission_items.items_to_path(received, ORIGIN)
         np.testing.assert_allclose(back, points, atol=0.01)
     finally:
         bridge.stop()
@@ -466,6 +466,6 @@ def test_a_client_that_lost_the_vehicle_takes_it_back_after_its_restart() -> Non
             client.wait_heartbeat(timeout=2.0)
             items = random_mission(5, seed=2)
             assert client.upload(items).verified
-        assert convert.compare_missions(items, vehicle.mission) == []
+        assert mission_items.compare_missions(items, vehicle.mission) == []
     finally:
         vehicle.__exit__()

@@ -42,12 +42,13 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from igwo_planner.ros import convert, entry, parameters
+from igwo_planner.ros import convert, entry, parameter_table, parameters
 from igwo_planner.ros.diagnostics import Status
 from igwo_planner.ros.inputs import DIAGNOSTICS_PERIOD, PlannerInputs
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.nav2_actions import Nav2Server
 from igwo_planner.ros.parameters import PARAMETERS
+from igwo_planner.ros.publishing import publish
 from igwo_planner.ros.qos import (
     DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
     subscription_events)
@@ -56,7 +57,6 @@ from igwo_planner.ros.scheduling import Job, Scheduler
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -78,12 +78,8 @@ class PlannerBase(PlannerInputs):
 
     def __init__(self, active: bool = True, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, spec.default, parameters.descriptor(name))
-        problem = parameters.refusal({}, self.param_values())
-        if problem:
-            raise ValueError(problem)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        #: every parameter's current value, by name (read once per plan)
+        self.param_values = parameter_table.declare(self, PARAMETERS, parameters.refusal)
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
         self.active = active
@@ -125,14 +121,6 @@ class PlannerBase(PlannerInputs):
             + ('' if active else ' (managed: inactive until activated)'))
 
     # ---------------------------------------------------------------- parameters
-
-    def param_values(self) -> dict[str, Any]:
-        """Return every parameter's current value, by name (read once per plan)."""
-        return {name: self.get_parameter(name).value for name in PARAMETERS}
-
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        problem = parameters.refusal(self.param_values(), {p.name: p.value for p in params})
-        return SetParametersResult(successful=not problem, reason=problem)
 
     def _after_set_parameters(self, params: list[Parameter]) -> None:
         changes = ', '.join(f'{p.name}={p.value}' for p in params)
@@ -253,22 +241,8 @@ class PlannerBase(PlannerInputs):
         return self.jobs.stopping or not self.context.ok()
 
     def _safe_publish(self, publisher: Any, msg: Any) -> bool:
-        """
-        Publish unless shutting down; return whether it was published.
-
-        SIGINT shuts the context down before main() destroys the node, so a timer or the
-        worker may publish in between: that publish is dropped quietly, not logged as an
-        error (the context may also go away during the call itself).
-        """
-        if self._shutting_down():
-            return False
-        try:
-            publisher.publish(msg)
-        except Exception as exc:  # e.g. the context shut down meanwhile
-            if not self._shutting_down():
-                self.get_logger().error(f'publish failed: {exc!r}')
-            return False
-        return True
+        """Publish unless shutting down, logging a failure (see :mod:`.publishing`)."""
+        return publish(publisher, msg, self.get_logger(), self._shutting_down)
 
     def _map_text(self) -> str:
         snapshot = self._map

@@ -27,7 +27,7 @@ from pathlib import Path
 import time
 from typing import Any
 
-from igwo_planner.mission.convert import GeoOrigin, items_to_path, MissionItem
+from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem
 from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import PLAN_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 import numpy as np
 
 #: PX4 SITL's default home: the map-frame origin of the demo, the tests and the benches.
@@ -47,4 +47,4 @@ def random_mission(waypoints: int, seed: int, step: float = 20.0,
     (plus takeoff and the end item when asked for).
     """
     config = MissionConfig(ORIGIN, simplify=False, **options)
-    return convert.path_to_items(random_path(waypoints, seed, step), config)
+    return mission_items.path_to_items(random_path(waypoints, seed, step), config)

@@ -29,7 +29,7 @@ import threading
 import time
 from typing import Any
 
-from igwo_planner.mission.convert import MissionItem
+from igwo_planner.mission.items import MissionItem
 from igwo_planner.mission.protocol import mavutil
 
 MAV = mavutil.mavlink
