@@ -22,8 +22,8 @@ computed here as the EDT mask the old code was tested equal to):
 ``clearance``
     On depot.yaml and tb3_sandbox.yaml at 0.2 m: seeded random queries in the largest free
     component, planned on both grids (same seeds); the closest approach of each path to a
-    lethal cell's closed square, by the independent oracle of test/clearance_oracle.py;
-    paths below the radius; path length new / old.
+    lethal cell's closed square, by the independent oracle
+    (igwo_planner/testing/clearance_oracle.py); paths below the radius; path length new / old.
 ``area``
     Free area under each rule (m^2 and the share of the map), and the free area lost, on
     the two maps at 0.1, 0.2 and 0.5 m.
@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-import importlib
 import json
 import math
 from pathlib import Path
@@ -53,12 +52,11 @@ from typing import Any
 from igwo_planner.grid import Grid, inflate
 from igwo_planner.mapfile import load_map
 from igwo_planner.planning import plan, PlanConfig
+from igwo_planner.testing import clearance_oracle as oracle
 import numpy as np
 from scipy import ndimage
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'test'))  # the tests' independent oracle, on purpose
-oracle = importlib.import_module('clearance_oracle')
 MAPS = ROOT / 'maps'
 NAV2_MAPS = ('depot', 'tb3_sandbox')
 #: The last commit with the centre-to-centre rule in grid.py.

@@ -15,7 +15,7 @@
 """
 The ``inflation_radius`` guarantee: every point of a published path keeps that clearance.
 
-Judged by an independent oracle (test/clearance_oracle.py: exact segment-to-square
+Judged by an independent oracle (igwo_planner/testing/clearance_oracle.py: exact segment-to-square
 distances, no code shared with ``grid.py``) against the lethal cells worked out here from the
 raw occupancy values (occupied, and unknown under ``unknown_is_occupied``): the minimum
 distance from the returned polyline (the optimized waypoints, or the densified poses when
@@ -31,11 +31,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from clearance_oracle import clearance, queries
 from hypothesis import event, given, strategies as st
 from igwo_planner.grid import Grid
 from igwo_planner.mapfile import load_map
 from igwo_planner.planning import plan, PlanConfig
+from igwo_planner.testing.clearance_oracle import clearance, queries
 import numpy as np
 import pytest
 

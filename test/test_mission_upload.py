@@ -22,7 +22,7 @@ from igwo_planner.mission.files import MissionFileError
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import LinkConfig, MissionCancelledError
 from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_path
-from mavsdk_autopilot import AutopilotProcess
+from igwo_planner.testing.autopilot import AutopilotProcess
 import numpy as np
 import pytest
 
