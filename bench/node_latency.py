@@ -120,8 +120,8 @@ def measure_actions(client: Any, start: Point, goal: Point,
     latencies, cancels, failures = [], [], 0
     for index in tqdm(range(args.warmup + args.trials), desc='action goals', file=sys.stderr):
         began = time.monotonic()
-        response = client.wait_future(client.on_spin_thread(send().get_result_async), args.timeout,
-                         'the result')
+        response = client.wait_future(client.on_spin_thread(send().get_result_async),
+                                      args.timeout, 'the result')
         elapsed = time.monotonic() - began
         if index < args.warmup:
             continue

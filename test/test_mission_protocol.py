@@ -564,6 +564,9 @@ class TypedVehicle(FakeVehicle):
     transfer's own, each would fail it, so a transfer that succeeds ignored all of them.
     """
 
+    mission_types = frozenset({MAV.MAV_MISSION_TYPE_MISSION, MAV.MAV_MISSION_TYPE_FENCE,
+                               MAV.MAV_MISSION_TYPE_RALLY})
+
     def __init__(self, decoy: bool = False) -> None:
         super().__init__()
         self.stored: dict[int, list[MissionItem]] = {t: [] for t in range(3)}

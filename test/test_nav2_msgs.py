@@ -32,7 +32,10 @@ import shutil
 import subprocess
 import sys
 
-from conftest import pose, ProbeNode, ROOT
+from conftest import ROOT
+from igwo_planner.testing.messages import pose
+from igwo_planner.testing.probe import ProbeNode
+from igwo_planner.testing.processes import spawn
 from nav2_msgs.action import ComputePathToPose
 from nav2_msgs.srv import IsPathValid
 import pytest
@@ -131,17 +134,18 @@ class ActionProbe(ProbeNode):
 
 def test_action_and_service_round_trip(ros_env: dict[str, str]) -> None:
     """A goal and a request cross to another process and back with every field intact."""
-    server = subprocess.Popen([sys.executable, __file__], env=ros_env, cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    server = spawn([sys.executable, __file__], env=ros_env, cwd=ROOT,
+                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     probe = ActionProbe()
     try:
-        assert probe.action.wait_for_server(timeout_sec=20.0), 'no action server'
+        # A loaded 2-core machine takes seconds to start a Python rclpy process.
+        assert probe.action.wait_for_server(timeout_sec=60.0), 'no action server'
         goal = ComputePathToPose.Goal(goal=pose(4.0, 5.0), start=pose(1.0, 2.0),
                                       planner_id='GridBased', use_start=True)
-        sent = probe.action.send_goal_async(goal)
+        sent = probe.on_spin_thread(probe.action.send_goal_async, goal)
         handle = probe.wait_for(lambda: sent.done() and sent.result(), 10.0, 'goal accepted')
         assert handle.accepted
-        done = handle.get_result_async()
+        done = probe.on_spin_thread(handle.get_result_async)
         result = probe.wait_for(lambda: done.done() and done.result(), 10.0, 'result').result
         assert [(p.pose.position.x, p.pose.position.y) for p in result.path.poses] == [
             (1.0, 2.0), (4.0, 5.0)]

@@ -380,6 +380,7 @@ def test_drop_goal_cancels_the_running_goal_and_forgets_it(worker: Worker) -> No
     assert not worker.scheduler.replan('map', always=True), 'a dropped goal was re-planned'
     worker.assert_idle()
 
+
 def test_without_preemption_a_request_waits_for_the_running_goal_which_runs_once() -> None:
     worker = Worker(preempt=False)  # the mission bridge's: an upload is never redone
     try:
