@@ -25,6 +25,7 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
   <!-- pymap3d (mission geodesy) has no rosdep key: `pip install pymap3d` (requirements.txt) -->
 
   <test_depend>ament_copyright</test_depend>

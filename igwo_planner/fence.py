@@ -1,0 +1,380 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A geofence from the planner's own map: one inclusion polygon, exclusions around obstacles.
+
+What is fenced.  The obstacles are the grid's *occupied* cells: the same
+``occupied_threshold`` and unknown policy the planner uses (unknown space counts as an
+obstacle by default).  The inflated band around them is not fenced as such; it is the room
+the fence is allowed to grow into.  The inclusion polygon is the map's extent grown by the
+margin (4 vertices; the planner never leaves the map, and the exterior of the map is not an
+obstacle, so the inclusion polygon only has to contain every path).
+
+The two promises, both checked on the result before it is returned (an exact polygon test
+with shapely/GEOS, not a sampled one):
+
+- **Conservative.**  Every occupied cell (a closed square) lies inside the union of the
+  exclusion polygons, with ``guard`` metres to spare all round, so that rounding the
+  vertices to MAVLink's 1e-7 degrees (1.1 cm of latitude at most) cannot uncover an
+  obstacle.  The construction only ever offsets outward from the exact cell squares.
+- **Flyable.**  No exclusion polygon reaches farther than ``margin - guard`` from an
+  occupied cell.  The planner keeps every path strictly outside the closed blocked
+  (inflated) cells, and a point within ``R - sqrt(2) * resolution`` of an occupied cell is
+  always in a blocked cell (R = inflation radius; see :mod:`igwo_planner.grid`), so with
+  ``margin <= R - sqrt(2) * resolution`` every path :func:`igwo_planner.planning.plan`
+  returns on that grid stays outside every exclusion polygon.  A larger margin is refused.
+  The default margin is half the inflation radius, capped at that bound.
+
+Construction.  The occupied cells' exact outlines are traced on the cell-corner lattice
+(rectilinear rings, vectorized: every corner vertex finds its successor with one sorted
+search per direction, and rings are ordered by pointer doubling), one polygon with holes per
+4-connected component.  Components within reach of each other (``2 * margin``) are grouped;
+each group is offset outward, closed (offset out then back in, which merges obstacles and
+fills notches narrower than the margin allows) and simplified with Douglas-Peucker at a
+tolerance inside the band ``[guard, margin - guard]``.  A few (closing, tolerance) settings
+are tried and the one with the fewest vertices kept; a group whose simplified outline leaves
+the band falls back to the unsimplified closing, which lies in it by construction.  MAVLink
+fence polygons have no holes: a hole that lies within the band is filled, any other one is
+removed by cutting the polygon in two along a vertical line through the hole.
+
+Vertex budget.  Autopilots store few fence points: ArduPilot "polygon fences with up to 70
+points" (ardupilot.org/plane/docs/common-polygon_fence.html, from the fence area of its
+StorageManager, ArduPilot/ardupilot_wiki#2197) and PX4 64 vertices (``GEOFENCE_MAX_VERTICES``
+behind dataman's ``DM_KEY_FENCE_POINTS_MAX``; PX4/PX4-Autopilot#18870 proposed doubling it
+and was closed).  :data:`DEFAULT_MAX_VERTICES` is therefore 64 items, every polygon's
+vertices counted, the inclusion polygon included.  When the map cannot be fenced within
+budget and margin, :class:`FenceError` says so in one line, with the count it needs.
+
+Limits: 2-D only (altitude is not fenced), and an exclusion polygon is a promise about the
+map as received: obstacles that appear later are not in it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from igwo_planner.grid import Grid
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+import shapely
+
+#: Fence items ArduPilot and PX4 both store (see the module docstring).
+DEFAULT_MAX_VERTICES = 64
+
+#: Metres kept on both sides of the band for the rounding of vertices to 1e-7 degrees
+#: (at most 0.56 cm per axis, 0.79 cm diagonally, at any latitude).
+GUARD = 0.01
+
+#: Douglas-Peucker tolerances tried, as fractions of the band width (margin - 2 guard).
+_TOLERANCES = (0.45, 0.2)
+
+#: Segments per quarter circle of the offset arcs (chords lie inside the true offset).
+_QUAD_SEGS = 4
+
+_OUT_OF_BAND = np.iinfo(np.int64).max
+
+FOUR_CONNECTED = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+# Direction codes in counter-clockwise order, so that a left turn is +1 (mod 4).
+_STEP = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
+
+
+class FenceError(ValueError):
+    """The map cannot be fenced as asked (budget, margin or map); the message says why."""
+
+
+@dataclass(frozen=True)
+class Fence:
+    """
+    A geofence in the map frame (metres): polygons as (k, 2) vertex arrays, not closed.
+
+    ``area_given_up`` is the area (m^2) of the map that lies inside an exclusion polygon
+    but in no occupied cell: the free space the fence gives up.  It is all in the inflated
+    band, which the planner does not use either, so no path is lost.  ``free_area`` is the
+    map's area outside occupied cells, for scale.
+    """
+
+    inclusion: np.ndarray
+    exclusions: tuple[np.ndarray, ...]
+    margin: float
+    guard: float
+    area_given_up: float
+    free_area: float
+
+    @property
+    def vertex_count(self) -> int:
+        """Return the number of fence items: every vertex of every polygon."""
+        return int(len(self.inclusion) + sum(len(p) for p in self.exclusions))
+
+
+def default_margin(grid: Grid) -> float:
+    """Return half the inflation radius, capped at the flyable bound (see module)."""
+    return max(0.0, min(0.5 * grid.inflation_radius, max_margin(grid)))
+
+
+def max_margin(grid: Grid) -> float:
+    """Return the largest margin that cannot reach a planned path: R - sqrt(2) * res."""
+    return max(0.0, grid.inflation_radius - math.sqrt(2.0) * grid.resolution)
+
+
+# ---------------------------------------------------------------- exact outlines
+def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """
+    Trace the outlines of the True cells of ``mask`` on the cell-corner lattice.
+
+    Returns (rings, component label per ring, signed area per ring).  Each ring is an
+    (n, 2) array of integer lattice vertices (x = column, y = row of the original mask), with
+    the cells on its left: outer boundaries counter-clockwise (positive area), holes
+    clockwise.  Components are 4-connected; where two cells touch only at a corner, each
+    ring turns towards its own cell, so rings are simple and only touch.
+    """
+    padded = np.pad(mask, 1)
+    # 2x2 neighbourhood of every lattice vertex (i, j) of the mask, i in 0..W, j in 0..H.
+    a = padded[:-1, :-1]  # bottom-left cell of the vertex
+    b = padded[:-1, 1:]   # bottom-right
+    c = padded[1:, :-1]   # top-left
+    d = padded[1:, 1:]    # top-right
+    out = np.stack([d & ~b, c & ~d, a & ~c, b & ~a])  # +x, +y, -x, -y with cells on the left
+    into = np.stack([c & ~a, a & ~b, b & ~d, d & ~c])
+    count = out.sum(axis=0)
+    corner = (count == 1) & ~np.any(out & into, axis=0)
+    saddle = count == 2
+    jj, ii = np.nonzero(corner)
+    out_dir = np.argmax(out[:, jj, ii], axis=0)
+    in_dir = np.argmax(into[:, jj, ii], axis=0)
+    sj, si = np.nonzero(saddle)
+    # A saddle is two nodes; each turns left (towards the cell it was following).
+    s_in = np.stack([np.argmax(into[:, sj, si], axis=0),
+                     3 - np.argmax(into[::-1, sj, si], axis=0)], axis=1).reshape(-1)
+    node_i = np.concatenate([ii, np.repeat(si, 2)]).astype(np.int64)
+    node_j = np.concatenate([jj, np.repeat(sj, 2)]).astype(np.int64)
+    node_in = np.concatenate([in_dir, s_in])
+    node_out = np.concatenate([out_dir, (s_in + 1) % 4])
+    n = node_i.size
+    if n == 0:
+        return [], np.zeros(0, dtype=np.int64), np.zeros(0)
+    succ = np.empty(n, dtype=np.int64)
+    span = max(padded.shape) + 2
+    for direction in range(4):
+        horizontal = direction % 2 == 0
+        key = node_j * span + node_i if horizontal else node_i * span + node_j
+        targets = np.flatnonzero(node_in == direction)
+        order = targets[np.argsort(key[targets], kind='stable')]
+        sorted_keys = key[order]
+        sources = np.flatnonzero(node_out == direction)
+        if direction < 2:  # +x, +y: the next node along the line
+            pos = np.searchsorted(sorted_keys, key[sources], side='right')
+        else:
+            pos = np.searchsorted(sorted_keys, key[sources], side='left') - 1
+        succ[sources] = order[pos]
+    # Rings are the cycles of succ; label them and order each one by list ranking.
+    graph = csr_matrix((np.ones(n), (np.arange(n), succ)), shape=(n, n))
+    _, ring_of = connected_components(graph, directed=True, connection='weak')
+    head = np.full(ring_of.max() + 1, n, dtype=np.int64)
+    np.minimum.at(head, ring_of, np.arange(n))
+    is_head = head[ring_of] == np.arange(n)
+    nxt = succ.copy()
+    last = np.flatnonzero(is_head[succ])  # the node before each head ends its list
+    nxt[last] = last
+    dist = np.where(nxt == np.arange(n), 0, 1)
+    for _ in range(math.ceil(math.log2(max(n, 2))) + 1):
+        dist = dist + np.where(nxt != np.arange(n), dist[nxt], 0)
+        nxt = nxt[nxt]
+    order = np.lexsort((-dist, ring_of))
+    bounds = np.flatnonzero(np.diff(ring_of[order])) + 1
+    xy = np.stack([node_i[order], node_j[order]], axis=1)
+    rings = np.split(xy, bounds)
+    starts = np.concatenate([[0], bounds])
+    # The cell on the left of each ring's first edge gives its component.
+    labels, _ = ndimage.label(padded, structure=FOUR_CONNECTED)
+    first = order[starts]
+    fo, fi, fj = node_out[first], node_i[first], node_j[first]
+    cell_dx = np.array([1, 0, 0, 1])[fo]  # vertex (i, j) has padded cells i, i + 1
+    cell_dy = np.array([1, 1, 0, 0])[fo]
+    ring_label = labels[fj + cell_dy, fi + cell_dx]
+    area = np.array([_signed_area(r) for r in rings])
+    return rings, ring_label, area
+
+
+def _signed_area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0].astype(float), ring[:, 1].astype(float)
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
+    """Return the exact outline of each 4-connected component of occupied cells (metres)."""
+    rings, ring_label, area = _rings(np.asarray(grid.occupied))
+    origin = np.array([grid.origin_x, grid.origin_y])
+    shells: dict[int, np.ndarray] = {}
+    holes: dict[int, list[np.ndarray]] = {}
+    for ring, label, signed in zip(rings, ring_label.tolist(), area.tolist(), strict=True):
+        world = ring * grid.resolution + origin
+        if signed > 0:
+            shells[label] = world
+        else:
+            holes.setdefault(label, []).append(world)
+    polygons = [shapely.Polygon(shells[label], holes.get(label, [])) for label in sorted(shells)]
+    # A component that touches itself at a corner traces a shell through that vertex twice;
+    # make_valid re-expresses the same point set as a valid (multi)polygon.
+    return list(shapely.make_valid(np.array(polygons, dtype=object)))
+
+
+# ---------------------------------------------------------------- simplification
+def _groups(grid: Grid, polygons: list[shapely.Polygon], margin: float) -> list[np.ndarray]:
+    """Return the indices of obstacle polygons close enough (2 margin) to share a polygon."""
+    if not polygons:
+        return []
+    occupied = np.asarray(grid.occupied)
+    labels, _ = ndimage.label(occupied, structure=FOUR_CONNECTED)
+    reach = math.ceil(margin / grid.resolution) + 1
+    near, _ = ndimage.label(ndimage.binary_dilation(
+        occupied, structure=np.ones((3, 3), dtype=bool), iterations=reach),
+        structure=np.ones((3, 3), dtype=bool))
+    # obstacle_polygons() is sorted by component label 1..n: map each to its group.
+    first = ndimage.labeled_comprehension(
+        near, labels, np.arange(1, len(polygons) + 1), lambda v: v[0], np.int64, 0)
+    order = np.argsort(first, kind='stable')
+    return np.split(order, np.flatnonzero(np.diff(first[order])) + 1)
+
+
+def _without_holes(part: shapely.Polygon, outer: shapely.Geometry) -> list[shapely.Polygon]:
+    """Fill the holes that lie within ``outer``; cut the polygon through the others."""
+    kept = [h for h in part.interiors if not outer.covers(shapely.Polygon(h))]
+    part = shapely.Polygon(part.exterior, kept)
+    if not kept:
+        return [part]
+    # Cut along x = x0 through a point inside the hole; the two pieces overlap by 2 eps
+    # (both lines x0 +- eps still cross the hole), so that no point of the obstacle lies
+    # only on the boundary of two polygons, where a point-in-polygon test may say neither.
+    hole = shapely.Polygon(kept[0])
+    point = hole.representative_point()
+    eps = min(1e-3, 0.5 * hole.exterior.distance(point))
+    xmin, ymin, xmax, ymax = part.bounds
+    pieces = []
+    for box in (shapely.box(xmin - 1.0, ymin - 1.0, point.x + eps, ymax + 1.0),
+                shapely.box(point.x - eps, ymin - 1.0, xmax + 1.0, ymax + 1.0)):
+        for piece in shapely.get_parts(part.intersection(box)):
+            if isinstance(piece, shapely.Polygon) and piece.area > 0:
+                pieces.extend(_without_holes(piece, outer))
+    return pieces
+
+
+def _polygon_parts(geometry: shapely.Geometry) -> list[shapely.Polygon]:
+    return [p for p in shapely.get_parts(geometry)
+            if isinstance(p, shapely.Polygon) and not p.is_empty and p.area > 0]
+
+
+def _fence_groups(obstacles: np.ndarray, margin: float, guard: float,
+                  clip: shapely.Polygon) -> list[shapely.Polygon]:
+    """
+    Return the hole-free exclusion polygons of every group (one obstacle geometry each).
+
+    All groups go through each shapely operation in one vectorized call; per group, the
+    candidate with the fewest vertices that passes the band check is kept.
+    """
+    inner = shapely.intersection(shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS), clip)
+    outer = shapely.buffer(obstacles, margin - guard, quad_segs=_QUAD_SEGS)
+    band = margin - 2.0 * guard
+    # The last resort: a single offset to the middle of the band, inside it by construction.
+    best = shapely.intersection(shapely.buffer(obstacles, 0.5 * margin, quad_segs=_QUAD_SEGS),
+                                clip)
+    best_count = _count_in_band(best, inner, outer)
+    for fraction in _TOLERANCES:
+        tolerance = fraction * band
+        low, high = guard + 1.05 * tolerance, margin - guard - 1.05 * tolerance
+        closed = shapely.buffer(shapely.buffer(obstacles, high, quad_segs=_QUAD_SEGS),
+                                low - high, quad_segs=_QUAD_SEGS)
+        candidate = shapely.intersection(
+            shapely.simplify(closed, tolerance, preserve_topology=True), clip)
+        count = _count_in_band(candidate, inner, outer)
+        better = count < best_count
+        best = np.where(better, candidate, best)
+        best_count = np.where(better, count, best_count)
+    if np.any(best_count == _OUT_OF_BAND):
+        raise RuntimeError('fence: an offset outline left the band it was built in (a bug)')
+    return [q for geometry, keep in zip(best, outer, strict=True) for p in _polygon_parts(geometry)
+            for q in _without_holes(p, keep)]
+
+
+def _count_in_band(candidate: np.ndarray, inner: np.ndarray, outer: np.ndarray) -> np.ndarray:
+    """
+    Return each candidate's vertex count, or :data:`_OUT_OF_BAND` when it leaves the band.
+
+    In the band: it covers its obstacle grown by the guard and stays within the margin.
+    """
+    ok = shapely.covers(candidate, inner) & shapely.covers(outer, candidate)
+    return np.where(ok, shapely.get_num_coordinates(candidate).astype(np.int64), _OUT_OF_BAND)
+
+
+def _count(parts: list[shapely.Polygon]) -> int:
+    return sum(len(p.exterior.coords) - 1 for p in parts)
+
+
+def build_fence(grid: Grid, margin: float | None = None,
+                max_vertices: int = DEFAULT_MAX_VERTICES, guard: float = GUARD) -> Fence:
+    """
+    Build the fence of ``grid`` (see the module docstring for what it promises).
+
+    ``margin`` defaults to :func:`default_margin`.  Raises :class:`FenceError` when the
+    margin is outside ``(2 guard, max_margin]`` (when there are obstacles to fence) or when
+    the fence needs more than ``max_vertices`` items.
+    """
+    if not isinstance(grid, Grid):
+        raise FenceError(f'grid must be an igwo_planner.grid.Grid, got {type(grid).__name__}')
+    if isinstance(max_vertices, bool) or not isinstance(max_vertices, (int, np.integer)) \
+            or max_vertices < 4:
+        raise FenceError(f'fence_max_vertices must be an integer >= 4 (the inclusion '
+                         f'polygon alone has 4), got {max_vertices!r}')
+    margin = default_margin(grid) if margin is None else float(margin)
+    if not math.isfinite(margin) or margin < 0.0:
+        raise FenceError(f'fence_margin must be a finite number >= 0 m, got {margin}')
+    occupied_area = float(np.count_nonzero(grid.occupied)) * grid.resolution ** 2
+    xmin, xmax, ymin, ymax = grid.extent
+    free_area = (xmax - xmin) * (ymax - ymin) - occupied_area
+    clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
+    inclusion = np.asarray(clip.exterior.coords)[:-1]
+    polygons = obstacle_polygons(grid) if occupied_area > 0 else []
+    if polygons:
+        limit = max_margin(grid)
+        if margin > limit + 1e-12:
+            raise FenceError(
+                f'fence_margin {margin:g} m could reach planned paths: the planner keeps '
+                f'only {limit:g} m (inflation {grid.inflation_radius:g} m - sqrt(2) x '
+                f'resolution {grid.resolution:g} m) from obstacles')
+        if margin <= 2.0 * guard:
+            raise FenceError(
+                f'fence_margin {margin:g} m leaves no room to fence: it must exceed twice '
+                f'the {guard:g} m rounding guard (inflation {grid.inflation_radius:g} m '
+                f'gives at most {limit:g} m)')
+    groups = [polygons[m[0]] if len(m) == 1 else shapely.union_all([polygons[i] for i in m])
+              for m in _groups(grid, polygons, margin)]
+    exclusions = _fence_groups(np.array(groups, dtype=object), margin, guard, clip) \
+        if groups else []
+    needed = len(inclusion) + _count(exclusions)
+    if needed > max_vertices:
+        raise FenceError(
+            f'the map needs {needed} fence vertices at fence_margin {margin:g} m, '
+            f'{needed - max_vertices} more than fence_max_vertices {max_vertices} '
+            f'({len(exclusions)} exclusion polygons); raise fence_max_vertices if the '
+            f'autopilot stores more, or the inflation radius to allow a larger margin')
+    covered = shapely.union_all(exclusions).intersection(shapely.box(xmin, ymin, xmax, ymax))
+    return Fence(
+        inclusion=inclusion,
+        exclusions=tuple(np.asarray(p.exterior.coords)[:-1] for p in exclusions),
+        margin=margin, guard=guard,
+        area_given_up=max(0.0, float(covered.area) - occupied_area), free_area=free_area)

@@ -1,0 +1,289 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The fence's two promises, checked with an oracle written here (no shapely, no fence code).
+
+- Conservative: every occupied cell is inside an exclusion polygon.  Oracle: even-odd ray
+  casting of a 5 x 5 lattice of points over each closed cell square (corners and edges
+  included) against every exclusion polygon.
+- Flyable: planned paths (``plan()`` with the grid's inflation) stay inside the inclusion
+  polygon and outside every exclusion.  Oracle: no path segment meets an exclusion edge
+  (orientation tests, touching counts), and the path's first point is outside every
+  exclusion, so the whole path is; every vertex is inside the inclusion polygon.
+- Growth bound: every sampled point inside an exclusion is within ``margin`` of an occupied
+  cell (brute-force point-to-square distances).
+
+On random maps (hypothesis) and on the Nav2 maps in ``maps/``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from hypothesis import assume, given, settings, strategies as st
+from igwo_planner import mapfile
+from igwo_planner.fence import (
+    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, obstacle_polygons)
+from igwo_planner.grid import Grid
+from igwo_planner.planning import plan, PlanConfig
+import numpy as np
+import pytest
+
+MAPS = Path(__file__).resolve().parents[1] / 'maps'
+UNLIMITED = 10 ** 6
+
+
+# ---------------------------------------------------------------- the oracle
+def inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Even-odd ray casting (a ray towards +x) of each point against one polygon."""
+    x, y = points[:, 0:1], points[:, 1:2]
+    x0, y0 = polygon[:, 0], polygon[:, 1]
+    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+    straddles = (y0 > y) != (y1 > y)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        cross_x = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    return np.count_nonzero(straddles & (x < cross_x), axis=1) % 2 == 1
+
+
+def inside_any(points: np.ndarray, polygons: tuple[np.ndarray, ...]) -> np.ndarray:
+    out = np.zeros(len(points), dtype=bool)
+    for polygon in polygons:
+        lo, hi = polygon.min(axis=0), polygon.max(axis=0)
+        near = np.all((points >= lo) & (points <= hi), axis=1) & ~out
+        if near.any():
+            out[near] = inside(points[near], polygon)
+    return out
+
+
+def cell_samples(grid: Grid, per_side: int = 5) -> np.ndarray:
+    """Return a per_side x per_side lattice over each occupied closed cell square (m)."""
+    rows, cols = np.nonzero(grid.occupied)
+    steps = np.linspace(0.0, 1.0, per_side)
+    du, dv = np.meshgrid(steps, steps)
+    x = (cols[:, None] + du.reshape(1, -1)) * grid.resolution + grid.origin_x
+    y = (rows[:, None] + dv.reshape(1, -1)) * grid.resolution + grid.origin_y
+    return np.stack([x.reshape(-1), y.reshape(-1)], axis=1)
+
+
+def distance_to_occupied(grid: Grid, points: np.ndarray) -> np.ndarray:
+    """Euclidean distance from each point to the nearest occupied closed cell square."""
+    rows, cols = np.nonzero(grid.occupied)
+    lo = np.stack([cols, rows], axis=1) * grid.resolution + np.array(
+        [grid.origin_x, grid.origin_y])
+    out = np.full(len(points), np.inf)
+    for start in range(0, len(points), 2048):
+        chunk = points[start:start + 2048, None, :]
+        gap = np.maximum(np.maximum(lo[None] - chunk, chunk - (lo[None] + grid.resolution)),
+                         0.0)
+        out[start:start + 2048] = np.sqrt((gap ** 2).sum(axis=2)).min(axis=1)
+    return out
+
+
+def _orient(ax, ay, bx, by, cx, cy):
+    return np.sign((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+
+
+def segments_meet(path: np.ndarray, polygon: np.ndarray) -> bool:
+    """Whether any path segment meets any polygon edge (touching included)."""
+    p, q = path[:-1, None, :], path[1:, None, :]
+    a, b = polygon[None, :, :], np.roll(polygon, -1, axis=0)[None, :, :]
+    d1 = _orient(a[..., 0], a[..., 1], b[..., 0], b[..., 1], p[..., 0], p[..., 1])
+    d2 = _orient(a[..., 0], a[..., 1], b[..., 0], b[..., 1], q[..., 0], q[..., 1])
+    d3 = _orient(p[..., 0], p[..., 1], q[..., 0], q[..., 1], a[..., 0], a[..., 1])
+    d4 = _orient(p[..., 0], p[..., 1], q[..., 0], q[..., 1], b[..., 0], b[..., 1])
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+    touch = (d1 == 0) | (d2 == 0) | (d3 == 0) | (d4 == 0)
+    return bool(proper.any() or (touch & _boxes_overlap(p, q, a, b)).any())
+
+
+def _boxes_overlap(p, q, a, b):
+    lo1, hi1 = np.minimum(p, q), np.maximum(p, q)
+    lo2, hi2 = np.minimum(a, b), np.maximum(a, b)
+    return np.all((lo1 <= hi2) & (lo2 <= hi1), axis=-1)
+
+
+def assert_conservative(grid: Grid, fence: Fence) -> None:
+    if not grid.occupied.any():
+        return
+    samples = cell_samples(grid)
+    covered = inside_any(samples, fence.exclusions) | ~inside(samples, fence.inclusion)
+    assert covered.all(), f'{np.count_nonzero(~covered)} obstacle points not fenced, e.g. ' \
+                          f'{samples[~covered][:3].tolist()}'
+
+
+def assert_bounded(grid: Grid, fence: Fence) -> None:
+    """Check that sampled points inside exclusions lie within the margin of an obstacle."""
+    if not fence.exclusions:
+        return
+    xmin, xmax, ymin, ymax = grid.extent
+    step = grid.resolution / 3.0
+    xs, ys = np.meshgrid(np.arange(xmin, xmax, step) + step / 2,
+                         np.arange(ymin, ymax, step) + step / 2)
+    points = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
+    fenced = points[inside_any(points, fence.exclusions)]
+    boundary = np.vstack(fence.exclusions)
+    reach = distance_to_occupied(grid, np.vstack([fenced, boundary]))
+    assert reach.max() <= fence.margin - fence.guard + 1e-9, reach.max()
+
+
+def assert_flyable(grid: Grid, fence: Fence, path: np.ndarray) -> None:
+    assert inside(path, fence.inclusion).all()
+    assert not inside_any(path[:1], fence.exclusions).any()
+    for polygon in fence.exclusions:
+        assert not segments_meet(path, polygon), 'a planned path crosses an exclusion edge'
+
+
+# ---------------------------------------------------------------- random maps
+@st.composite
+def fenced_grids(draw: st.DrawFn) -> Grid:
+    height = draw(st.integers(4, 28))
+    width = draw(st.integers(4, 28))
+    density = draw(st.sampled_from([0.02, 0.08, 0.2, 0.4]))
+    seed = draw(st.integers(0, 2 ** 31))
+    mask = np.random.default_rng(seed).random((height, width)) < density
+    resolution = draw(st.sampled_from([0.05, 0.1, 0.25]))
+    cells = draw(st.sampled_from([3.0, 4.0, 6.0]))
+    return Grid.from_mask(mask, resolution, origin_x=draw(st.sampled_from([0.0, -3.7, 12.5])),
+                          origin_y=draw(st.sampled_from([0.0, 4.2])),
+                          inflation_radius=cells * resolution)
+
+
+@given(fenced_grids())
+@settings(deadline=None, max_examples=60)
+def test_every_occupied_cell_is_fenced_and_growth_is_bounded(grid: Grid) -> None:
+    fence = build_fence(grid, max_vertices=UNLIMITED)
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    assert fence.vertex_count == 4 + sum(len(p) for p in fence.exclusions)
+    assert 0.0 <= fence.area_given_up <= fence.free_area
+
+
+@given(fenced_grids(), st.integers(0, 2 ** 31))
+@settings(deadline=None, max_examples=40)
+def test_planned_paths_are_inside_the_fence(grid: Grid, seed: int) -> None:
+    fence = build_fence(grid, max_vertices=UNLIMITED)
+    rows, cols = np.nonzero(~grid.blocked)
+    assume(rows.size >= 2)
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(rows.size, size=2, replace=False)
+    ends = grid.cell_to_world(np.stack([cols[pick], rows[pick]], axis=1))
+    result = plan(grid, ends[0], ends[1], PlanConfig(seed=seed, agents=8, iterations=10,
+                                                     max_planning_time=0))
+    assume(result.feasible)
+    assert_flyable(grid, fence, result.path)
+
+
+# ---------------------------------------------------------------- the Nav2 maps
+@pytest.mark.parametrize('name', ['depot.yaml', 'tb3_sandbox.yaml'])
+def test_nav2_maps_are_fenced_conservatively(name: str) -> None:
+    grid = mapfile.load_grid(MAPS / name, inflation_radius=0.2)
+    fence = build_fence(grid, max_vertices=UNLIMITED)
+    assert math.isclose(fence.margin, 0.1)
+    assert_conservative(grid, fence)
+    # Planned paths between free cells far apart on the map stay inside the fence.
+    rows, cols = np.nonzero(~grid.blocked)
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        pick = rng.choice(rows.size, size=2, replace=False)
+        ends = grid.cell_to_world(np.stack([cols[pick], rows[pick]], axis=1))
+        result = plan(grid, ends[0], ends[1], PlanConfig(seed=3, iterations=20,
+                                                         max_planning_time=0,
+                                                         path_resolution=0.05))
+        if result.feasible:
+            assert_flyable(grid, fence, result.path)
+
+
+def test_depot_misses_the_default_budget_with_one_clear_line() -> None:
+    grid = mapfile.load_grid(MAPS / 'depot.yaml', inflation_radius=0.2)
+    with pytest.raises(FenceError) as info:
+        build_fence(grid)
+    message = str(info.value)
+    assert '\n' not in message
+    assert f'more than fence_max_vertices {DEFAULT_MAX_VERTICES}' in message
+    needed = int(message.split('needs ')[1].split(' ')[0])
+    assert needed > DEFAULT_MAX_VERTICES
+    assert f'{needed - DEFAULT_MAX_VERTICES} more' in message
+
+
+# ---------------------------------------------------------------- edges and refusals
+def test_an_empty_map_is_the_inclusion_polygon_alone() -> None:
+    grid = Grid.from_mask(np.zeros((10, 20), dtype=bool), 0.1, 1.0, 2.0, inflation_radius=0.3)
+    fence = build_fence(grid)
+    assert fence.exclusions == ()
+    assert fence.vertex_count == 4
+    assert fence.area_given_up == 0.0
+    xs, ys = fence.inclusion[:, 0], fence.inclusion[:, 1]
+    assert (xs.min(), xs.max(), ys.min(), ys.max()) == pytest.approx(
+        (1.0 - 0.15, 3.0 + 0.15, 2.0 - 0.15, 3.0 + 0.15))
+
+
+def test_a_ring_obstacle_keeps_its_free_inside_and_the_polygons_have_no_holes() -> None:
+    mask = np.zeros((40, 40), dtype=bool)
+    mask[5:35, 5:7] = mask[5:35, 33:35] = mask[5:7, 5:35] = mask[33:35, 5:35] = True
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    fence = build_fence(grid, max_vertices=UNLIMITED)
+    assert_conservative(grid, fence)
+    assert len(fence.exclusions) >= 2  # cut through the hole: fence polygons have no holes
+    centre = np.array([[1.0, 1.0]])
+    assert not inside_any(centre, fence.exclusions).any()
+    assert_flyable(grid, fence, np.array([[0.6, 0.6], [1.4, 1.4]]))
+
+
+def test_nearby_obstacles_merge_within_the_margin() -> None:
+    mask = np.zeros((20, 30), dtype=bool)
+    mask[8:12, 5:10] = mask[8:12, 12:17] = True  # 2 cells apart: within 2 x margin
+    mask[8:12, 25:28] = True                      # far away: its own polygon
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.3)
+    fence = build_fence(grid)
+    assert len(fence.exclusions) == 2
+    assert_conservative(grid, fence)
+
+
+def test_refusals_are_clear() -> None:
+    mask = np.zeros((10, 10), dtype=bool)
+    mask[4:6, 4:6] = True
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    with pytest.raises(FenceError, match='could reach planned paths'):
+        build_fence(grid, margin=0.15)
+    with pytest.raises(FenceError, match='no room to fence'):
+        build_fence(Grid.from_mask(mask, 0.05))
+    with pytest.raises(FenceError, match='more than fence_max_vertices 5'):
+        build_fence(grid, max_vertices=5)
+    with pytest.raises(FenceError, match='integer >= 4'):
+        build_fence(grid, max_vertices=3)
+    with pytest.raises(FenceError, match='Grid'):
+        build_fence(mask)  # type: ignore[arg-type]
+    assert build_fence(grid).guard == GUARD
+
+
+@given(st.integers(1, 14), st.integers(1, 14), st.integers(0, 2 ** 31),
+       st.sampled_from([0.1, 0.3, 0.5, 0.8]))
+@settings(deadline=None, max_examples=80)
+def test_traced_outlines_are_the_cells_exactly(height: int, width: int, seed: int,
+                                               density: float) -> None:
+    mask = np.random.default_rng(seed).random((height, width)) < density
+    polygons = obstacle_polygons(Grid.from_mask(mask, 1.0))
+    assert all(p.is_valid for p in polygons)
+    assert sum(p.area for p in polygons) == pytest.approx(mask.sum())
+    # Every cell centre is inside exactly when the cell is occupied (oracle: ray casting).
+    rows, cols = np.mgrid[0:height, 0:width]
+    centres = np.stack([cols.reshape(-1) + 0.5, rows.reshape(-1) + 0.5], axis=1)
+    rings = tuple(np.asarray(ring.coords)[:-1] for p in polygons
+                  for q in getattr(p, 'geoms', [p]) for ring in [q.exterior, *q.interiors])
+    hits = np.zeros(len(centres), dtype=int)
+    for ring in rings:
+        hits += inside(centres, ring)
+    assert np.array_equal(hits % 2 == 1, mask.reshape(-1))
