@@ -39,9 +39,10 @@ import sys
 import time
 from typing import Any
 
-from igwo_planner.mission import convert
-from igwo_planner.mission.convert import GeoOrigin, MissionConfig, MissionItem
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, MissionError
+from igwo_planner.mission import items as mission_items
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,7 +60,7 @@ def mission(waypoints: int, seed: int = 0) -> list[MissionItem]:
     """Return a mission of ``waypoints`` NAV_WAYPOINTs on a random walk (no simplification)."""
     rng = np.random.default_rng(seed)
     path = np.cumsum(rng.uniform(-20.0, 20.0, (waypoints, 2)), axis=0)
-    return convert.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
+    return mission_items.path_to_items(path, MissionConfig(ORIGIN, simplify=False))
 
 
 def run_once(items: list[MissionItem], loss: float, seed: int,
@@ -78,21 +79,19 @@ def run_once(items: list[MissionItem], loss: float, seed: int,
                                           reorder=0.02 if loss > 0 else 0.0,
                                           latency=latency, seed=seed).start()
             connection = f'udpout:127.0.0.1:{relay.port}'
-        with MissionClient(LinkConfig(connection, adaptive_timeouts=adaptive)) as client:
-            client.wait_heartbeat()
-            started = time.monotonic()
-            try:
-                result = client.upload(items)
-            except MissionError as exc:
-                record.update(ok=False, error=str(exc), time_s=time.monotonic() - started)
-                return record
+        started = time.monotonic()
+        try:
+            result = upload(items, LinkConfig(connection, adaptive_timeouts=adaptive))
+        except MissionError as exc:  # its time includes the wait for the heartbeat
+            record.update(ok=False, error=str(exc), time_s=time.monotonic() - started)
+            return record
         record.update(ok=True, time_s=result.time_s, upload_s=result.upload_s,
                       verify_s=result.verify_s, attempts=result.attempts,
                       resends=result.resends, ack_lost=result.ack_lost,
                       rtt_ms=result.rtt_ms)
         received = [m for m in autopilot.missions() if m['result'] == 'SUCCESS']
         got = [MissionItem.from_dict(i) for i in received[-1]['items']] if received else []
-        record['silently_wrong'] = bool(convert.compare_missions(items, got))
+        record['silently_wrong'] = bool(mission_items.compare_missions(items, got))
         if relay is not None:
             record['relay'] = relay.stats()
         return record
