@@ -19,7 +19,11 @@ from pathlib import Path
 import subprocess
 
 from conftest import executable
+from igwo_planner.fence import build_fence
+from igwo_planner.grid import Grid
 from igwo_planner.mission import files, items as mission_items
+from igwo_planner.mission.fence_items import (
+    fence_to_polygons, FencePolygon, polygon_items, polygons as fence_polygons)
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 import numpy as np
 from pymavlink import mavwp
@@ -184,3 +188,51 @@ def test_igwo_mission_export_writes_what_an_upload_would_send(tmp_path: Path) ->
                            '--format', 'wpl', '--out', str(tmp_path / 'x')],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and '--origin LAT LON ALT is required' in done.stderr
+
+
+def _fence_polygons() -> list[FencePolygon]:
+    mask = np.zeros((60, 80), dtype=bool)
+    mask[10:20, 10:30] = mask[40:55, 50:52] = True
+    fence = build_fence(Grid.from_mask(mask, 0.1, -3.0, -2.0, inflation_radius=0.4))
+    return fence_to_polygons(fence, ORIGIN)
+
+
+def test_plan_geofence_round_trip_is_exact_and_qgroundcontrol_shaped(tmp_path: Path) -> None:
+    polygons = _fence_polygons()
+    path = tmp_path / 'both.plan'
+    files.write_plan(_items(), path, fence=polygons)
+    assert files.read_plan_fence(path) == polygons
+    assert mission_items.compare_missions(_items(), files.read_plan(path)[0]) == []
+    section = json.loads(path.read_text())['geoFence']
+    assert section['version'] == 2 and section['circles'] == []
+    first = section['polygons'][0]
+    assert first['inclusion'] is True and first['version'] == 1
+    assert first['polygon'][0] == [polygons[0].vertices[0][0] / 1e7,
+                                   polygons[0].vertices[0][1] / 1e7]
+    assert [p['inclusion'] for p in section['polygons']].count(False) == len(polygons) - 1
+    # Items <-> polygons: one item per vertex, param1 = the polygon's vertex count.
+    items = polygon_items(polygons)
+    assert len(items) == sum(len(p.vertices) for p in polygons)
+    assert all(i.mission_type == mission_items.MAV_MISSION_TYPE_FENCE for i in items)
+    assert {i.command for i in items} == {5001, 5002}
+    assert fence_polygons(items) == polygons
+
+
+def test_fence_items_that_are_not_whole_polygons_are_refused() -> None:
+    items = polygon_items(_fence_polygons())
+    with pytest.raises(mission_items.MissionConfigError, match='not one polygon of 4'):
+        fence_polygons(items[:3])
+    with pytest.raises(mission_items.MissionConfigError, match='only polygon vertices'):
+        fence_polygons(_items())
+
+
+def test_plan_without_fence_reads_no_polygons_and_bad_fences_are_one_line(
+        tmp_path: Path) -> None:
+    path = tmp_path / 'm.plan'
+    files.write_plan(_items(), path)
+    assert files.read_plan_fence(path) == []
+    document = json.loads(path.read_text())
+    document['geoFence']['polygons'] = [{'inclusion': False, 'polygon': [[1, 2], [3, 4]]}]
+    path.write_text(json.dumps(document))
+    with pytest.raises(files.MissionFileError, match='fence polygon 1 has 2 vertices'):
+        files.read_plan_fence(path)

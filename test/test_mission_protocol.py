@@ -33,11 +33,16 @@ import time
 from typing import Any
 
 from conftest import executable
+from igwo_planner import mapfile
+from igwo_planner.fence import build_fence
 from igwo_planner.mission import files, items as mission_items
+from igwo_planner.mission.fence_items import (
+    fence_to_polygons, FencePolygon, polygon_items, polygons as fence_polygons)
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, mavutil, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
+from igwo_planner.mission.upload import upload_fence
 from lossy_relay import LossyRelay
 from mavsdk_autopilot import AutopilotProcess
 import numpy as np
@@ -780,3 +785,83 @@ def test_mission_type_mismatch_is_a_clear_error() -> None:
             client.clear(mission_type=7)
         assert 'MISSION_COUNT' not in vehicle.types()
         assert 'MISSION_CLEAR_ALL' not in vehicle.types()
+
+
+# --------------------------------------------------------------------------- map fences
+
+MAPS = Path(__file__).resolve().parents[1] / 'maps'
+
+
+def _map_fence(budget: int = 400) -> list[FencePolygon]:
+    grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
+    return fence_to_polygons(build_fence(grid, max_vertices=budget), ORIGIN)
+
+
+class FenceVehicle(TypedVehicle):
+    """Stores fences of up to `capacity` vertices; a larger one is NACKed (no space)."""
+
+    def __init__(self, capacity: int = 1000) -> None:
+        super().__init__()
+        self.capacity = capacity
+
+    def on_count(self, msg: Any) -> None:
+        if self.kind == MAV.MAV_MISSION_TYPE_FENCE and msg.count > self.capacity:
+            self.ack(MAV.MAV_MISSION_NO_SPACE)
+            return
+        super().on_count(msg)
+
+
+def test_map_fence_is_uploaded_read_back_identical_and_leaves_the_mission() -> None:
+    polygons = _map_fence()
+    fence = polygon_items(polygons)
+    mission = _items(6)
+    with FenceVehicle() as vehicle:
+        with MissionClient(_link(vehicle.connection)) as client:
+            client.wait_heartbeat()
+            assert client.upload(mission).verified
+        result = upload_fence(polygons, _link(vehicle.connection))
+        assert result.verified and result.message.startswith(f'fence of {len(fence)} items')
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+        assert mission_items.compare_missions(fence, stored) == []
+        assert fence_polygons(stored) == polygons
+        assert mission_items.compare_missions(
+            mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        # ... and a new mission leaves the fence.
+        with MissionClient(_link(vehicle.connection)) as client:
+            client.wait_heartbeat()
+            assert client.upload(_items(4)).verified
+        assert mission_items.compare_missions(
+            fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+
+
+def test_a_fence_too_big_for_the_vehicle_is_a_clear_failure() -> None:
+    polygons = _map_fence()
+    with FenceVehicle(capacity=64) as vehicle:
+        with pytest.raises(MissionRejectedError, match=r'no room for a fence of \d+ vertices '
+                                                       r'\(MAV_MISSION_NO_SPACE\)'):
+            upload_fence(polygons, _link(vehicle.connection))
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5',
+                    '488', '--max-vertices', '400', '--connection', vehicle.connection,
+                    '--quiet', '--heartbeat-timeout', '3')
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.count('\n') == 1 and 'MAV_MISSION_NO_SPACE' in done.stderr
+
+
+def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
+    args = ('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5', '488',
+            '--max-vertices', '400')
+    with FenceVehicle() as vehicle:
+        done = _cli(*args, '--connection', vehicle.connection, '--quiet')
+        assert done.returncode == 0, done.stderr
+        assert 'read back identical' in done.stdout and 'exclusion polygons' in done.stdout
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+    out = tmp_path / 'fence.plan'
+    done = _cli(*args, '--out', str(out))
+    assert done.returncode == 0, done.stderr
+    assert polygon_items(files.read_plan_fence(out)) == stored
+    assert files.read_plan(out)[0] == []  # a fence file carries no mission items
+    done = _cli('fence', '--map', str(MAPS / 'depot.yaml'), '--origin', '47.4', '8.5', '488',
+                '--out', str(out))
+    assert done.returncode == 2
+    assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1

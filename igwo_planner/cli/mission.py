@@ -21,6 +21,8 @@
     igwo-mission clear --connection tcp:127.0.0.1:5760
     igwo-mission export --path plan.json --origin 47.3977 8.5456 488 --format wpl
         --out mission.waypoints
+    igwo-mission fence --map maps/depot.yaml --origin 47.3977 8.5456 488 --inflation 0.2
+        --max-vertices 2000 (--connection udpout:127.0.0.1:14540 | --out fence.plan)
 
 ``--path`` is an ``igwo-plan --json`` output (its ``path``, map-frame metres, converted with
 ``--origin`` and the mission options) or a mission file (QGC WPL 110 or ``.plan``, uploaded
@@ -37,17 +39,22 @@ import argparse
 import json
 from pathlib import Path
 import sys
+import time
 from typing import Any
 
+from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, EXIT_BAD_INPUT, finite, non_negative, non_negative_int, one_line, Parser,
     positive)
-from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission
+from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError
+from igwo_planner.grid import InvalidMapError
+from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
+from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
 from igwo_planner.mission.items import (
     AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
-from igwo_planner.mission.upload import load, OriginRequiredError, upload
+from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_fence
 
 EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROG = 'igwo-mission'
@@ -68,9 +75,9 @@ def _key(text: str) -> str:
     return text
 
 
-def _add_link_options(p: argparse.ArgumentParser) -> None:
+def _add_link_options(p: argparse.ArgumentParser, required: bool = True) -> None:
     g = p.add_argument_group('link')
-    g.add_argument('--connection', required=True, metavar='URL',
+    g.add_argument('--connection', required=required, metavar='URL',
                    help="pymavlink connection: 'udpin:HOST:PORT' (listen), "
                         "'udpout:HOST:PORT' (send to), 'tcp:HOST:PORT', or a serial device "
                         'such as /dev/ttyUSB0 (with --baud)')
@@ -172,7 +179,43 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument('--format', choices=FORMATS, required=True, help='output format')
     export.add_argument('--out', required=True, type=Path, metavar='FILE', help='output file')
     _add_mission_options(export)
+    _add_fence_parser(sub)
     return p
+
+
+def _add_fence_parser(sub: Any) -> None:
+    fence = sub.add_parser(
+        'fence', help="fence the map's obstacles: upload (and verify) or write a .plan",
+        description='Build a geofence from a Nav2 map (one inclusion polygon, exclusion '
+        'polygons covering every obstacle, growing at most --margin into the inflated band '
+        'so that no planned path is fenced off) and upload it as MAV_MISSION_TYPE_FENCE '
+        '(--connection, read back and compared) or write it as a .plan (--out).')
+    fence.add_argument('--map', required=True, type=Path, metavar='YAML',
+                       help='Nav2 map_server YAML (the map the planner plans on)')
+    fence.add_argument('--origin', nargs=3, type=finite, required=True,
+                       metavar=('LAT', 'LON', 'ALT'),
+                       help='WGS84 position of the map origin: degrees, degrees, metres')
+    fence.add_argument('--inflation', type=non_negative, default=0.2, metavar='M',
+                       help="the planner's inflation radius (default 0.2); the fence grows "
+                            'into that band only')
+    fence.add_argument('--margin', type=non_negative, default=None, metavar='M',
+                       help='how far the fence may grow beyond an obstacle (default half '
+                            'the inflation, at most inflation - sqrt(2) x resolution)')
+    fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
+                       metavar='N', help='fence items the autopilot stores (default '
+                       f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
+    fence.add_argument('--occupied-threshold', type=non_negative_int, default=65,
+                       metavar='P', help='occupancy (1-100) from which a cell is an obstacle '
+                       '(default 65, as the planner)')
+    fence.add_argument('--unknown-is-free', action='store_true',
+                       help='do not fence unknown cells (the planner counts them as '
+                            'obstacles by default)')
+    fence.add_argument('--out', type=Path, metavar='FILE.plan',
+                       help='write a QGroundControl .plan with the geoFence section instead '
+                            'of uploading')
+    fence.add_argument('--json', action='store_true',
+                       help='print the result as one JSON object instead of a line')
+    _add_link_options(fence, required=False)
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -246,8 +289,55 @@ def _result_json(result: UploadResult) -> str:
         'resends': result.resends, 'rtt_ms': result.rtt_ms, 'notes': result.notes})
 
 
+def build_map_fence(args: argparse.Namespace) -> tuple[Fence, list[FencePolygon], float]:
+    """Return (fence, its polygons on Earth, seconds to build) for ``igwo-mission fence``."""
+    started = time.perf_counter()
+    try:
+        grid = mapfile.load_grid(args.map, occupied_threshold=args.occupied_threshold,
+                                 unknown_is_occupied=not args.unknown_is_free,
+                                 inflation_radius=args.inflation)
+        fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices)
+        placed = fence_to_polygons(fence, GeoOrigin(*args.origin))
+    except (mapfile.MapFileError, InvalidMapError, FenceError, MissionConfigError) as exc:
+        raise BadInputError(str(exc)) from None
+    return fence, placed, time.perf_counter() - started
+
+
+def _fence_summary(fence: Fence, seconds: float) -> str:
+    return (f'fence of {fence.vertex_count} vertices (1 inclusion + {len(fence.exclusions)} '
+            f'exclusion polygons, margin {fence.margin:g} m, {fence.area_given_up:.2f} of '
+            f'{fence.free_area:.2f} m2 free area given up, built in {seconds:.2f} s)')
+
+
+def run_fence(args: argparse.Namespace) -> int:
+    """Run ``igwo-mission fence``: build, then write ``--out`` or upload and verify."""
+    if (args.out is None) == (args.connection is None):
+        raise BadInputError('give exactly one of --connection URL (upload) and --out '
+                            'FILE.plan (write)')
+    fence, placed, seconds = build_map_fence(args)
+    summary = _fence_summary(fence, seconds)
+    if args.out is not None:
+        try:
+            write_plan([], args.out, home=tuple(args.origin), fence=placed)
+        except MissionFileError as exc:
+            raise BadInputError(str(exc)) from None
+        print(json.dumps({'success': True, 'message': f'wrote {summary} to {args.out}'})
+              if args.json else f'wrote {summary} to {args.out}')
+        return EXIT_OK
+    config = link_config(args)
+    progress = _Progress(enabled=not args.quiet)
+    try:
+        result = upload_fence(placed, config, progress=progress)
+    finally:
+        progress.close()
+    print(_result_json(result) if args.json else f'{summary}: {result.message}')
+    return EXIT_OK
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one command; return the exit code (MissionError and BadInputError propagate)."""
+    if args.command == 'fence':
+        return run_fence(args)
     if args.command == 'export':
         items, autopilot = load_mission(args)
         try:

@@ -37,6 +37,7 @@ import math
 import os
 from pathlib import Path
 
+from igwo_planner.mission.fence_items import FencePolygon
 from igwo_planner.mission.items import (
     FLOAT_TO_INT_FRAME, GLOBAL_INT_FRAMES, INT_TO_FLOAT_FRAME, MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL_INT, MissionItem, renumber)
@@ -130,9 +131,13 @@ def _json_float(value: float) -> float | None:
 
 
 def write_plan(items: Sequence[MissionItem], path: str | Path, autopilot: str = 'px4',
-               home: tuple[float, float, float] | None = None) -> None:
+               home: tuple[float, float, float] | None = None,
+               fence: Sequence[FencePolygon] = ()) -> None:
     """
     Write items as a QGroundControl ``.plan`` (JSON, mission version 2, simple items).
+
+    ``fence`` fills the ``geoFence`` section (polygons of [lat, lon] degrees, as
+    QGroundControl writes them); :func:`read_plan_fence` reads it back exactly.
 
     ``home`` (lat, lon, alt) is ``plannedHomePosition``; by default the ArduPilot seq 0 item,
     else the first item that has a position. For 'ardupilot' seq 0 is not written as an item.
@@ -166,7 +171,10 @@ def write_plan(items: Sequence[MissionItem], path: str | Path, autopilot: str = 
         plan_items.append(entry)
     document = {
         'fileType': 'Plan',
-        'geoFence': {'circles': [], 'polygons': [], 'version': 2},
+        'geoFence': {'circles': [], 'polygons': [
+            {'inclusion': polygon.inclusion, 'version': 1,
+             'polygon': [[lat / 1e7, lon / 1e7] for lat, lon in polygon.vertices]}
+            for polygon in fence], 'version': 2},
         'groundStation': 'igwo_planner',
         'mission': {
             'cruiseSpeed': 15,
@@ -195,6 +203,39 @@ def _plan_float(value: object, what: str) -> float:
     return float(value)
 
 
+def _read_plan_document(path: str | Path) -> dict:
+    try:
+        document = json.loads(Path(path).read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f'{path}: not JSON ({exc})') from None
+    if not isinstance(document, dict) or document.get('fileType') != 'Plan':
+        raise MissionFileError(f'{path}: fileType is not "Plan"')
+    return document
+
+
+def read_plan_fence(path: str | Path) -> list[FencePolygon]:
+    """Read the polygons of a ``.plan``'s ``geoFence`` section (degrees re-encoded x 1e7)."""
+    document = _read_plan_document(path)
+    try:
+        out = []
+        for number, entry in enumerate(document.get('geoFence', {}).get('polygons', []), 1):
+            vertices = tuple((round(_plan_float(lat, f'fence polygon {number}') * 1e7),
+                              round(_plan_float(lon, f'fence polygon {number}') * 1e7))
+                             for lat, lon in entry['polygon'])
+            if len(vertices) < 3:
+                raise MissionFileError(f'{path}: fence polygon {number} has '
+                                       f'{len(vertices)} vertices, fewer than 3')
+            out.append(FencePolygon(bool(entry.get('inclusion', True)), vertices))
+    except MissionFileError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise MissionFileError(f'{path}: malformed geoFence ({type(exc).__name__}: '
+                               f'{exc})') from None
+    return out
+
+
 def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
     """
     Read a QGroundControl ``.plan``; return (items, autopilot) with seq renumbered from 0.
@@ -203,15 +244,8 @@ def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
     converted to simple items in QGroundControl first). The autopilot is 'ardupilot' for
     ``firmwareType`` 3, 'px4' for 12, else 'generic'.
     """
+    document = _read_plan_document(path)
     try:
-        document = json.loads(Path(path).read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f'{path}: not JSON ({exc})') from None
-    try:
-        if document.get('fileType') != 'Plan':
-            raise MissionFileError(f'{path}: fileType is not "Plan"')
         mission = document['mission']
         firmware = mission.get('firmwareType', MAV_AUTOPILOT_GENERIC)
         autopilot = {MAV_AUTOPILOT_ARDUPILOTMEGA: 'ardupilot',

@@ -43,13 +43,17 @@ from collections.abc import Callable, Sequence
 import json
 from pathlib import Path
 
+from igwo_planner.mission.fence_items import FencePolygon, polygon_items
 from igwo_planner.mission.files import MissionFileError, read_mission
 from igwo_planner.mission.items import (
-    MAV_MISSION_TYPE_MISSION, MissionConfig, MissionConfigError, MissionItem, path_to_items)
-from igwo_planner.mission.protocol import LinkConfig, MissionClient, UploadResult
+    MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_MISSION, MissionConfig, MissionConfigError,
+    MissionItem, path_to_items)
+from igwo_planner.mission.protocol import (
+    LinkConfig, MissionClient, MissionRejectedError, UploadResult)
 import numpy as np
 
 Progress = Callable[[str, int, int], None]
+MAV_MISSION_NO_SPACE = 4  # MAV_MISSION_RESULT: the vehicle cannot store that many items
 
 
 class OriginRequiredError(MissionConfigError):
@@ -149,3 +153,25 @@ def upload_path(path_xy: Sequence[Sequence[float]] | np.ndarray, mission: Missio
     """Convert a map-frame path with `mission` and :func:`upload` it (same errors)."""
     return upload(path_to_items(path_xy, mission), link, autopilot=mission.autopilot,
                   verify=verify, progress=progress, cancel=cancel)
+
+
+def upload_fence(polygons: Sequence[FencePolygon], link: LinkConfig, *, verify: bool = True,
+                 progress: Progress | None = None,
+                 cancel: Callable[[], bool] | None = None) -> UploadResult:
+    """
+    :func:`upload` fence polygons as ``MAV_MISSION_TYPE_FENCE`` (the mission is untouched).
+
+    A vehicle without room for them (MAV_MISSION_NO_SPACE) is a MissionRejectedError that
+    says how many vertices were refused and what to do.
+    """
+    items = polygon_items(polygons)
+    try:
+        return upload(items, link, verify=verify, progress=progress, cancel=cancel,
+                      mission_type=MAV_MISSION_TYPE_FENCE)
+    except MissionRejectedError as exc:
+        if exc.result != MAV_MISSION_NO_SPACE:
+            raise
+        raise MissionRejectedError(
+            f'the vehicle has no room for a fence of {len(items)} vertices '
+            f'({exc.result_name}): build it with a fence vertex budget the autopilot stores '
+            f'(PX4 64, ArduPilot 70)', exc.result, exc.result_name) from None
