@@ -42,6 +42,7 @@ from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
 from igwo_planner.mission.protocol import (
     LinkConfig, mavutil, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
+from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.upload import upload_fence
 from lossy_relay import LossyRelay
 from mavsdk_autopilot import AutopilotProcess
@@ -792,17 +793,40 @@ def test_mission_type_mismatch_is_a_clear_error() -> None:
 MAPS = Path(__file__).resolve().parents[1] / 'maps'
 
 
-def _map_fence(budget: int = 400) -> list[FencePolygon]:
-    grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
-    return fence_to_polygons(build_fence(grid, max_vertices=budget), ORIGIN)
+def _map_fence() -> list[FencePolygon]:
+    return _map_fence_at(ORIGIN)
 
 
 class FenceVehicle(TypedVehicle):
-    """Stores fences of up to `capacity` vertices; a larger one is NACKed (no space)."""
+    """
+    Stores fences of up to `capacity` vertices; a larger one is NACKed (no space).
 
-    def __init__(self, capacity: int = 1000) -> None:
+    Answers MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN (`ekf_origin`) and HOME_POSITION
+    (`home`), each (lat e7, lon e7, alt mm) or None for silence; with `legacy_home` it
+    refuses the request for home (MAV_RESULT_UNSUPPORTED) and answers
+    MAV_CMD_GET_HOME_POSITION instead.
+    """
+
+    def __init__(self, capacity: int = 1000, ekf_origin: tuple | None = None,
+                 home: tuple | None = None, legacy_home: bool = False) -> None:
         super().__init__()
         self.capacity = capacity
+        self.ekf_origin, self.home, self.legacy_home = ekf_origin, home, legacy_home
+
+    def handle(self, msg: Any) -> None:
+        if msg.get_type() != 'COMMAND_LONG':
+            super().handle(msg)
+            return
+        mav, command, wanted = self.conn.mav, int(msg.command), int(msg.param1)
+        if command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 242 and self.legacy_home:
+            mav.command_ack_send(command, MAV.MAV_RESULT_UNSUPPORTED, 0, 0, *GCS)
+        elif command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 49 and self.ekf_origin:
+            mav.command_ack_send(command, MAV.MAV_RESULT_ACCEPTED, 0, 0, *GCS)
+            mav.gps_global_origin_send(*self.ekf_origin)
+        elif self.home and (command == MAV.MAV_CMD_GET_HOME_POSITION or (
+                command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 242)):
+            mav.command_ack_send(command, MAV.MAV_RESULT_ACCEPTED, 0, 0, *GCS)
+            mav.home_position_send(*self.home, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
 
     def on_count(self, msg: Any) -> None:
         if self.kind == MAV.MAV_MISSION_TYPE_FENCE and msg.count > self.capacity:
@@ -865,3 +889,55 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
                 '--out', str(out))
     assert done.returncode == 2
     assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
+
+
+EKF = (473977420, 85455940, 488250)
+HOME = (473980000, 85460000, 489000)
+
+
+@pytest.mark.parametrize('source, legacy, expected, how', [
+    ('gps_global_origin', False, EKF, 'GPS_GLOBAL_ORIGIN by MAV_CMD_REQUEST_MESSAGE'),
+    ('home_position', False, HOME, 'HOME_POSITION by MAV_CMD_REQUEST_MESSAGE'),
+    ('home_position', True, HOME, 'HOME_POSITION by MAV_CMD_GET_HOME_POSITION'),
+])
+def test_the_origin_is_asked_of_the_vehicle(source: str, legacy: bool, expected: tuple,
+                                             how: str) -> None:
+    with FenceVehicle(ekf_origin=EKF, home=HOME, legacy_home=legacy) as vehicle:
+        got = fetch_origin(_link(vehicle.connection), source)
+    assert (got.origin.lat, got.origin.lon, got.origin.alt) == pytest.approx(
+        (expected[0] / 1e7, expected[1] / 1e7, expected[2] / 1e3), abs=1e-9)
+    assert got.source == source and got.request.startswith(how)
+    assert how.split(' by ')[0] in got.describe()
+
+
+def test_no_origin_from_the_vehicle_is_a_clear_error_never_a_default(tmp_path: Path) -> None:
+    with FenceVehicle(home=HOME) as vehicle:  # no EKF origin yet
+        with pytest.raises(MissionTimeoutError, match='no GPS_GLOBAL_ORIGIN from system 1'):
+            fetch_origin(_link(vehicle.connection), 'gps_global_origin')
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                    'gps_global_origin', '--max-vertices', '400', '--connection',
+                    vehicle.connection, '--quiet', '--timeout', '0.3', '--retries', '1')
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+    assert done.returncode == 1 and 'no GPS_GLOBAL_ORIGIN' in done.stderr, done.stderr
+    assert done.stderr.count('\n') == 1
+    done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                'home_position', '--out', str(tmp_path / 'f.plan'))
+    assert done.returncode == 2 and 'needs --connection' in done.stderr
+
+
+def test_cli_fence_with_the_vehicle_s_home_as_origin() -> None:
+    with FenceVehicle(home=HOME, legacy_home=True) as vehicle:
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                    'home_position', '--max-vertices', '400', '--connection',
+                    vehicle.connection, '--quiet')
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+    assert done.returncode == 0, done.stderr
+    assert 'at origin lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position, ' \
+           'HOME_POSITION by MAV_CMD_GET_HOME_POSITION' in done.stdout
+    origin = GeoOrigin(HOME[0] / 1e7, HOME[1] / 1e7, HOME[2] / 1e3)
+    assert mission_items.compare_missions(polygon_items(_map_fence_at(origin)), stored) == []
+
+
+def _map_fence_at(origin: GeoOrigin) -> list[FencePolygon]:
+    grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
+    return fence_to_polygons(build_fence(grid, max_vertices=400), origin)

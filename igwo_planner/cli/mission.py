@@ -23,6 +23,11 @@
         --out mission.waypoints
     igwo-mission fence --map maps/depot.yaml --origin 47.3977 8.5456 488 --inflation 0.2
         --max-vertices 2000 (--connection udpout:127.0.0.1:14540 | --out fence.plan)
+    igwo-mission fence --map maps/tb3_sandbox.yaml --origin-from home_position
+        --max-vertices 200 --connection udpout:127.0.0.1:14540
+
+``fence --origin-from gps_global_origin|home_position`` asks the vehicle for the map origin
+instead of ``--origin`` (no answer: exit 1, never a default).
 
 ``--path`` is an ``igwo-plan --json`` output (its ``path``, map-frame metres, converted with
 ``--origin`` and the mission options) or a mission file (QGC WPL 110 or ``.plan``, uploaded
@@ -52,6 +57,7 @@ from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
 from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
 from igwo_planner.mission.items import (
     AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
+from igwo_planner.mission.origin import fetch_origin, VEHICLE_SOURCES
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
 from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_fence
@@ -192,9 +198,12 @@ def _add_fence_parser(sub: Any) -> None:
         '(--connection, read back and compared) or write it as a .plan (--out).')
     fence.add_argument('--map', required=True, type=Path, metavar='YAML',
                        help='Nav2 map_server YAML (the map the planner plans on)')
-    fence.add_argument('--origin', nargs=3, type=finite, required=True,
-                       metavar=('LAT', 'LON', 'ALT'),
+    where = fence.add_mutually_exclusive_group(required=True)
+    where.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
                        help='WGS84 position of the map origin: degrees, degrees, metres')
+    where.add_argument('--origin-from', choices=VEHICLE_SOURCES,
+                       help="ask the vehicle (--connection) for the map origin: its EKF "
+                            "origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)")
     fence.add_argument('--inflation', type=non_negative, default=0.2, metavar='M',
                        help="the planner's inflation radius (default 0.2); the fence grows "
                             'into that band only')
@@ -289,7 +298,8 @@ def _result_json(result: UploadResult) -> str:
         'resends': result.resends, 'rtt_ms': result.rtt_ms, 'notes': result.notes})
 
 
-def build_map_fence(args: argparse.Namespace) -> tuple[Fence, list[FencePolygon], float]:
+def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
+                    ) -> tuple[Fence, list[FencePolygon], float]:
     """Return (fence, its polygons on Earth, seconds to build) for ``igwo-mission fence``."""
     started = time.perf_counter()
     try:
@@ -297,8 +307,8 @@ def build_map_fence(args: argparse.Namespace) -> tuple[Fence, list[FencePolygon]
                                  unknown_is_occupied=not args.unknown_is_free,
                                  inflation_radius=args.inflation)
         fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices)
-        placed = fence_to_polygons(fence, GeoOrigin(*args.origin))
-    except (mapfile.MapFileError, InvalidMapError, FenceError, MissionConfigError) as exc:
+        placed = fence_to_polygons(fence, origin)
+    except (mapfile.MapFileError, InvalidMapError, FenceError) as exc:
         raise BadInputError(str(exc)) from None
     return fence, placed, time.perf_counter() - started
 
@@ -311,14 +321,29 @@ def _fence_summary(fence: Fence, seconds: float) -> str:
 
 def run_fence(args: argparse.Namespace) -> int:
     """Run ``igwo-mission fence``: build, then write ``--out`` or upload and verify."""
-    if (args.out is None) == (args.connection is None):
+    if args.origin_from is not None and args.connection is None:
+        raise BadInputError(f'--origin-from {args.origin_from} needs --connection URL (the '
+                            f'vehicle to ask)')
+    if args.origin_from is None and (args.out is None) == (args.connection is None):
         raise BadInputError('give exactly one of --connection URL (upload) and --out '
                             'FILE.plan (write)')
-    fence, placed, seconds = build_map_fence(args)
-    summary = _fence_summary(fence, seconds)
+    if args.origin_from is not None:
+        try:
+            fetched = fetch_origin(link_config(args), args.origin_from)
+        except MissionConfigError as exc:  # the vehicle's origin is not on the globe
+            raise MissionError(str(exc)) from None
+        origin, where = fetched.origin, fetched.describe()
+    else:
+        try:
+            origin = GeoOrigin(*args.origin)
+        except MissionConfigError as exc:
+            raise BadInputError(str(exc)) from None
+        where = f'lat {origin.lat:.7f} lon {origin.lon:.7f} alt {origin.alt:.2f} m (--origin)'
+    fence, placed, seconds = build_map_fence(args, origin)
+    summary = f'{_fence_summary(fence, seconds)} at origin {where}'
     if args.out is not None:
         try:
-            write_plan([], args.out, home=tuple(args.origin), fence=placed)
+            write_plan([], args.out, home=(origin.lat, origin.lon, origin.alt), fence=placed)
         except MissionFileError as exc:
             raise BadInputError(str(exc)) from None
         print(json.dumps({'success': True, 'message': f'wrote {summary} to {args.out}'})
