@@ -39,10 +39,10 @@ from igwo_planner.mission import files, items as mission_items
 from igwo_planner.mission.fence_items import (
     fence_to_polygons, FencePolygon, polygon_items, polygons as fence_polygons)
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, MissionItem
+from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.protocol import (
     LinkConfig, mavutil, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
-from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.upload import upload_fence
 from lossy_relay import LossyRelay
 from mavsdk_autopilot import AutopilotProcess
@@ -900,8 +900,8 @@ HOME = (473980000, 85460000, 489000)
     ('home_position', False, HOME, 'HOME_POSITION by MAV_CMD_REQUEST_MESSAGE'),
     ('home_position', True, HOME, 'HOME_POSITION by MAV_CMD_GET_HOME_POSITION'),
 ])
-def test_the_origin_is_asked_of_the_vehicle(source: str, legacy: bool, expected: tuple,
-                                             how: str) -> None:
+def test_the_origin_is_asked_of_the_vehicle(
+        source: str, legacy: bool, expected: tuple, how: str) -> None:
     with FenceVehicle(ekf_origin=EKF, home=HOME, legacy_home=legacy) as vehicle:
         got = fetch_origin(_link(vehicle.connection), source)
     assert (got.origin.lat, got.origin.lon, got.origin.alt) == pytest.approx(

@@ -202,8 +202,8 @@ def _add_fence_parser(sub: Any) -> None:
     where.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
                        help='WGS84 position of the map origin: degrees, degrees, metres')
     where.add_argument('--origin-from', choices=VEHICLE_SOURCES,
-                       help="ask the vehicle (--connection) for the map origin: its EKF "
-                            "origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)")
+                       help='ask the vehicle (--connection) for the map origin: its EKF '
+                            'origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)')
     fence.add_argument('--inflation', type=non_negative, default=0.2, metavar='M',
                        help="the planner's inflation radius (default 0.2); the fence grows "
                             'into that band only')
