@@ -36,6 +36,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 from igwo_planner.mission.fence_items import FencePolygon
 from igwo_planner.mission.items import (
@@ -203,13 +204,18 @@ def _plan_float(value: object, what: str) -> float:
     return float(value)
 
 
-def _read_plan_document(path: str | Path) -> dict:
+def read_json(path: str | Path) -> Any:
+    """Return the JSON document of a file; MissionFileError if unreadable or not JSON."""
     try:
-        document = json.loads(Path(path).read_text(encoding='utf-8'))
+        return json.loads(Path(path).read_text(encoding='utf-8'))
     except OSError as exc:
         raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise MissionFileError(f'{path}: not JSON ({exc})') from None
+
+
+def _read_plan_document(path: str | Path) -> dict:
+    document = read_json(path)
     if not isinstance(document, dict) or document.get('fileType') != 'Plan':
         raise MissionFileError(f'{path}: fileType is not "Plan"')
     return document
