@@ -35,3 +35,10 @@
     signing_key: ''             # MAVLink 2 signing, 64 hex digits; '' = off
     accept_unsigned: false      # with a key: also accept unsigned / wrongly signed messages
     diagnostics_period: 1.0     # s
+    origin_source: parameters   # parameters, gps_global_origin (EKF origin) or home_position (asked of the vehicle)
+    fence_on_upload: false      # send the fence of the latest map before each mission
+    fence_max_vertices: 64      # fence items the autopilot stores (PX4 64, ArduPilot 70)
+    fence_margin: 0.0           # m a fence polygon may grow beyond an obstacle; 0 = inflation / 2
+    occupied_threshold: 65      # the planner's grid settings, repeated for the fence
+    unknown_is_occupied: true
+    inflation_radius: 0.0       # m

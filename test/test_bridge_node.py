@@ -35,9 +35,9 @@ from conftest import executable, ProbeNode, ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem
 from igwo_planner.ros import convert
-from igwo_planner.ros.bridge_node import DIAGNOSTICS_QOS, PARAMETERS, PLAN_QOS
+from igwo_planner.ros.bridge_node import DIAGNOSTICS_QOS, MAP_QOS, PARAMETERS, PLAN_QOS
 from mavsdk_autopilot import AutopilotProcess, BridgeProcess
-from nav_msgs.msg import Path as PathMsg
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
@@ -58,7 +58,9 @@ class Probe(ProbeNode):
     def __init__(self) -> None:
         super().__init__('bridge_test_probe')
         self.plan = self.node.create_publisher(PathMsg, 'plan', PLAN_QOS)
+        self.map = self.node.create_publisher(OccupancyGrid, 'map', MAP_QOS)
         self.client = self.node.create_client(Trigger, 'upload_mission')
+        self.fence_client = self.node.create_client(Trigger, 'upload_fence')
         self.diagnostics: list[DiagnosticStatus] = []
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag,
                                       DIAGNOSTICS_QOS)
@@ -75,8 +77,8 @@ class Probe(ProbeNode):
             return bool(self.plan.get_subscription_count()) and self.client.service_is_ready()
         self.wait_for(up, STARTUP_S, 'mission_bridge')
 
-    def call(self, timeout: float = 30.0) -> Trigger.Response:
-        future = self.client.call_async(Trigger.Request())
+    def call(self, timeout: float = 30.0, client: Any = None) -> Trigger.Response:
+        future = (client or self.client).call_async(Trigger.Request())
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
         assert done.wait(timeout), f'upload_mission did not answer within {timeout:g} s'
@@ -252,3 +254,48 @@ def test_a_parameter_of_the_wrong_type_at_start_up_exits_2_without_a_traceback(
     bridge = harness.bridge(baud='fast')  # an int parameter given a string
     assert bridge.process.wait(timeout=STARTUP_S) == 2
     assert 'baud' in bridge.log() and 'Traceback' not in bridge.log()
+
+
+def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
+        probe: Probe, harness: Harness) -> None:
+    # The pymavlink vehicle of test_mission_protocol stores fences (MAVSDK's does not).
+    from igwo_planner import mapfile
+    from igwo_planner.fence import build_fence
+    from igwo_planner.mission.fence_items import fence_to_polygons, polygon_items
+    from igwo_planner.mission.items import compare_missions
+    from test_mission_protocol import FenceVehicle, HOME
+    data = mapfile.load_map(ROOT / 'maps' / 'tb3_sandbox.yaml')
+    home = GeoOrigin(HOME[0] / 1e7, HOME[1] / 1e7, HOME[2] / 1e3)
+    with FenceVehicle(home=HOME) as vehicle:
+        bridge = harness.bridge(connection=vehicle.connection, origin_source='home_position',
+                                fence_on_upload=True, fence_max_vertices=400,
+                                inflation_radius=0.2, heartbeat_timeout=3.0)
+        probe.wait_up(bridge)
+        probe.wait_for(probe.fence_client.service_is_ready, STARTUP_S, 'upload_fence')
+        response = probe.call(client=probe.fence_client)
+        assert not response.success
+        assert "no map received yet on 'map'" in response.message
+        assert '(home_position, HOME_POSITION by MAV_CMD_REQUEST_MESSAGE)' in response.message
+        probe.map.publish(convert.occupancy_grid_msg(
+            data.data, data.width, data.height, data.resolution, data.origin_x,
+            data.origin_y))
+        probe.diagnostic(lambda s: values(s).get('map_cells') == str(data.data.size), 10.0)
+        probe.send_plan(PATH)
+        probe.diagnostic(lambda s: values(s).get('plan_points') == str(len(PATH)), 10.0)
+        response = probe.call()
+        assert response.success, response.message
+        fence = build_fence(mapfile.load_grid(ROOT / 'maps' / 'tb3_sandbox.yaml',
+                                              inflation_radius=0.2), max_vertices=400)
+        expected = polygon_items(fence_to_polygons(fence, home))
+        assert response.message.startswith(f'fence of {len(expected)} items accepted and '
+                                           f'read back identical')
+        assert '; mission of ' in response.message
+        assert 'origin lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position' \
+            in response.message
+        assert compare_missions(expected, vehicle.stored[1]) == []
+        mission = vehicle.stored[0]
+        assert np.allclose(items_to_path(mission, home), PATH, atol=0.02)
+        status = probe.diagnostic(lambda s: values(s).get('fence_vertices') == str(
+            fence.vertex_count))
+        assert 'home_position' in values(status)['origin']
+        assert values(status)['origin_source'] == 'home_position'

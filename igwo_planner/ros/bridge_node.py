@@ -27,6 +27,19 @@ queues the job and waits for its result in its own callback group, so the execut
 upload opens the connection, waits for the vehicle's heartbeat, uploads and verifies, and
 closes it again, so a vehicle that restarts between uploads needs nothing special.
 
+The fence. The node also keeps the latest ``map`` (nav_msgs/OccupancyGrid). The service
+``upload_fence`` (std_srvs/Trigger) builds the map's geofence (:mod:`igwo_planner.fence`,
+with the planner's ``occupied_threshold``, ``unknown_is_occupied`` and
+``inflation_radius``, which the bridge's parameters of the same names must repeat) and
+uploads it as ``MAV_MISSION_TYPE_FENCE``, read back item by item; with ``fence_on_upload``
+every mission upload sends the fence first (a failed fence fails the upload). The mission
+and the fence are separate transfers and never overwrite each other.
+
+The origin. ``origin_source`` 'parameters' (default) uses ``origin_lat``/``_lon``/``_alt``;
+'gps_global_origin' or 'home_position' asks the vehicle before each upload
+(:mod:`igwo_planner.mission.origin`); no answer fails the upload, never a default. The
+origin in use and its source are in the log line, the Trigger response and /diagnostics.
+
 A path in another frame than ``map_frame`` is refused (no TF lookup: there is no TF on
 PyPI, and a mission must not silently depend on a transform), as are empty paths and
 paths with NaN/inf points; the previous plan stays. The geodetic origin (``origin_lat``,
@@ -46,13 +59,17 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from igwo_planner.mission.items import MissionConfig
+from igwo_planner.fence import build_fence
+from igwo_planner.grid import Grid
+from igwo_planner.mission.fence_items import fence_to_polygons
+from igwo_planner.mission.items import GeoOrigin
+from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.protocol import LinkConfig, MissionError
-from igwo_planner.mission.upload import upload_path
+from igwo_planner.mission.upload import upload_fence, upload_path
 from igwo_planner.ros import bridge_parameters, convert, entry
 from igwo_planner.ros.bridge_parameters import PARAMETERS
-from igwo_planner.ros.qos import DIAGNOSTICS_QOS, PATH_QOS
-from nav_msgs.msg import Path
+from igwo_planner.ros.qos import DIAGNOSTICS_QOS, MAP_QOS, PATH_QOS
+from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -69,14 +86,15 @@ PLAN_QOS = PATH_QOS
 
 @dataclass
 class _Job:
-    """One upload: the plan's points, and where the caller waits for the outcome."""
+    """One upload (a mission, or the fence alone), and where the caller waits for it."""
 
-    path: np.ndarray
+    path: np.ndarray | None
     source: str
     done: threading.Event
     success: bool = False
     message: str = ''
     number: int = 0
+    kind: str = 'mission'
 
 
 class _RosLogHandler(logging.Handler):
@@ -115,7 +133,9 @@ class MissionBridgeNode(Node):
         self._stats = {'plans_received': 0, 'plans_refused': 0, 'uploads_ok': 0,
                        'uploads_failed': 0}
         self._last = {'level': DiagnosticStatus.OK, 'message': 'no upload yet', 'items': 0,
-                      'time_s': 0.0, 'rtt_ms': '', 'refused': ''}
+                      'time_s': 0.0, 'rtt_ms': '', 'refused': '', 'origin': '',
+                      'fence_vertices': 0}
+        self._map: OccupancyGrid | None = None
         self._busy = False
         self._auto_number = 0
         self._stop = threading.Event()
@@ -124,7 +144,10 @@ class MissionBridgeNode(Node):
         logging.getLogger('igwo_planner.mission').addHandler(self._log_handler)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self.create_subscription(Path, 'plan', self._on_plan, PLAN_QOS)
+        self.create_subscription(OccupancyGrid, 'map', self._on_map, MAP_QOS)
         self.create_service(Trigger, 'upload_mission', self._on_upload,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(Trigger, 'upload_fence', self._on_upload_fence,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.create_timer(float(self.get_parameter('diagnostics_period').value),
                           self._publish_diagnostics)
@@ -180,6 +203,10 @@ class MissionBridgeNode(Node):
                 number = self._auto_number
             self._jobs.put(_Job(points, 'auto_upload', threading.Event(), number=number))
 
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        with self._lock:  # the fence is built from it in the worker, when asked
+            self._map = msg
+
     def _on_upload(self, request: Trigger.Request,
                    response: Trigger.Response) -> Trigger.Response:
         with self._lock:
@@ -188,7 +215,15 @@ class MissionBridgeNode(Node):
             response.success = False
             response.message = "no plan received yet on 'plan' (in the map frame)"
             return response
-        job = _Job(plan, 'upload_mission', threading.Event())
+        return self._serve(_Job(plan, 'upload_mission', threading.Event()), response)
+
+    def _on_upload_fence(self, request: Trigger.Request,
+                         response: Trigger.Response) -> Trigger.Response:
+        return self._serve(_Job(None, 'upload_fence', threading.Event(), kind='fence'),
+                           response)
+
+    def _serve(self, job: _Job, response: Trigger.Response) -> Trigger.Response:
+        """Queue a job for the worker and answer with its outcome."""
         self._jobs.put(job)
         while not job.done.wait(0.1):
             if self._stop.is_set() or not rclpy.ok(context=self.context):
@@ -199,10 +234,6 @@ class MissionBridgeNode(Node):
         return response
 
     # -- upload worker --------------------------------------------------------------------
-
-    def _configs(self) -> tuple[MissionConfig, LinkConfig]:
-        """Snapshot the parameters into the library's configs (raise ValueError if bad)."""
-        return bridge_parameters.configs({name: self._param(name) for name in PARAMETERS})
 
     def _work(self) -> None:
         while not self._stop.is_set():
@@ -226,28 +257,70 @@ class MissionBridgeNode(Node):
                 job.done.set()
                 self._publish_diagnostics()
 
+    def _origin(self, values: dict[str, Any]) -> tuple[GeoOrigin, str]:
+        """Return the map origin and where it came from (the parameters or the vehicle)."""
+        source = values['origin_source']
+        if source == 'parameters':
+            origin = bridge_parameters.parameter_origin(values)
+            return origin, (f'lat {origin.lat:.7f} lon {origin.lon:.7f} alt '
+                            f'{origin.alt:.2f} m (parameters)')
+        fetched = fetch_origin(bridge_parameters.link_config(values), source)
+        return fetched.origin, fetched.describe()
+
+    def _upload_fence(self, values: dict[str, Any], origin: GeoOrigin,
+                      link: LinkConfig) -> str:
+        """Build the fence of the latest map and upload it; return the outcome's line."""
+        with self._lock:
+            msg = self._map
+        if msg is None:
+            raise ValueError("no map received yet on 'map' to build the fence from")
+        grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(msg),
+                                        **bridge_parameters.grid_options(values))
+        fence = build_fence(grid, margin=values['fence_margin'] or None,
+                            max_vertices=values['fence_max_vertices'])
+        result = upload_fence(fence_to_polygons(fence, origin), link, verify=values['verify'],
+                              cancel=self._stop.is_set)
+        with self._lock:
+            self._last['fence_vertices'] = fence.vertex_count
+        return (f'{result.message} (1 inclusion + {len(fence.exclusions)} exclusion polygons, '
+                f'{fence.area_given_up:.2f} m2 of free area given up)')
+
     def _run(self, job: _Job) -> None:
         started = time.monotonic()
+        where = ''
         try:
-            mission, link = self._configs()
-            result = upload_path(job.path, mission, link, verify=self._param('verify'),
-                                 cancel=self._stop.is_set)
+            values = {name: self._param(name) for name in PARAMETERS}
+            origin, where = self._origin(values)
+            mission, link = bridge_parameters.configs(values, origin)
+            lines = []
+            if job.kind == 'fence' or values['fence_on_upload']:
+                lines.append(self._upload_fence(values, origin, link))
+            result = None
+            if job.kind == 'mission':
+                result = upload_path(job.path, mission, link, verify=values['verify'],
+                                     cancel=self._stop.is_set)
+                lines.append(result.message)
         except (MissionError, ValueError) as exc:
-            job.success, job.message = False, f'upload failed: {exc}'
+            job.success = False
+            job.message = f'{job.kind} upload failed: {exc}' + (
+                f' (origin {where})' if where else '')
             with self._lock:
                 self._stats['uploads_failed'] += 1
                 self._last.update(level=DiagnosticStatus.ERROR, message=job.message,
-                                  time_s=time.monotonic() - started, items=0, rtt_ms='')
+                                  time_s=time.monotonic() - started, items=0, rtt_ms='',
+                                  origin=where)
             self.get_logger().error(f'{job.source}: {job.message}')
             return
-        job.success, job.message = True, result.message
+        job.success, job.message = True, '; '.join(lines) + f' (origin {where})'
         with self._lock:
             self._stats['uploads_ok'] += 1
             self._last.update(
-                level=DiagnosticStatus.OK, message=result.message, items=len(result.items),
-                time_s=result.time_s,
-                rtt_ms='' if result.rtt_ms is None else f'{result.rtt_ms:.2f}')
-        self.get_logger().info(f'{job.source}: {result.message}')
+                level=DiagnosticStatus.OK, message=job.message, origin=where,
+                items=0 if result is None else len(result.items),
+                time_s=time.monotonic() - started,
+                rtt_ms='' if result is None or result.rtt_ms is None else
+                f'{result.rtt_ms:.2f}')
+        self.get_logger().info(f'{job.source}: {job.message}')
 
     # -- diagnostics, shutdown ------------------------------------------------------------
 
@@ -255,6 +328,7 @@ class MissionBridgeNode(Node):
         with self._lock:
             stats, last = dict(self._stats), dict(self._last)
             plan_points = 0 if self._plan is None else len(self._plan)
+            map_cells = 0 if self._map is None else len(self._map.data)
         level = last['level']
         message = last['message']
         if last['refused'] and level == DiagnosticStatus.OK:
@@ -263,8 +337,11 @@ class MissionBridgeNode(Node):
             level=level, name=f'{self.get_fully_qualified_name()}: mission upload',
             message=message[:500], hardware_id=str(self._param('connection')))
         values = {'busy': str(self._busy).lower(), 'plan_points': str(plan_points),
+                  'map_cells': str(map_cells),
                   'last_items': str(last['items']), 'last_time_s': f'{last["time_s"]:.3f}',
                   'rtt_ms': str(last['rtt_ms']), 'last_refused': last['refused'],
+                  'origin': last['origin'], 'origin_source': str(self._param('origin_source')),
+                  'fence_vertices': str(last['fence_vertices']),
                   **{key: str(value) for key, value in stats.items()}}
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         array = DiagnosticArray(status=[status])

@@ -28,8 +28,10 @@ from collections.abc import Mapping
 import math
 from typing import Any
 
+from igwo_planner.fence import DEFAULT_MAX_VERTICES
 from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
+from igwo_planner.mission.origin import ORIGIN_SOURCES
 from igwo_planner.mission.protocol import LinkConfig, parse_signing_key
 from igwo_planner.ros.parameters import float_range, int_range
 from rcl_interfaces.msg import ParameterDescriptor
@@ -76,6 +78,19 @@ PARAMETERS: dict[str, tuple[Any, str, dict]] = {
                         {}),
     'diagnostics_period': (1.0, 'seconds between /diagnostics messages',
                            float_range(0.1, 3600.0)),
+    'origin_source': ('parameters', "where the map origin comes from: 'parameters' "
+                      "(origin_lat/lon/alt), 'gps_global_origin' (the vehicle's EKF origin) or "
+                      "'home_position' (its home), asked before each upload", {}),
+    'fence_on_upload': (False, 'upload the fence of the latest map before each mission', {}),
+    'fence_max_vertices': (DEFAULT_MAX_VERTICES, 'fence items the autopilot stores (PX4 64, '
+                           'ArduPilot 70)', int_range(4, 100000)),
+    'fence_margin': (0.0, 'how far a fence polygon may grow beyond an obstacle, m; 0 = half '
+                     'the inflation radius', float_range(0.0, 100.0)),
+    'occupied_threshold': (65, "the planner's occupied threshold, for the fence",
+                           int_range(1, 100)),
+    'unknown_is_occupied': (True, "the planner's unknown policy, for the fence", {}),
+    'inflation_radius': (0.0, "the planner's inflation radius, m: the band the fence may use",
+                         float_range(0.0, 100.0)),
 }
 
 
@@ -96,6 +111,8 @@ def refusal(name: str, value: Any) -> str:
         return 'origin_lon must be within [-180, 180]'
     if name == 'origin_alt' and not math.isfinite(value):
         return 'origin_alt must be finite'
+    if name == 'origin_source' and value not in ORIGIN_SOURCES:
+        return f'origin_source must be one of {", ".join(ORIGIN_SOURCES)}'
     if name in ('connection', 'map_frame') and not value:
         return f'{name} must not be empty'
     return ''
@@ -107,27 +124,46 @@ def descriptor(name: str) -> ParameterDescriptor:
     return ParameterDescriptor(name=name, description=description, **extra)
 
 
-def configs(values: Mapping[str, Any]) -> tuple[MissionConfig, LinkConfig]:
-    """
-    Map one snapshot of the parameter `values` to the library's configs.
-
-    Raises MissionConfigError (a ValueError) while the geodetic origin is not set, and
-    ValueError for a combination the library refuses.
-    """
+def parameter_origin(values: Mapping[str, Any]) -> GeoOrigin:
+    """Return the origin of origin_lat/lon/alt; MissionConfigError while it is not set."""
     lat, lon = values['origin_lat'], values['origin_lon']
     if math.isnan(lat) or math.isnan(lon):
         raise MissionConfigError('origin_lat and origin_lon are not set: the geodetic '
                                  'origin of the map frame is required')
+    return GeoOrigin(lat, lon, values['origin_alt'])
+
+
+def grid_options(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the Grid options (thresholds, unknown policy, inflation) the fence is built on."""
+    return {'occupied_threshold': values['occupied_threshold'],
+            'unknown_is_occupied': values['unknown_is_occupied'],
+            'inflation_radius': values['inflation_radius']}
+
+
+def configs(values: Mapping[str, Any], origin: GeoOrigin | None = None
+            ) -> tuple[MissionConfig, LinkConfig]:
+    """
+    Map one snapshot of the parameter `values` to the library's configs.
+
+    ``origin`` (asked of the vehicle) replaces origin_lat/lon/alt. Raises
+    MissionConfigError (a ValueError) while the geodetic origin is not set, and ValueError
+    for a combination the library refuses.
+    """
     takeoff_alt = values['takeoff_altitude']
     mission = MissionConfig(
-        origin=GeoOrigin(lat, lon, values['origin_alt']),
+        origin=parameter_origin(values) if origin is None else origin,
         altitude=values['altitude'], acceptance_radius=values['acceptance_radius'],
         hold_time=values['hold_time'], takeoff=values['takeoff'],
         takeoff_altitude=takeoff_alt if takeoff_alt > 0 else None,
         end=values['end_action'], autopilot=values['autopilot'],
         simplify=values['simplify'],
         simplify_tolerance=values['simplify_tolerance'])
-    link = LinkConfig(
+    return mission, link_config(values)
+
+
+def link_config(values: Mapping[str, Any]) -> LinkConfig:
+    """Map the link parameters of one snapshot of `values` to a LinkConfig."""
+    return LinkConfig(
         connection=values['connection'], baud=values['baud'],
         source_system=values['source_system'],
         source_component=values['source_component'],
@@ -139,4 +175,3 @@ def configs(values: Mapping[str, Any]) -> tuple[MissionConfig, LinkConfig]:
         timeout=values['timeout'], item_timeout=values['item_timeout'],
         retries=values['retries'], attempts=values['attempts'],
         adaptive_timeouts=values['adaptive_timeouts'])
-    return mission, link
