@@ -21,7 +21,10 @@ planner` executes), then plays the parts of nav2_map_server and RViz: publishes 
 goal pose, waits for the `plan` topic, prints a short summary and draws map + path.
 
 Each step is a function (load_demo_map, start_planner, DemoClient.plan, summarize, draw) so
-that further steps, such as uploading the path as a MAVLink mission, can be appended.
+that further steps, such as uploading the path as a MAVLink mission, can be appended. The
+map's geofence (:mod:`igwo_planner.fence`) is drawn on the PNG and written with the plan as
+one QGroundControl ``demo.plan`` (mission + geoFence); the MAVSDK autopilot the mission goes
+to does not store fences.
 """
 
 from __future__ import annotations
@@ -41,7 +44,11 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision, mapfile
+from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence
 from igwo_planner.grid import Grid
+from igwo_planner.mission import files
+from igwo_planner.mission.fence_items import fence_to_polygons
+from igwo_planner.mission.items import GeoOrigin, MissionConfig, path_to_items
 from igwo_planner.ros import convert
 from igwo_planner.ros.entry import installed_executable
 from igwo_planner.ros.qos import MAP_QOS, PATH_QOS, POSE_QOS
@@ -59,6 +66,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MAP = ROOT / 'maps' / 'demo.yaml'
 DEMO_SIZE_M = 20.0
 DEMO_RESOLUTION = 0.1
+#: The demo map's geodetic origin (PX4 SITL's default home, as the mission demo uses).
+DEMO_ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 
 
 class DemoError(RuntimeError):
@@ -261,8 +270,23 @@ def summarize(received: PlanReceived, map_msg: Any, inflation_radius: float) -> 
     }
 
 
+def fence_of(map_msg: Any, inflation_radius: float) -> Fence:
+    """Return the geofence of the map at the planner's inflation (budget: what it needs)."""
+    grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(map_msg),
+                                    inflation_radius=inflation_radius)
+    return build_fence(grid, max_vertices=10 ** 6)
+
+
+def write_plan_file(path: np.ndarray, fence: Fence, out: Path) -> Path:
+    """Write the plan as a mission and the fence as its geoFence, in one .plan file."""
+    target = out / 'demo.plan'
+    files.write_plan(path_to_items(path, MissionConfig(DEMO_ORIGIN)), target,
+                     fence=fence_to_polygons(fence, DEMO_ORIGIN))
+    return target
+
+
 def draw(map_msg: Any, path: Any, start: tuple[float, float], goal: tuple[float, float],
-         summary: dict[str, Any], out_png: Path) -> Path:
+         summary: dict[str, Any], out_png: Path, fence: Fence | None = None) -> Path:
     """Draw map and path to a PNG with matplotlib's Agg canvas (no display needed)."""
     info = map_msg.info
     cells = np.frombuffer(map_msg.data, dtype=np.int8).reshape(info.height, info.width)
@@ -273,6 +297,12 @@ def draw(map_msg: Any, path: Any, start: tuple[float, float], goal: tuple[float,
     FigureCanvasAgg(fig)  # the Agg canvas directly: no pyplot state, no display
     ax = fig.add_subplot()
     ax.imshow(shade, cmap='gray', vmin=0.0, vmax=1.0, origin='lower', extent=extent)
+    if fence is not None:
+        for number, polygon in enumerate((fence.inclusion, *fence.exclusions)):
+            ring = np.vstack([polygon, polygon[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], '-', lw=1, color='tab:green' if number == 0
+                    else 'tab:orange', label={0: 'fence: inclusion',
+                                              1: 'fence: exclusions'}.get(number))
     ax.plot(path[:, 0], path[:, 1], '-', color='tab:blue', lw=2, label='plan')
     ax.plot(path[:, 0], path[:, 1], '.', color='tab:blue', ms=5)
     ax.plot(*start, 'o', color='tab:green', ms=9, label='start')
@@ -308,8 +338,12 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         client.close()
     summary = summarize(received, map_msg, args.inflation_radius)
     summary['planner_exit_code'] = code
+    fence = fence_of(map_msg, args.inflation_radius)
+    summary['fence'] = {'vertices': fence.vertex_count, 'exclusions': len(fence.exclusions),
+                        'area_given_up_m2': round(fence.area_given_up, 3),
+                        'plan_file': str(write_plan_file(received.path, fence, out))}
     summary['png'] = str(draw(map_msg, received.path, tuple(args.start), tuple(args.goal),
-                              summary, out / 'demo_path.png'))
+                              summary, out / 'demo_path.png', fence))
     if args.mission:
         summary['mission'] = upload_mission(received.path, out, args.timeout)
     return summary
@@ -386,6 +420,12 @@ def main(argv: list[str] | None = None) -> int:
           f"{'yes' if summary['collision_free'] else 'NO'}")
     print(f"picture: {summary['png']}; planner stopped with exit code "
           f"{summary['planner_exit_code']}")
+    fence = summary['fence']
+    budget = 'within' if fence['vertices'] <= DEFAULT_MAX_VERTICES else 'over'
+    print(f"fence: {fence['vertices']} vertices ({budget} the default budget of "
+          f"{DEFAULT_MAX_VERTICES}), {fence['exclusions']} exclusion polygons, "
+          f"{fence['area_given_up_m2']:.2f} m2 of free area given up; mission + geoFence in "
+          f"{fence['plan_file']}")
     if 'mission' in summary:
         mission = summary['mission']
         print(f"mission: {mission['message']}; {len(mission['waypoints'])} waypoints back "
