@@ -25,7 +25,9 @@ The fence's two promises, checked with an oracle written here (no shapely, no fe
 - Growth bound: every sampled point inside an exclusion is within ``margin`` of an occupied
   cell (brute-force point-to-square distances).
 
-On random maps (hypothesis) and on the Nav2 maps in ``maps/``.
+On random maps (hypothesis) and on the Nav2 maps in ``maps/``. The example counts are set
+here, below the profile's: each example builds a fence (and plans), and 40-80 of them keep
+this file near 20 s.
 """
 
 from __future__ import annotations

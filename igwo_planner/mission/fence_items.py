@@ -19,9 +19,11 @@ One item per polygon vertex, ``mission_type = MAV_MISSION_TYPE_FENCE``:
 ``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION`` (5001) or ``_EXCLUSION`` (5002),
 ``param1`` = the polygon's vertex count (repeated on each of its items, as PX4 and
 ArduPilot read it), ``MAV_FRAME_GLOBAL_INT`` with latitude/longitude x 1e7 from the same
-pymap3d tangent-plane conversion as the mission (:func:`~igwo_planner.mission.items.
-map_to_geodetic`), ``z`` = 0 (the fence is 2-D; altitude is not fenced). The rounding to
-1e-7 degrees moves a vertex by at most 0.79 cm, inside the fence's 1 cm guard.
+pymap3d tangent-plane conversion as the mission
+(:func:`~igwo_planner.mission.items.map_to_geodetic`), ``z`` = 0 (the fence is 2-D;
+altitude is not fenced). The rounding to 1e-7 degrees moves a vertex by at most 0.79 cm,
+inside the fence's 1 cm guard; an edge straight in the map frame and the same edge straight
+in latitude/longitude differ by under 2 mm for edges up to 200 m.
 
 :func:`polygons` reads items back into polygons (a QGroundControl ``.plan`` ``geoFence``
 section holds them that way) and refuses a sequence that is not whole polygons.
