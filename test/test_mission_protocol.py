@@ -876,10 +876,16 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     args = ('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5', '488',
             '--max-vertices', '400')
     with FenceVehicle() as vehicle:
+        vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] = mission = _items(3)
         done = _cli(*args, '--connection', vehicle.connection, '--quiet')
         assert done.returncode == 0, done.stderr
         assert 'read back identical' in done.stdout and 'exclusion polygons' in done.stdout
         stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+        assert len(stored) > 0
+        done = _cli('clear', '--type', 'fence', '--connection', vehicle.connection)
+        assert done.returncode == 0 and done.stdout.strip() == 'fence cleared', done.stderr
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] == mission  # clear per type
     out = tmp_path / 'fence.plan'
     done = _cli(*args, '--out', str(out))
     assert done.returncode == 0, done.stderr

@@ -56,7 +56,7 @@ from igwo_planner.grid import InvalidMapError
 from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
 from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
 from igwo_planner.mission.items import (
-    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
+    AUTOPILOTS, GeoOrigin, MISSION_TYPE_NAMES, MissionConfig, MissionConfigError, MissionItem)
 from igwo_planner.mission.origin import fetch_origin, VEHICLE_SOURCES
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
@@ -169,8 +169,11 @@ def build_parser() -> argparse.ArgumentParser:
     down.add_argument('--autopilot', choices=AUTOPILOTS, default='px4',
                       help='firmware written into a .plan (ardupilot: seq 0 is home)')
     _add_link_options(down)
-    clear = sub.add_parser('clear', help="delete the vehicle's mission",
+    clear = sub.add_parser('clear', help="delete the vehicle's mission (or fence, rally points)",
                            description='Send MISSION_CLEAR_ALL and wait for MISSION_ACK.')
+    clear.add_argument('--type', choices=tuple(MISSION_TYPE_NAMES.values()), default='mission',
+                       help='what to delete: mission (default), fence or rally; the others '
+                            'are left as they are')
     _add_link_options(clear)
     current = sub.add_parser('set-current', help='set the current mission item',
                              description='Send MISSION_SET_CURRENT, wait for MISSION_CURRENT.')
@@ -399,8 +402,9 @@ def run(args: argparse.Namespace) -> int:
                     raise BadInputError(str(exc)) from None
                 print(f'downloaded {len(items)} items to {args.out}')
             elif args.command == 'clear':
-                client.clear()
-                print('mission cleared')
+                kinds = {name: kind for kind, name in MISSION_TYPE_NAMES.items()}
+                client.clear(mission_type=kinds[args.type])
+                print(f'{args.type} cleared')
             elif args.command == 'set-current':
                 client.set_current(args.seq)
                 print(f'current item set to {args.seq}')
