@@ -297,5 +297,5 @@ def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
         assert np.allclose(items_to_path(mission, home), PATH, atol=0.02)
         status = probe.diagnostic(lambda s: values(s).get('fence_vertices') == str(
             fence.vertex_count))
-        assert 'home_position' in values(status)['origin']
-        assert values(status)['origin_source'] == 'home_position'
+        assert '(home_position, HOME_POSITION by MAV_CMD_REQUEST_MESSAGE)' in values(status)[
+            'origin']
