@@ -33,8 +33,8 @@ def test_the_status_follows_plans_and_uploads_and_names_the_link() -> None:
     assert (msg.level, msg.message) == (DiagnosticStatus.OK, 'no upload yet')
     assert (msg.name, msg.hardware_id) == ('/uav1/mission_bridge: mission upload', link[0])
     assert list(values) == ['busy', 'plan_points', 'last_items', 'last_time_s', 'rtt_ms',
-                            'last_refused', 'plans_received', 'plans_refused', 'uploads_ok',
-                            'uploads_failed']
+                            'last_refused', 'map_cells', 'origin', 'fence_vertices',
+                            'plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed']
     status.plan_received(5)
     status.upload_started()
     assert current(status)[1]['busy'] == 'true'
@@ -58,3 +58,19 @@ def test_the_status_follows_plans_and_uploads_and_names_the_link() -> None:
     assert current(status)[0].hardware_id == 'tcp:127.0.0.1:5760'
     status.plan_received(3)
     assert current(status)[1]['last_refused'] == ''
+
+
+def test_a_fence_upload_reports_its_vertices_and_the_origin_it_used() -> None:
+    status = UploadStatus('/mission_bridge', lambda: 'udpout:127.0.0.1:14540')
+    status.map_received(384 * 384)
+    status.upload_started()
+    status.fence_uploaded(122)
+    where = 'lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position, HOME_POSITION by ...)'
+    status.upload_succeeded(None, 'fence of 122 items accepted', 0.5, where)
+    msg, values = current(status)
+    assert (msg.level, msg.message) == (DiagnosticStatus.OK, 'fence of 122 items accepted')
+    assert (values['map_cells'], values['fence_vertices'], values['origin']) == (
+        str(384 * 384), '122', where)
+    assert (values['last_items'], values['rtt_ms'], values['last_time_s']) == ('0', '', '0.500')
+    status.upload_failed('fence upload failed: no GPS_GLOBAL_ORIGIN', 1.0, '')
+    assert current(status)[1]['origin'] == ''  # a failed upload used no origin
