@@ -33,15 +33,22 @@ import time
 from typing import Any
 
 from conftest import executable
+from igwo_planner import mapfile
+from igwo_planner.fence import build_fence
 from igwo_planner.mission import files, items as mission_items
-from igwo_planner.mission.items import MissionItem
+from igwo_planner.mission.fence_items import (
+    fence_to_polygons, FencePolygon, polygon_items, polygons as fence_polygons)
+from igwo_planner.mission.items import GeoOrigin, MissionItem
+from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
+from igwo_planner.mission.upload import upload_fence
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.lossy_relay import LossyRelay
 from igwo_planner.testing.missions import ORIGIN, random_mission
-from igwo_planner.testing.vehicle import FakeVehicle, GCS, MAV
+from igwo_planner.testing.vehicle import (
+    EKF, FakeVehicle, FenceVehicle, GCS, HOME, MAV, TypedVehicle)
 import numpy as np
 import pytest
 
@@ -555,70 +562,6 @@ def _fence(vertices: int = 4, mission_type: int = MAV.MAV_MISSION_TYPE_FENCE
             for i in range(vertices)]
 
 
-class TypedVehicle(FakeVehicle):
-    """
-    Keeps a mission, a fence and rally points apart and answers in each one's type.
-
-    With `decoy`, every reply is preceded by a poisoned one of another mission type (a
-    NACK, a wrong count, an out-of-range request, a different item): taken for the
-    transfer's own, each would fail it, so a transfer that succeeds ignored all of them.
-    """
-
-    mission_types = frozenset({MAV.MAV_MISSION_TYPE_MISSION, MAV.MAV_MISSION_TYPE_FENCE,
-                               MAV.MAV_MISSION_TYPE_RALLY})
-
-    def __init__(self, decoy: bool = False) -> None:
-        super().__init__()
-        self.stored: dict[int, list[MissionItem]] = {t: [] for t in range(3)}
-        self.decoy = decoy
-        self.kind = 0  # the mission type being served
-
-    def handle(self, msg: Any) -> None:
-        if msg.get_type() in ('MISSION_ITEM_INT', 'MISSION_ITEM') and self._rx is not None:
-            if msg.mission_type != self.kind:
-                return  # not the transfer in progress
-        elif hasattr(msg, 'mission_type'):
-            self.kind = msg.mission_type
-        self.mission = self.stored[self.kind]
-        if msg.get_type() == 'MISSION_REQUEST_LIST':
-            self.other().mission_count_send(*GCS, 999, self.kind ^ 1)
-            self.conn.mav.mission_count_send(*GCS, len(self.mission), self.kind)
-        else:
-            super().handle(msg)
-
-    def other(self) -> Any:
-        """Return the mav to send decoys on (a sink unless `decoy`)."""
-        return self.conn.mav if self.decoy else _Sink()
-
-    def request(self, seq: int) -> None:
-        self.other().mission_request_int_send(*GCS, 60000, self.kind ^ 1)
-        self.conn.mav.mission_request_int_send(*GCS, seq, self.kind)
-        if self._rx is not None:
-            self._rx['t'] = time.monotonic()
-
-    def store(self, items: list[MissionItem]) -> list[MissionItem]:
-        return [replace(item, mission_type=self.kind) for item in items]
-
-    def send_item(self, item: MissionItem) -> None:
-        for mav, kind, x in ((self.other(), self.kind ^ 1, item.x + 1),
-                             (self.conn.mav, self.kind, item.x)):
-            mav.mission_item_int_send(
-                *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
-                item.param1, item.param2, item.param3, item.param4, x, item.y, item.z, kind)
-
-    def ack(self, result: int, mav: Any = None) -> None:
-        self.stored[self.kind] = self.mission  # every change of it is acknowledged
-        self.other().mission_ack_send(*GCS, MAV.MAV_MISSION_ERROR, self.kind ^ 1)
-        (mav or self.conn.mav).mission_ack_send(*GCS, result, self.kind)
-
-
-class _Sink:
-    """A mav whose sends go nowhere: TypedVehicle without decoys."""
-
-    def __getattr__(self, name: str) -> Callable[..., None]:
-        return lambda *args: None
-
-
 @pytest.mark.parametrize('decoy', [False, True])
 def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
     mission, fence = _items(8), _fence(5)
@@ -653,3 +596,124 @@ def test_mission_type_mismatch_is_a_clear_error() -> None:
             client.clear(mission_type=7)
         assert 'MISSION_COUNT' not in vehicle.types()
         assert 'MISSION_CLEAR_ALL' not in vehicle.types()
+
+
+# --------------------------------------------------------------------------- map fences
+
+MAPS = Path(__file__).resolve().parents[1] / 'maps'
+
+
+def _map_fence() -> list[FencePolygon]:
+    return _map_fence_at(ORIGIN)
+
+
+def test_map_fence_is_uploaded_read_back_identical_and_leaves_the_mission() -> None:
+    polygons = _map_fence()
+    fence = polygon_items(polygons)
+    mission = _items(6)
+    with FenceVehicle() as vehicle:
+        with MissionClient(_link(vehicle.connection)) as client:
+            client.wait_heartbeat()
+            assert client.upload(mission).verified
+        result = upload_fence(polygons, _link(vehicle.connection))
+        assert result.verified and result.message.startswith(f'fence of {len(fence)} items')
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+        assert mission_items.compare_missions(fence, stored) == []
+        assert fence_polygons(stored) == polygons
+        assert mission_items.compare_missions(
+            mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        # ... and a new mission leaves the fence.
+        with MissionClient(_link(vehicle.connection)) as client:
+            client.wait_heartbeat()
+            assert client.upload(_items(4)).verified
+        assert mission_items.compare_missions(
+            fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+
+
+def test_a_fence_too_big_for_the_vehicle_is_a_clear_failure() -> None:
+    polygons = _map_fence()
+    with FenceVehicle(capacity=64) as vehicle:
+        with pytest.raises(MissionRejectedError, match=r'no room for a fence of \d+ vertices '
+                                                       r'\(MAV_MISSION_NO_SPACE\)'):
+            upload_fence(polygons, _link(vehicle.connection))
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5',
+                    '488', '--max-vertices', '400', '--connection', vehicle.connection,
+                    '--quiet', '--heartbeat-timeout', '3')
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.count('\n') == 1 and 'MAV_MISSION_NO_SPACE' in done.stderr
+
+
+def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
+    args = ('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5', '488',
+            '--max-vertices', '400')
+    with FenceVehicle() as vehicle:
+        vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] = mission = _items(3)
+        done = _cli(*args, '--connection', vehicle.connection, '--quiet')
+        assert done.returncode == 0, done.stderr
+        assert 'read back identical' in done.stdout and 'exclusion polygons' in done.stdout
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+        assert len(stored) > 0
+        done = _cli('clear', '--type', 'fence', '--connection', vehicle.connection)
+        assert done.returncode == 0 and done.stdout.strip() == 'fence cleared', done.stderr
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] == mission  # clear per type
+    out = tmp_path / 'fence.plan'
+    done = _cli(*args, '--out', str(out))
+    assert done.returncode == 0, done.stderr
+    assert polygon_items(files.read_plan_fence(out)) == stored
+    assert files.read_plan(out)[0] == []  # a fence file carries no mission items
+    done = _cli('fence', '--map', str(MAPS / 'depot.yaml'), '--origin', '47.4', '8.5', '488',
+                '--out', str(out))
+    assert done.returncode == 2
+    assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
+
+
+
+
+@pytest.mark.parametrize('source, legacy, expected, how', [
+    ('gps_global_origin', False, EKF, 'GPS_GLOBAL_ORIGIN by MAV_CMD_REQUEST_MESSAGE'),
+    ('home_position', False, HOME, 'HOME_POSITION by MAV_CMD_REQUEST_MESSAGE'),
+    ('home_position', True, HOME, 'HOME_POSITION by MAV_CMD_GET_HOME_POSITION'),
+])
+def test_the_origin_is_asked_of_the_vehicle(
+        source: str, legacy: bool, expected: tuple, how: str) -> None:
+    with FenceVehicle(ekf_origin=EKF, home=HOME, legacy_home=legacy) as vehicle:
+        got = fetch_origin(_link(vehicle.connection), source)
+    assert (got.origin.lat, got.origin.lon, got.origin.alt) == pytest.approx(
+        (expected[0] / 1e7, expected[1] / 1e7, expected[2] / 1e3), abs=1e-9)
+    assert got.source == source and got.request.startswith(how)
+    assert how.split(' by ')[0] in got.describe()
+
+
+def test_no_origin_from_the_vehicle_is_a_clear_error_never_a_default(tmp_path: Path) -> None:
+    with FenceVehicle(home=HOME) as vehicle:  # no EKF origin yet
+        with pytest.raises(MissionTimeoutError, match='no GPS_GLOBAL_ORIGIN from system 1'):
+            fetch_origin(_link(vehicle.connection), 'gps_global_origin')
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                    'gps_global_origin', '--max-vertices', '400', '--connection',
+                    vehicle.connection, '--quiet', '--timeout', '0.3', '--retries', '1')
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
+    assert done.returncode == 1 and 'no GPS_GLOBAL_ORIGIN' in done.stderr, done.stderr
+    assert done.stderr.count('\n') == 1
+    done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                'home_position', '--out', str(tmp_path / 'f.plan'))
+    assert done.returncode == 2 and 'needs --connection' in done.stderr
+
+
+def test_cli_fence_with_the_vehicle_s_home_as_origin() -> None:
+    with FenceVehicle(home=HOME, legacy_home=True) as vehicle:
+        done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
+                    'home_position', '--max-vertices', '400', '--connection',
+                    vehicle.connection, '--quiet')
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
+    assert done.returncode == 0, done.stderr
+    assert 'at origin lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position, ' \
+           'HOME_POSITION by MAV_CMD_GET_HOME_POSITION' in done.stdout
+    origin = GeoOrigin(HOME[0] / 1e7, HOME[1] / 1e7, HOME[2] / 1e3)
+    assert mission_items.compare_missions(polygon_items(_map_fence_at(origin)), stored) == []
+
+
+def _map_fence_at(origin: GeoOrigin) -> list[FencePolygon]:
+    grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
+    return fence_to_polygons(build_fence(grid, max_vertices=400), origin)

@@ -21,6 +21,13 @@
     igwo-mission clear --connection tcp:127.0.0.1:5760
     igwo-mission export --path plan.json --origin 47.3977 8.5456 488 --format wpl
         --out mission.waypoints
+    igwo-mission fence --map maps/depot.yaml --origin 47.3977 8.5456 488 --inflation 0.2
+        --max-vertices 2000 (--connection udpout:127.0.0.1:14540 | --out fence.plan)
+    igwo-mission fence --map maps/tb3_sandbox.yaml --origin-from home_position
+        --max-vertices 200 --connection udpout:127.0.0.1:14540
+
+``fence --origin-from gps_global_origin|home_position`` asks the vehicle for the map origin
+instead of ``--origin`` (no answer: exit 1, never a default).
 
 ``--path`` is an ``igwo-plan --json`` output (its ``path``, map-frame metres, converted with
 ``--origin`` and the mission options) or a mission file (QGC WPL 110 or ``.plan``, uploaded
@@ -37,16 +44,22 @@ import argparse
 import json
 from pathlib import Path
 import sys
+import time
 from typing import Any
 
+from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive, run_command)
-from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission
+from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError
+from igwo_planner.grid import InvalidMapError
+from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
+from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
 from igwo_planner.mission.items import (
-    AUTOPILOTS, GeoOrigin, MissionConfig, MissionConfigError, MissionItem)
+    AUTOPILOTS, GeoOrigin, MISSION_TYPE_NAMES, MissionConfig, MissionConfigError, MissionItem)
+from igwo_planner.mission.origin import fetch_origin, VEHICLE_SOURCES
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
-from igwo_planner.mission.upload import load, OriginRequiredError, upload
+from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_fence
 
 EXIT_OK = 0
 PROG = 'igwo-mission'
@@ -67,9 +80,9 @@ def _key(text: str) -> str:
     return text
 
 
-def _add_link_options(p: argparse.ArgumentParser) -> None:
+def _add_link_options(p: argparse.ArgumentParser, required: bool = True) -> None:
     g = p.add_argument_group('link')
-    g.add_argument('--connection', required=True, metavar='URL',
+    g.add_argument('--connection', required=required, metavar='URL',
                    help="pymavlink connection: 'udpin:HOST:PORT' (listen), "
                         "'udpout:HOST:PORT' (send to), 'tcp:HOST:PORT', or a serial device "
                         'such as /dev/ttyUSB0 (with --baud)')
@@ -155,8 +168,11 @@ def build_parser() -> argparse.ArgumentParser:
     down.add_argument('--autopilot', choices=AUTOPILOTS, default='px4',
                       help='firmware written into a .plan (ardupilot: seq 0 is home)')
     _add_link_options(down)
-    clear = sub.add_parser('clear', help="delete the vehicle's mission",
+    clear = sub.add_parser('clear', help="delete the vehicle's mission (or fence, rally points)",
                            description='Send MISSION_CLEAR_ALL and wait for MISSION_ACK.')
+    clear.add_argument('--type', choices=tuple(MISSION_TYPE_NAMES.values()), default='mission',
+                       help='what to delete: mission (default), fence or rally; the others '
+                            'are left as they are')
     _add_link_options(clear)
     current = sub.add_parser('set-current', help='set the current mission item',
                              description='Send MISSION_SET_CURRENT, wait for MISSION_CURRENT.')
@@ -171,7 +187,46 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument('--format', choices=FORMATS, required=True, help='output format')
     export.add_argument('--out', required=True, type=Path, metavar='FILE', help='output file')
     _add_mission_options(export)
+    _add_fence_parser(sub)
     return p
+
+
+def _add_fence_parser(sub: Any) -> None:
+    fence = sub.add_parser(
+        'fence', help="fence the map's obstacles: upload (and verify) or write a .plan",
+        description='Build a geofence from a Nav2 map (one inclusion polygon, exclusion '
+        'polygons covering every obstacle, growing at most --margin into the inflated band '
+        'so that no planned path is fenced off) and upload it as MAV_MISSION_TYPE_FENCE '
+        '(--connection, read back and compared) or write it as a .plan (--out).')
+    fence.add_argument('--map', required=True, type=Path, metavar='YAML',
+                       help='Nav2 map_server YAML (the map the planner plans on)')
+    where = fence.add_mutually_exclusive_group(required=True)
+    where.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
+                       help='WGS84 position of the map origin: degrees, degrees, metres')
+    where.add_argument('--origin-from', choices=VEHICLE_SOURCES,
+                       help='ask the vehicle (--connection) for the map origin: its EKF '
+                            'origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)')
+    fence.add_argument('--inflation', type=non_negative, default=0.2, metavar='M',
+                       help="the planner's inflation radius (default 0.2); the fence grows "
+                            'into that band only')
+    fence.add_argument('--margin', type=non_negative, default=None, metavar='M',
+                       help='how far the fence may grow beyond an obstacle (default half '
+                            'the inflation, at most inflation - sqrt(2) x resolution)')
+    fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
+                       metavar='N', help='fence items the autopilot stores (default '
+                       f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
+    fence.add_argument('--occupied-threshold', type=non_negative_int, default=65,
+                       metavar='P', help='occupancy (1-100) from which a cell is an obstacle '
+                       '(default 65, as the planner)')
+    fence.add_argument('--unknown-is-free', action='store_true',
+                       help='do not fence unknown cells (the planner counts them as '
+                            'obstacles by default)')
+    fence.add_argument('--out', type=Path, metavar='FILE.plan',
+                       help='write a QGroundControl .plan with the geoFence section instead '
+                            'of uploading')
+    fence.add_argument('--json', action='store_true',
+                       help='print the result as one JSON object instead of a line')
+    _add_link_options(fence, required=False)
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -245,8 +300,71 @@ def _result_json(result: UploadResult) -> str:
         'resends': result.resends, 'rtt_ms': result.rtt_ms, 'notes': result.notes})
 
 
+def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
+                    ) -> tuple[Fence, list[FencePolygon], float]:
+    """Return (fence, its polygons on Earth, seconds to build) for ``igwo-mission fence``."""
+    started = time.perf_counter()
+    try:
+        grid = mapfile.load_grid(args.map, occupied_threshold=args.occupied_threshold,
+                                 unknown_is_occupied=not args.unknown_is_free,
+                                 inflation_radius=args.inflation)
+        fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices)
+        placed = fence_to_polygons(fence, origin)
+    except (mapfile.MapFileError, InvalidMapError, FenceError) as exc:
+        raise BadInputError(str(exc)) from None
+    return fence, placed, time.perf_counter() - started
+
+
+def _fence_summary(fence: Fence, seconds: float) -> str:
+    return (f'fence of {fence.vertex_count} vertices (1 inclusion + {len(fence.exclusions)} '
+            f'exclusion polygons, margin {fence.margin:g} m, {fence.area_given_up:.2f} of '
+            f'{fence.free_area:.2f} m2 free area given up, built in {seconds:.2f} s)')
+
+
+def run_fence(args: argparse.Namespace) -> int:
+    """Run ``igwo-mission fence``: build, then write ``--out`` or upload and verify."""
+    if args.origin_from is not None and args.connection is None:
+        raise BadInputError(f'--origin-from {args.origin_from} needs --connection URL (the '
+                            f'vehicle to ask)')
+    if args.origin_from is None and (args.out is None) == (args.connection is None):
+        raise BadInputError('give exactly one of --connection URL (upload) and --out '
+                            'FILE.plan (write)')
+    if args.origin_from is not None:
+        try:
+            fetched = fetch_origin(link_config(args), args.origin_from)
+        except MissionConfigError as exc:  # the vehicle's origin is not on the globe
+            raise MissionError(str(exc)) from None
+        origin, where = fetched.origin, fetched.describe()
+    else:
+        try:
+            origin = GeoOrigin(*args.origin)
+        except MissionConfigError as exc:
+            raise BadInputError(str(exc)) from None
+        where = f'lat {origin.lat:.7f} lon {origin.lon:.7f} alt {origin.alt:.2f} m (--origin)'
+    fence, placed, seconds = build_map_fence(args, origin)
+    summary = f'{_fence_summary(fence, seconds)} at origin {where}'
+    if args.out is not None:
+        try:
+            write_plan([], args.out, home=(origin.lat, origin.lon, origin.alt), fence=placed)
+        except MissionFileError as exc:
+            raise BadInputError(str(exc)) from None
+        print(json.dumps({'success': True, 'message': f'wrote {summary} to {args.out}'})
+              if args.json else f'wrote {summary} to {args.out}')
+        return EXIT_OK
+    config = link_config(args)
+    progress = _Progress(enabled=not args.quiet)
+    try:
+        result = upload_fence(placed, config, progress=progress)
+    finally:
+        progress.close()
+    print(_result_json(result) if args.json else f'{summary}: {result.message}')
+    return EXIT_OK
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one command; return the exit code (MissionError and BadInputError propagate)."""
+    if args.command == 'fence':
+        return run_fence(args)
     if args.command == 'export':
         items, autopilot = load_mission(args)
         try:
@@ -283,8 +401,9 @@ def run(args: argparse.Namespace) -> int:
                     raise BadInputError(str(exc)) from None
                 print(f'downloaded {len(items)} items to {args.out}')
             elif args.command == 'clear':
-                client.clear()
-                print('mission cleared')
+                kinds = {name: kind for kind, name in MISSION_TYPE_NAMES.items()}
+                client.clear(mission_type=kinds[args.type])
+                print(f'{args.type} cleared')
             elif args.command == 'set-current':
                 client.set_current(args.seq)
                 print(f'current item set to {args.seq}')

@@ -47,6 +47,9 @@ class UploadStatus(NodeStatus):
         self._refused = ''
         self._busy = False
         self._plan_points = 0
+        self._map_cells = 0
+        self._origin = ''          # the last upload's origin and where it came from
+        self._fence_vertices = 0   # of the last fence uploaded
 
     def plan_received(self, points: int) -> None:
         """Count a plan taken (it clears the last refusal)."""
@@ -60,26 +63,47 @@ class UploadStatus(NodeStatus):
             self._counts['plans_refused'] += 1
             self._refused = reason
 
+    def map_received(self, cells: int) -> None:
+        """Note the map the next fence will be built from."""
+        with self._lock:
+            self._map_cells = cells
+
+    def fence_uploaded(self, vertices: int) -> None:
+        """Note the vertex count of a fence the vehicle took."""
+        with self._lock:
+            self._fence_vertices = vertices
+
     def upload_started(self) -> None:
         """Mark an upload running ('busy')."""
         with self._lock:
             self._busy = True
 
-    def upload_succeeded(self, result: UploadResult) -> None:
-        """Set the status of an upload the vehicle took."""
+    def upload_succeeded(self, result: UploadResult | None, message: str | None = None,
+                         time_s: float | None = None, origin: str = '') -> None:
+        """
+        Set the status of an upload the vehicle took.
+
+        `result` is the mission's (None for a fence alone); `message` and `time_s`, when
+        given, cover the whole upload (fence + mission), `origin` says which origin it used.
+        """
         with self._lock:
             self._counts['uploads_ok'] += 1
-            self._level, self._text = DiagnosticStatus.OK, result.message
-            self._items, self._time_s = len(result.items), result.time_s
-            self._rtt_ms = '' if result.rtt_ms is None else f'{result.rtt_ms:.2f}'
+            self._level = DiagnosticStatus.OK
+            self._text = message if message is not None else result.message
+            self._items = 0 if result is None else len(result.items)
+            self._time_s = time_s if time_s is not None else result.time_s
+            self._rtt_ms = '' if result is None or result.rtt_ms is None else (
+                f'{result.rtt_ms:.2f}')
+            self._origin = origin
             self._busy = False
 
-    def upload_failed(self, message: str, time_s: float) -> None:
+    def upload_failed(self, message: str, time_s: float, origin: str = '') -> None:
         """Set the status of an upload that failed after `time_s` seconds."""
         with self._lock:
             self._counts['uploads_failed'] += 1
             self._level, self._text = DiagnosticStatus.ERROR, message
             self._items, self._time_s, self._rtt_ms = 0, time_s, ''
+            self._origin = origin
             self._busy = False
 
     def _current(self) -> DiagnosticStatus:
@@ -89,5 +113,7 @@ class UploadStatus(NodeStatus):
         values = {'busy': str(self._busy).lower(), 'plan_points': str(self._plan_points),
                   'last_items': str(self._items), 'last_time_s': f'{self._time_s:.3f}',
                   'rtt_ms': self._rtt_ms, 'last_refused': self._refused,
+                  'map_cells': str(self._map_cells), 'origin': self._origin,
+                  'fence_vertices': str(self._fence_vertices),
                   **{key: str(count) for key, count in self._counts.items()}}
         return self._message(level, text[:500], values, hardware_id=self._connection())

@@ -40,6 +40,19 @@ paths with NaN/inf points; the previous plan stays. The geodetic origin (``origi
 ``origin_lon``, ``origin_alt``) has no default: until it is set, uploads are refused rather
 than sending waypoints around some default place. SIGINT and SIGTERM cancel a running
 upload (the vehicle is told MAV_MISSION_OPERATION_CANCELLED) and exit with code 0.
+
+The fence. The node also keeps the latest ``map`` (nav_msgs/OccupancyGrid). The service
+``upload_fence`` (std_srvs/Trigger) builds the map's geofence (:mod:`igwo_planner.fence`,
+with the planner's ``occupied_threshold``, ``unknown_is_occupied`` and
+``inflation_radius``, which the bridge's parameters of the same names must repeat) and
+uploads it as ``MAV_MISSION_TYPE_FENCE``, read back item by item; with ``fence_on_upload``
+every mission upload sends the fence first (a failed fence fails the upload). The mission
+and the fence are separate transfers and never overwrite each other.
+
+The origin. ``origin_source`` 'parameters' (default) uses ``origin_lat``/``_lon``/``_alt``;
+'gps_global_origin' or 'home_position' asks the vehicle before each upload
+(:mod:`igwo_planner.mission.origin`); no answer fails the upload, never a default. The
+origin in use and its source are in the log line, the Trigger response and /diagnostics.
 """
 
 from __future__ import annotations
@@ -49,15 +62,20 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from igwo_planner.mission.protocol import MissionError
-from igwo_planner.mission.upload import upload_path
+from igwo_planner.fence import build_fence
+from igwo_planner.grid import Grid
+from igwo_planner.mission.fence_items import fence_to_polygons
+from igwo_planner.mission.items import GeoOrigin
+from igwo_planner.mission.origin import fetch_origin
+from igwo_planner.mission.protocol import LinkConfig, MissionError
+from igwo_planner.mission.upload import upload_fence, upload_path
 from igwo_planner.ros import bridge_parameters, convert, entry, parameter_table
 from igwo_planner.ros.bridge_diagnostics import UploadStatus
 from igwo_planner.ros.bridge_parameters import PARAMETERS
 from igwo_planner.ros.publishing import publish
-from igwo_planner.ros.qos import DIAGNOSTICS_QOS, PATH_QOS
+from igwo_planner.ros.qos import DIAGNOSTICS_QOS, MAP_QOS, PATH_QOS
 from igwo_planner.ros.scheduling import Job, Scheduler
-from nav_msgs.msg import Path
+from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
@@ -90,8 +108,9 @@ class MissionBridgeNode(Node):
     """
     Node ``mission_bridge``: ``plan`` in, a verified mission on the vehicle out.
 
-    The latest plan is a plain attribute, replaced whole by the plan callback and read
-    once per service call; auto uploads carry their plan in the job.
+    The latest plan and map are plain attributes, replaced whole by their callbacks and
+    read once per upload; auto uploads carry their plan in the job. A job whose source is
+    'upload_fence' uploads the fence alone.
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -100,6 +119,7 @@ class MissionBridgeNode(Node):
         self._param_values = parameter_table.declare(self, PARAMETERS,
                                                      bridge_parameters.refusal)
         self._plan: np.ndarray | None = None
+        self._map: OccupancyGrid | None = None
         self._status = UploadStatus(self.get_fully_qualified_name(),
                                     lambda: str(self._param('connection')))
         self._jobs = Scheduler(self._run, self._on_worker_error, name='mission-upload',
@@ -108,7 +128,10 @@ class MissionBridgeNode(Node):
         logging.getLogger('igwo_planner.mission').addHandler(self._log_handler)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self.create_subscription(Path, 'plan', self._on_plan, PLAN_QOS)
+        self.create_subscription(OccupancyGrid, 'map', self._on_map, MAP_QOS)
         self.create_service(Trigger, 'upload_mission', self._on_upload,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(Trigger, 'upload_fence', self._on_upload_fence,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.create_timer(float(self._param('diagnostics_period')), self._publish_diagnostics)
         self._jobs.start()
@@ -136,6 +159,10 @@ class MissionBridgeNode(Node):
         if self._param('auto_upload'):
             self._jobs.submit(points, 'auto_upload')
 
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        self._map = msg  # the fence is built from it on the worker, when asked
+        self._status.map_received(len(msg.data))
+
     def _on_upload(self, request: Trigger.Request,
                    response: Trigger.Response) -> Trigger.Response:
         """Hand the upload to the worker and wait for it (this group runs one at a time)."""
@@ -144,7 +171,15 @@ class MissionBridgeNode(Node):
             response.success = False
             response.message = "no plan received yet on 'plan' (in the map frame)"
             return response
-        answer = self._jobs.call(Job(goal=plan, source='upload_mission', service=True))
+        return self._serve(Job(goal=plan, source='upload_mission', service=True), response)
+
+    def _on_upload_fence(self, request: Trigger.Request,
+                         response: Trigger.Response) -> Trigger.Response:
+        """Upload the fence of the latest map alone (on the worker, like a mission)."""
+        return self._serve(Job(goal=None, source='upload_fence', service=True), response)
+
+    def _serve(self, job: Job, response: Trigger.Response) -> Trigger.Response:
+        answer = self._jobs.call(job)
         if answer is None:
             response.success = False
             response.message = ('mission bridge shutting down' if self._shutting_down() else
@@ -155,24 +190,59 @@ class MissionBridgeNode(Node):
 
     # -- upload worker --------------------------------------------------------------------
 
+    def _origin(self, values: dict[str, Any]) -> tuple[GeoOrigin, str]:
+        """Return the map origin and where it came from (the parameters or the vehicle)."""
+        source = values['origin_source']
+        if source == 'parameters':
+            origin = bridge_parameters.parameter_origin(values)
+            return origin, (f'lat {origin.lat:.7f} lon {origin.lon:.7f} alt '
+                            f'{origin.alt:.2f} m (parameters)')
+        fetched = fetch_origin(bridge_parameters.link_config(values), source)
+        return fetched.origin, fetched.describe()
+
+    def _upload_fence(self, values: dict[str, Any], origin: GeoOrigin,
+                      link: LinkConfig) -> str:
+        """Build the fence of the latest map and upload it; return the outcome's line."""
+        msg = self._map
+        if msg is None:
+            raise ValueError("no map received yet on 'map' to build the fence from")
+        grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(msg),
+                                        **bridge_parameters.grid_options(values))
+        fence = build_fence(grid, margin=values['fence_margin'] or None,
+                            max_vertices=values['fence_max_vertices'])
+        result = upload_fence(fence_to_polygons(fence, origin), link, verify=values['verify'],
+                              cancel=lambda: self._jobs.stopping)
+        self._status.fence_uploaded(fence.vertex_count)
+        return (f'{result.message} (1 inclusion + {len(fence.exclusions)} exclusion polygons, '
+                f'{fence.area_given_up:.2f} m2 of free area given up)')
+
     def _run(self, job: Job) -> None:
-        """Upload one job's plan (on the worker); a service job's answer is its response."""
+        """Upload one job (on the worker): fence and/or mission; a service job's answer."""
         started = time.monotonic()
         self._status.upload_started()
         values = self._param_values()
+        fence_only = job.source == 'upload_fence'
+        where, result, lines = '', None, []
         try:
-            mission, link = bridge_parameters.configs(values)
-            result = upload_path(job.goal, mission, link, verify=values['verify'],
-                                 cancel=lambda: self._jobs.stopping)
+            origin, where = self._origin(values)
+            mission, link = bridge_parameters.configs(values, origin)
+            if fence_only or values['fence_on_upload']:
+                lines.append(self._upload_fence(values, origin, link))
+            if not fence_only:
+                result = upload_path(job.goal, mission, link, verify=values['verify'],
+                                     cancel=lambda: self._jobs.stopping)
+                lines.append(result.message)
         except (MissionError, ValueError) as exc:
-            message = f'upload failed: {exc}'
+            message = f'{"fence " if fence_only else ""}upload failed: {exc}' + (
+                f' (origin {where})' if where else '')
             job.response = (False, message)
-            self._status.upload_failed(message, time.monotonic() - started)
+            self._status.upload_failed(message, time.monotonic() - started, where)
             self.get_logger().error(f'{job.source}: {message}')
         else:
-            job.response = (True, result.message)
-            self._status.upload_succeeded(result)
-            self.get_logger().info(f'{job.source}: {result.message}')
+            message = '; '.join(lines) + f' (origin {where})'
+            job.response = (True, message)
+            self._status.upload_succeeded(result, message, time.monotonic() - started, where)
+            self.get_logger().info(f'{job.source}: {message}')
         self._publish_diagnostics()
 
     def _on_worker_error(self, exc: Exception) -> None:

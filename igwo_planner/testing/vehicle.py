@@ -25,6 +25,8 @@ the protocol says. A test changes one behaviour by overriding one method (``on_c
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import replace
 import threading
 import time
 from typing import Any
@@ -35,6 +37,10 @@ from igwo_planner.mission.protocol import mavutil
 MAV = mavutil.mavlink
 #: The ground station's (system, component), as MissionClient's defaults.
 GCS = (255, 190)
+#: What a FenceVehicle may answer for GPS_GLOBAL_ORIGIN and HOME_POSITION (lat e7, lon e7,
+#: alt mm): two places 20-some metres apart, so a test can tell which one was used.
+EKF = (473977420, 85455940, 488250)
+HOME = (473980000, 85460000, 489000)
 
 
 class FakeVehicle:
@@ -191,3 +197,105 @@ class FakeVehicle:
     def ack(self, result: int, mav: Any = None) -> None:
         """Send MISSION_ACK with ``result`` (from ``mav``, by default the vehicle's own)."""
         (mav or self.conn.mav).mission_ack_send(*GCS, result, 0)
+
+
+class TypedVehicle(FakeVehicle):
+    """
+    Keeps a mission, a fence and rally points apart and answers in each one's type.
+
+    With `decoy`, every reply is preceded by a poisoned one of another mission type (a
+    NACK, a wrong count, an out-of-range request, a different item): taken for the
+    transfer's own, each would fail it, so a transfer that succeeds ignored all of them.
+    """
+
+    mission_types = frozenset({MAV.MAV_MISSION_TYPE_MISSION, MAV.MAV_MISSION_TYPE_FENCE,
+                               MAV.MAV_MISSION_TYPE_RALLY})
+
+    def __init__(self, decoy: bool = False) -> None:
+        super().__init__()
+        self.stored: dict[int, list[MissionItem]] = {t: [] for t in range(3)}
+        self.decoy = decoy
+        self.kind = 0  # the mission type being served
+
+    def handle(self, msg: Any) -> None:
+        if msg.get_type() in ('MISSION_ITEM_INT', 'MISSION_ITEM') and self._rx is not None:
+            if msg.mission_type != self.kind:
+                return  # not the transfer in progress
+        elif hasattr(msg, 'mission_type'):
+            self.kind = msg.mission_type
+        self.mission = self.stored[self.kind]
+        if msg.get_type() == 'MISSION_REQUEST_LIST':
+            self.other().mission_count_send(*GCS, 999, self.kind ^ 1)
+            self.conn.mav.mission_count_send(*GCS, len(self.mission), self.kind)
+        else:
+            super().handle(msg)
+
+    def other(self) -> Any:
+        """Return the mav to send decoys on (a sink unless `decoy`)."""
+        return self.conn.mav if self.decoy else _Sink()
+
+    def request(self, seq: int) -> None:
+        self.other().mission_request_int_send(*GCS, 60000, self.kind ^ 1)
+        self.conn.mav.mission_request_int_send(*GCS, seq, self.kind)
+        if self._rx is not None:
+            self._rx['t'] = time.monotonic()
+
+    def store(self, items: list[MissionItem]) -> list[MissionItem]:
+        return [replace(item, mission_type=self.kind) for item in items]
+
+    def send_item(self, item: MissionItem) -> None:
+        for mav, kind, x in ((self.other(), self.kind ^ 1, item.x + 1),
+                             (self.conn.mav, self.kind, item.x)):
+            mav.mission_item_int_send(
+                *GCS, item.seq, item.frame, item.command, item.current, item.autocontinue,
+                item.param1, item.param2, item.param3, item.param4, x, item.y, item.z, kind)
+
+    def ack(self, result: int, mav: Any = None) -> None:
+        self.stored[self.kind] = self.mission  # every change of it is acknowledged
+        self.other().mission_ack_send(*GCS, MAV.MAV_MISSION_ERROR, self.kind ^ 1)
+        (mav or self.conn.mav).mission_ack_send(*GCS, result, self.kind)
+
+
+class _Sink:
+    """A mav whose sends go nowhere: TypedVehicle without decoys."""
+
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        return lambda *args: None
+
+
+class FenceVehicle(TypedVehicle):
+    """
+    Stores fences of up to `capacity` vertices; a larger one is NACKed (no space).
+
+    Answers MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN (`ekf_origin`) and HOME_POSITION
+    (`home`), each (lat e7, lon e7, alt mm) or None for silence; with `legacy_home` it
+    refuses the request for home (MAV_RESULT_UNSUPPORTED) and answers
+    MAV_CMD_GET_HOME_POSITION instead.
+    """
+
+    def __init__(self, capacity: int = 1000, ekf_origin: tuple | None = None,
+                 home: tuple | None = None, legacy_home: bool = False) -> None:
+        super().__init__()
+        self.capacity = capacity
+        self.ekf_origin, self.home, self.legacy_home = ekf_origin, home, legacy_home
+
+    def handle(self, msg: Any) -> None:
+        if msg.get_type() != 'COMMAND_LONG':
+            super().handle(msg)
+            return
+        mav, command, wanted = self.conn.mav, int(msg.command), int(msg.param1)
+        if command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 242 and self.legacy_home:
+            mav.command_ack_send(command, MAV.MAV_RESULT_UNSUPPORTED, 0, 0, *GCS)
+        elif command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 49 and self.ekf_origin:
+            mav.command_ack_send(command, MAV.MAV_RESULT_ACCEPTED, 0, 0, *GCS)
+            mav.gps_global_origin_send(*self.ekf_origin)
+        elif self.home and (command == MAV.MAV_CMD_GET_HOME_POSITION or (
+                command == MAV.MAV_CMD_REQUEST_MESSAGE and wanted == 242)):
+            mav.command_ack_send(command, MAV.MAV_RESULT_ACCEPTED, 0, 0, *GCS)
+            mav.home_position_send(*self.home, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
+
+    def on_count(self, msg: Any) -> None:
+        if self.kind == MAV.MAV_MISSION_TYPE_FENCE and msg.count > self.capacity:
+            self.ack(MAV.MAV_MISSION_NO_SPACE)
+            return
+        super().on_count(msg)
