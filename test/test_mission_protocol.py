@@ -669,8 +669,6 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
 
 
-
-
 @pytest.mark.parametrize('source, legacy, expected, how', [
     ('gps_global_origin', False, EKF, 'GPS_GLOBAL_ORIGIN by MAV_CMD_REQUEST_MESSAGE'),
     ('home_position', False, HOME, 'HOME_POSITION by MAV_CMD_REQUEST_MESSAGE'),

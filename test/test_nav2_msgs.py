@@ -32,7 +32,6 @@ import shutil
 import subprocess
 import sys
 
-from conftest import ROOT
 from igwo_planner.testing.messages import pose
 from igwo_planner.testing.probe import ProbeNode
 from igwo_planner.testing.processes import spawn
@@ -44,6 +43,9 @@ from rclpy.action import ActionClient, ActionServer
 from rclpy.action.server import ServerGoalHandle
 from rclpy.executors import ExternalShutdownException
 
+# Not conftest's ROOT: this file also runs as the server's script, and importing conftest
+# there would tie the server to make's pid (IGWO_TEST_PARENT_PID) instead of this test's.
+ROOT = Path(__file__).resolve().parents[1]
 SUBSET = ROOT / 'interfaces' / 'nav2_msgs'
 # Nav2's names under a namespace of this test's own: a planner of another run that shares the
 # domain by chance (`make demo` picks one at random) never takes the goal.
