@@ -33,6 +33,8 @@ import numpy as np
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
 #: the paper's uniform initialisation).
 INIT_MODES = ('grid', 'random')
+#: The connectivities of the seed's grid search (see PlanConfig.seed_neighbours).
+SEED_NEIGHBOURS = (8, 16, 32)
 
 
 @dataclass
@@ -86,6 +88,8 @@ class PlanConfig:
     seed_fraction: float = 0.5
     seed_jitter: float = 8.0
     goal_tolerance: float = 0.0
+    seed_neighbours: int = 8
+    seed_tighten: int = 0
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -97,7 +101,8 @@ class PlanConfig:
             raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
-        for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2)):
+        for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
+                          ('seed_tighten', 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or value < low:
@@ -111,6 +116,9 @@ class PlanConfig:
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
+        if self.seed_neighbours not in SEED_NEIGHBOURS or isinstance(self.seed_neighbours, bool):
+            raise ValueError(f'seed_neighbours must be one of {SEED_NEIGHBOURS}, got '
+                             f'{self.seed_neighbours!r}')
         if not 0.0 <= float(self.seed_fraction) <= 1.0:
             raise ValueError(f'seed_fraction must be in [0, 1], got {self.seed_fraction}')
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(

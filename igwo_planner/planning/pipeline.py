@@ -184,8 +184,11 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         if not bool(segments_collide(grid, start, goal)):
             vertices = np.stack([start, goal])
         else:
-            polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell)
+            polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
+                                             config.seed_neighbours)
             vertices = seeding.string_pull(grid, polyline)
+            if config.seed_tighten > 0:
+                vertices = seeding.tighten(grid, vertices, config.seed_tighten)
         initial_length = path_length(vertices)
         if vertices.shape[0] == 2:
             return _finish(grid, vertices, config, started, Reason.NONE,

@@ -74,15 +74,19 @@ class GridIndex:
         self.free = free
         self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(free.size / COARSE_NODES))
-        self._graph: csr_matrix | None = None
+        self._graphs: dict[int, csr_matrix] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
     @property
     def graph(self) -> csr_matrix:
         """Directed CSR graph over all cells (blocked ones isolated), weights 1 and sqrt 2."""
-        if self._graph is None:
-            self._graph = _build_graph(self.free)
-        return self._graph
+        return self.graph_of(8)
+
+    def graph_of(self, neighbours: int) -> csr_matrix:
+        """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
+        if neighbours not in self._graphs:
+            self._graphs[neighbours] = _build_graph(self.free, neighbours)
+        return self._graphs[neighbours]
 
     def coarse(self, factor: int) -> CoarseGrid:
         """Return the coarse search grid of a factor (> 1), built on first use."""
@@ -125,25 +129,72 @@ def _graph_search() -> tuple[Any, Any]:
     return csr_matrix, dijkstra
 
 
-def _build_graph(free: np.ndarray) -> csr_matrix:
-    """Edges between free neighbours; a diagonal needs both cells beside it free."""
+def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
+    """
+    Return the cells (col, row offsets) whose closed square the centre-to-centre move meets.
+
+    Liang-Barsky clipping of the segment (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each
+    cell of its bounding box, boundaries included (the closed-cell rule: touching a blocked
+    cell, even at a corner, is a collision).  Once per move at import, a handful of cells.
+    """
+    cells = []
+    for col in range(min(0, dc), max(0, dc) + 1):
+        for row in range(min(0, dr), max(0, dr) + 1):
+            low, high = 0.0, 1.0
+            for start, delta, lo, hi in ((0.5, dc, col, col + 1), (0.5, dr, row, row + 1)):
+                if delta == 0:
+                    if not lo <= start <= hi:
+                        low, high = 1.0, 0.0
+                    continue
+                t0, t1 = sorted(((lo - start) / delta, (hi - start) / delta))
+                low, high = max(low, t0), min(high, t1)
+            if low <= high:
+                cells.append((col, row))
+    return tuple(cells)
+
+
+def _moves(neighbours: int) -> tuple[tuple[int, int, float, tuple[tuple[int, int], ...]], ...]:
+    """
+    Return half the moves of a 8-, 16- or 32-connected grid (the reverses are implied).
+
+    A move (dc, dr) with coprime components, its length and the cells it sweeps.  More
+    directions bring the grid metric closer to the Euclidean one: the octile distance of
+    the 8-connected grid is up to 8 % long, so its shortest path can pick the wrong side of
+    an obstacle when the two sides differ by less; 16 directions cut that to 2.7 %, 32 to
+    about 1 %.
+    """
+    reach = {8: 1, 16: 2, 32: 3}[neighbours]
+    out = []
+    for dc in range(0, reach + 1):
+        for dr in range(-reach, reach + 1):
+            if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
+                continue
+            out.append((dc, dr, math.hypot(dc, dr), _swept(dc, dr)))
+    return tuple(out)
+
+
+#: The seed search's neighbourhoods (``PlanConfig.seed_neighbours``), moves precomputed.
+MOVES = {n: _moves(n) for n in (8, 16, 32)}
+
+
+def _build_graph(free: np.ndarray, neighbours: int = 8) -> csr_matrix:
+    """Edges between free cells whose centre-to-centre move sweeps only free cells."""
     height, width = free.shape
+    pad = 3
+    padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
+    padded[pad:pad + height, pad:pad + width] = free
     ids = np.arange(height * width, dtype=np.int32).reshape(height, width)
     src: list[np.ndarray] = []
     dst: list[np.ndarray] = []
     cost: list[np.ndarray] = []
-    # (drow, dcol): right, up, up-right, up-left; the reverse edges are added below.
-    for dr, dc, weight in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2.0)),
-                           (1, -1, math.sqrt(2.0))):
-        c0, c1 = max(0, -dc), width - max(0, dc)
-        a = (slice(0, height - dr), slice(c0, c1))
-        b = (slice(dr, height), slice(c0 + dc, c1 + dc))
-        ok = free[a] & free[b]
-        if dr and dc:
-            ok &= free[dr:height, c0:c1] & free[0:height - dr, c0 + dc:c1 + dc]
-        src.append(ids[a][ok])
-        dst.append(ids[b][ok])
-        cost.append(np.full(int(ok.sum()), weight))
+    for dc, dr, weight, swept in MOVES[neighbours]:
+        ok = free.copy()
+        for col, row in swept:  # the padding is blocked: targets off the map drop out
+            ok &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
+        out = ids[ok]
+        src.append(out)
+        dst.append(out + dr * width + dc)
+        cost.append(np.full(out.size, weight))
     s = np.concatenate(src + dst)
     d = np.concatenate(dst + src)
     w = np.concatenate(cost + cost)
@@ -242,15 +293,21 @@ def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell
 
 
 def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
-                  start_cell: np.ndarray, goal_cell: np.ndarray) -> np.ndarray:
-    """Return a feasible world polyline start -> goal from the grid search (see module)."""
+                  start_cell: np.ndarray, goal_cell: np.ndarray,
+                  neighbours: int = 8) -> np.ndarray:
+    """
+    Return a feasible world polyline start -> goal from the grid search (see module).
+
+    ``neighbours`` (8, 16 or 32) is the fine search's connectivity; the coarse search of a
+    large map stays 8-connected.
+    """
     middle = None
     for factor in index.factors():  # halve the factor when a passage is too narrow
         middle = coarse_polyline(index, index.coarse(factor), grid, start_cell, goal_cell)
         if middle is not None:
             break
     if middle is None:
-        cells = _shortest(index.graph, grid.width, start_cell, goal_cell)
+        cells = _shortest(index.graph_of(neighbours), grid.width, start_cell, goal_cell)
         middle = grid.cell_to_world(cells)
     return np.vstack([start, middle, goal])
 
@@ -287,3 +344,54 @@ def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
         keep.append(best)
         i = best
     return points[np.array(keep)]
+
+
+#: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
+TIGHTEN_STEPS = 0.5 ** np.arange(10)
+#: :func:`tighten` stops early once no vertex moved more than this many cells in a pass.
+TIGHTEN_SETTLED = 0.01
+
+
+def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
+    """
+    Pull a feasible polyline taut within its homotopy class (an elastic band), keep it feasible.
+
+    Why: string pulling keeps vertices on the grid path, at cell centres half a cell or more
+    from the obstacle corners the shortest path bends at, a few per cent of length that
+    IGWO's jitter seldom wins back in its iteration budget.  Here the segments are first
+    split in two (spare vertices, so that one vertex never has to cover two corners), then
+    each pass moves every other interior vertex towards the foot of its perpendicular on the
+    chord of its two neighbours, by the largest of :data:`TIGHTEN_STEPS` that keeps both of
+    its segments collision-free (exact test, one batch per pass and parity), so vertices
+    slide onto the obstacle corners and the length never grows.  :func:`string_pull`
+    finally drops the vertices left redundant.
+    """
+    mids = 0.5 * (points[:-1] + points[1:])
+    pts = np.empty((2 * points.shape[0] - 1, 2))
+    pts[0::2], pts[1::2] = points, mids
+    count = TIGHTEN_STEPS.size
+    settled = TIGHTEN_SETTLED * grid.resolution
+    for _ in range(passes):
+        moved = 0.0
+        for parity in (1, 2):
+            idx = np.arange(parity, pts.shape[0] - 1, 2)
+            if idx.size == 0:
+                continue
+            a, v, b = pts[idx - 1], pts[idx], pts[idx + 1]
+            ab = b - a
+            t = np.clip(np.einsum('ij,ij->i', v - a, ab) / np.maximum(
+                np.einsum('ij,ij->i', ab, ab), 1e-300), 0.0, 1.0)
+            move = a + t[:, None] * ab - v
+            cand = (v[:, None] + TIGHTEN_STEPS[None, :, None] * move[:, None]).reshape(-1, 2)
+            ends = np.repeat(np.stack([a, b]), count, axis=1).reshape(-1, 2)
+            bad = segments_collide(grid, ends, np.vstack([cand, cand]))
+            free = ~(bad[:cand.shape[0]] | bad[cand.shape[0]:]).reshape(idx.size, count)
+            first = np.argmax(free, axis=1)
+            ok = free[np.arange(idx.size), first]
+            step = TIGHTEN_STEPS[first[ok]]
+            pts[idx[ok]] += step[:, None] * move[ok]
+            if ok.any():
+                moved = max(moved, float(np.max(step * np.hypot(*move[ok].T))))
+        if moved < settled:
+            break
+    return string_pull(grid, pts)
