@@ -73,6 +73,14 @@ from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL_MAPS = ('depot', 'tb3_sandbox')
+#: IGWO rows: the default and the seeding options of issue 12 (see PlanConfig), each alone
+#: and together, so the report shows what each one buys and costs.
+IGWO_VARIANTS: dict[str, dict[str, Any]] = {
+    'IGWO': {},
+    'IGWO tighten': {'seed_tighten': 20},
+    'IGWO 8+32': {'seed_neighbours': (8, 32)},
+    'IGWO tighten 8+32': {'seed_tighten': 20, 'seed_neighbours': (8, 32)},
+}
 
 
 # ----------------------------------------------------------------------------- planners
@@ -222,7 +230,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     grids = load_maps(args.maps_dir, args.inflation)
     names = [n for n in grids if not args.maps or n in args.maps]
     fixed = f'{args.fixed_budget:g} s'
-    planners = ['IGWO', 'RRT*', 'BIT*', 'A*', f'RRT* ({fixed})', f'BIT* ({fixed})']
+    ompl = [] if args.no_ompl else ['RRT*', 'BIT*', f'RRT* ({fixed})', f'BIT* ({fixed})']
+    planners = [*IGWO_VARIANTS, *ompl, 'A*']
     records: list[dict[str, Any]] = []
     meta: dict[str, Any] = {}
     work = {name: queries(grids[name], args.pairs, [args.seed, i])
@@ -243,14 +252,16 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             shortest, _ = visibility.shortest_path(grid, start, goal)
             base = {'map': name, 'query': k, 'start': start.tolist(), 'goal': goal.tolist(),
                     'shortest': shortest}
-            t0 = time.perf_counter()
-            result = plan(grid, start, goal, PlanConfig(seed=k))
-            igwo_time = time.perf_counter() - t0
-            rows = [_record('IGWO', result.path if result.feasible else None, igwo_time,
-                            grid, shortest)]
-            for label, planner, budget in (('RRT*', rrt, igwo_time), ('BIT*', bit, igwo_time),
-                                           (planners[4], rrt, args.fixed_budget),
-                                           (planners[5], bit, args.fixed_budget)):
+            rows, times = [], {}
+            for label, options in IGWO_VARIANTS.items():
+                t0 = time.perf_counter()
+                result = plan(grid, start, goal, PlanConfig(seed=k, **options))
+                times[label] = time.perf_counter() - t0
+                rows.append(_record(label, result.path if result.feasible else None,
+                                    times[label], grid, shortest))
+            igwo_time = times['IGWO']
+            for label, planner, budget in zip(ompl, (rrt, bit, rrt, bit), (
+                    igwo_time, igwo_time, args.fixed_budget, args.fixed_budget)):
                 t0 = time.perf_counter()
                 path = planner.solve(start, goal, budget)
                 rows.append(_record(label, path, time.perf_counter() - t0, grid, shortest))
@@ -263,7 +274,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     return {'command': _command(),
             'settings': {'pairs': args.pairs, 'seed': args.seed, 'inflation': args.inflation,
                          'fixed_budget_s': args.fixed_budget,
-                         'igwo_config': 'PlanConfig() defaults, seed = query index'},
+                         'igwo_config': 'PlanConfig(seed=query index, **options), options '
+                                        + ', '.join(f'{k}: {v}' for k, v in
+                                                    IGWO_VARIANTS.items())},
             'maps': meta, 'planners': planners,
             'summary': summarize(records, names, planners), 'records': records}
 
@@ -286,6 +299,7 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
             'success': sum(r['success'] for r in rows) / n if n else math.nan,
             'collision_free': sum(r['collision_free'] for r in rows) / n if n else math.nan,
             'ratio_median': q(ratios, 50), 'ratio_p90': q(ratios, 90),
+            'ratio_max': q(ratios, 100),
             'ratio_returned_median': q(returned, 50),
             'time_median_s': q(times, 50), 'time_p90_s': q(times, 90)}
 
@@ -334,17 +348,20 @@ def markdown(doc: dict[str, Any]) -> str:
     for group, table in doc['summary'].items():
         lines += [f'## {group}', '',
                   '| planner | success | collision-free | length / shortest: median '
-                  '| p90 | all returned paths: median | time median | p90 |',
-                  '|---|---|---|---|---|---|---|---|']
+                  '| p90 | worst | all returned paths: median | time median | p90 |',
+                  '|---|---|---|---|---|---|---|---|---|']
         for planner, st in table.items():
             lines.append(
                 f'| {planner} | {_f(st["success"], ".0%")} | {_f(st["collision_free"], ".0%")} '
                 f'| {_f(st["ratio_median"], ".4f")} | {_f(st["ratio_p90"], ".4f")} '
+                f'| {_f(st.get("ratio_max", math.nan), ".4f")} '
                 f'| {_f(st["ratio_returned_median"], ".4f")} '
                 f'| {_f(st["time_median_s"] * 1e3, ".0f")} ms '
                 f'| {_f(st["time_p90_s"] * 1e3, ".0f")} ms |')
         lines.append('')
-    lines += ['## Goals of issue 5', '', *goal_lines(doc), '']
+    lines += ['## Goals of issue 5', '', *goal_lines(doc), '',
+              '## Goals of issue 12 (path quality, at no more than the default\'s time)', '',
+              *quality_lines(doc), '']
     below = {(group, planner): st['below_lower_bound'] for group, table in
              doc['summary'].items() for planner, st in table.items() if st['below_lower_bound']}
     lines += ['Sanity check: no collision-free path is shorter than the exact lower bound.'
@@ -359,16 +376,41 @@ def goal_lines(doc: dict[str, Any]) -> list[str]:
         table = doc['summary'].get(group)
         if not table:
             continue
-        igwo, rrt, astar = table['IGWO'], table['RRT*'], table['A*']
-        verdict = 'yes' if igwo['ratio_median'] <= rrt['ratio_median'] else 'no'
-        out.append(f'- {group}: IGWO median length / shortest {igwo["ratio_median"]:.4f} vs '
-                   f'RRT* (same time) {rrt["ratio_median"]:.4f}: at least as short: '
-                   f'**{verdict}**.')
+        igwo, rrt, astar = table['IGWO'], table.get('RRT*'), table['A*']
+        if rrt is not None:
+            verdict = 'yes' if igwo['ratio_median'] <= rrt['ratio_median'] else 'no'
+            out.append(f'- {group}: IGWO median length / shortest '
+                       f'{igwo["ratio_median"]:.4f} vs RRT* (same time) '
+                       f'{rrt["ratio_median"]:.4f}: at least as short: **{verdict}**.')
         verdict = 'yes' if igwo['collision_free'] >= astar['success'] else 'no'
         out.append(f'- {group}: IGWO collision-free success {igwo["collision_free"]:.0%} vs '
                    f'A* success {astar["success"]:.0%} (a path returned, whether or not the '
                    f'exact checker accepts it; accepted: {astar["collision_free"]:.0%}): '
                    f'no lower: **{verdict}**.')
+    return out
+
+
+#: Issue 12's targets per group: (figure, bound) pairs on length / shortest.
+QUALITY_TARGETS = {'paper maps': (('ratio_median', 1.002), ('ratio_p90', 1.005)),
+                   'real maps': (('ratio_p90', 1.005), ('ratio_max', 1.015))}
+
+
+def quality_lines(doc: dict[str, Any]) -> list[str]:
+    """Per IGWO row: issue 12's length targets met, and its time against the default's."""
+    out = []
+    for group, targets in QUALITY_TARGETS.items():
+        table = doc['summary'].get(group)
+        if not table:
+            continue
+        base = table['IGWO']['time_median_s']
+        for label in (p for p in table if p.startswith('IGWO')):
+            st = table[label]
+            checks = ', '.join(f'{key[6:]} {st.get(key, math.nan):.4f} <= {bound}: '
+                               f'{"yes" if st.get(key, math.inf) <= bound else "no"}'
+                               for key, bound in targets)
+            out.append(f'- {group}, {label}: {checks}; time median '
+                       f'{st["time_median_s"] * 1e3:.0f} ms vs IGWO default '
+                       f'{base * 1e3:.0f} ms ({st["time_median_s"] / base:.2f} x).')
     return out
 
 
@@ -400,6 +442,8 @@ def main() -> int:
     parser.add_argument('--maps-dir', type=Path, default=ROOT / 'maps',
                         help='directory of depot.yaml and tb3_sandbox.yaml '
                              '(default: maps/, the Nav2 maps vendored from navigation2)')
+    parser.add_argument('--no-ompl', action='store_true',
+                        help='skip the RRT* / BIT* rows (IGWO variants and A* only: quick)')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.add_argument('--from-json', type=Path, default=None,
                         help='re-render the report from an earlier planners.json (no runs)')

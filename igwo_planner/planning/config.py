@@ -88,7 +88,7 @@ class PlanConfig:
     seed_fraction: float = 0.5
     seed_jitter: float = 8.0
     goal_tolerance: float = 0.0
-    seed_neighbours: int = 8
+    seed_neighbours: tuple[int, ...] = (8,)
     seed_tighten: int = 0
     options: dict[str, Any] = field(default_factory=dict)
 
@@ -116,9 +116,10 @@ class PlanConfig:
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
-        if self.seed_neighbours not in SEED_NEIGHBOURS or isinstance(self.seed_neighbours, bool):
-            raise ValueError(f'seed_neighbours must be one of {SEED_NEIGHBOURS}, got '
-                             f'{self.seed_neighbours!r}')
+        if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(
+                isinstance(n, bool) or n not in SEED_NEIGHBOURS for n in self.seed_neighbours):
+            raise ValueError(f'seed_neighbours must be a non-empty tuple of values from '
+                             f'{SEED_NEIGHBOURS}, got {self.seed_neighbours!r}')
         if not 0.0 <= float(self.seed_fraction) <= 1.0:
             raise ValueError(f'seed_fraction must be in [0, 1], got {self.seed_fraction}')
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(

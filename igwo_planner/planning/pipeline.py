@@ -184,11 +184,7 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         if not bool(segments_collide(grid, start, goal)):
             vertices = np.stack([start, goal])
         else:
-            polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
-                                             config.seed_neighbours)
-            vertices = seeding.string_pull(grid, polyline)
-            if config.seed_tighten > 0:
-                vertices = seeding.tighten(grid, vertices, config.seed_tighten)
+            vertices = _grid_seed(index, grid, start, goal, start_cell, goal_cell, config)
         initial_length = path_length(vertices)
         if vertices.shape[0] == 2:
             return _finish(grid, vertices, config, started, Reason.NONE,
@@ -255,6 +251,29 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
                                           f'{result.iterations} iterations (best touches '
                                           f'{int(n_obstacles[0])} blocked cells)',
                     started, **extra)
+
+
+def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
+               start_cell: np.ndarray, goal_cell: np.ndarray,
+               config: PlanConfig) -> np.ndarray:
+    """
+    Return the seed path: per ``seed_neighbours`` a grid search, string-pulled, tightened.
+
+    Searches of different connectivity weigh the two sides of an obstacle differently, so
+    when they are close they can pick different homotopy classes; the shortest candidate
+    after pulling and tightening is the one IGWO refines (a wrong side is the one thing its
+    local refinement cannot undo).
+    """
+    best = None
+    for neighbours in config.seed_neighbours:
+        polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
+                                         neighbours)
+        vertices = seeding.string_pull(grid, polyline)
+        if config.seed_tighten > 0:
+            vertices = seeding.tighten(grid, vertices, config.seed_tighten)
+        if best is None or path_length(vertices) < path_length(best):
+            best = vertices
+    return best
 
 
 def _seed_population(objective: PathObjective, path: np.ndarray, config: PlanConfig,
