@@ -260,8 +260,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 rows.append(_record(label, result.path if result.feasible else None,
                                     times[label], grid, shortest))
             igwo_time = times['IGWO']
-            for label, planner, budget in zip(ompl, (rrt, bit, rrt, bit), (
-                    igwo_time, igwo_time, args.fixed_budget, args.fixed_budget)):
+            budgets = (igwo_time, igwo_time, args.fixed_budget, args.fixed_budget)
+            for label, planner, budget in zip(ompl, (rrt, bit, rrt, bit), budgets,
+                                              strict=False):  # none with --no-ompl
                 t0 = time.perf_counter()
                 path = planner.solve(start, goal, budget)
                 rows.append(_record(label, path, time.perf_counter() - t0, grid, shortest))

@@ -66,6 +66,22 @@ class PlanConfig:
     init, seed_fraction, seed_jitter
         'grid' (default) seeds ``seed_fraction`` of the agents from the grid search, with
         jitter up to ``seed_jitter`` cells; 'random' is the paper's uniform initialisation.
+    seed_neighbours
+        Connectivities (8, 16, 32) of the seed's grid search, each searched in turn; the
+        shortest candidate after string pulling (and ``seed_tighten``) seeds IGWO.  Why:
+        the 8-connected octile metric is up to 8 % off the Euclidean one, so its shortest
+        path can take the wrong side of an obstacle, a homotopy class IGWO's local
+        refinement never leaves; 32 directions are within about 1 %.  (8, 32) fixes most
+        of the wrong sides on depot at the cost of a second, 4x larger search.  Default
+        (8,): today's seed.  On maps searched coarse only the coarse 8-connected search
+        runs.
+    seed_tighten
+        Passes of :func:`igwo_planner.planning.seeding.tighten` over the seed (0: off):
+        an elastic band that pulls the string-pulled vertices from cell centres onto the
+        obstacle corners, staying collision-free.  Why: the string-pulled seed is 1-7 %
+        long on the paper maps and IGWO's jitter wins only part of it back in 200
+        iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
+        A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).

@@ -121,6 +121,9 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
     config = PlanConfig() if config is None else config
     if isinstance(grid, Grid):
         prepare(grid)  # one-time set-up, a few microseconds once done: see setup_s
+        index = seeding.grid_index(grid)
+        for neighbours in config.seed_neighbours if index.factor == 1 else ():
+            index.graph_of(neighbours)  # set-up too: the graphs of seed_neighbours
     started = time.perf_counter()
     try:
         result = _plan(grid, start, goal, config, started)

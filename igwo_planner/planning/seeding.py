@@ -348,8 +348,10 @@ def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
 
 #: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
 TIGHTEN_STEPS = 0.5 ** np.arange(10)
-#: :func:`tighten` stops early once no vertex moved more than this many cells in a pass.
+#: :func:`tighten` stops early once no vertex moved (a round gained) this many cells.
 TIGHTEN_SETTLED = 0.01
+#: At most this many rounds of split, band, string pull in :func:`tighten`.
+TIGHTEN_ROUNDS = 6
 
 
 def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
@@ -358,21 +360,43 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
 
     Why: string pulling keeps vertices on the grid path, at cell centres half a cell or more
     from the obstacle corners the shortest path bends at, a few per cent of length that
-    IGWO's jitter seldom wins back in its iteration budget.  Here the segments are first
-    split in two (spare vertices, so that one vertex never has to cover two corners), then
-    each pass moves every other interior vertex towards the foot of its perpendicular on the
-    chord of its two neighbours, by the largest of :data:`TIGHTEN_STEPS` that keeps both of
-    its segments collision-free (exact test, one batch per pass and parity), so vertices
-    slide onto the obstacle corners and the length never grows.  :func:`string_pull`
-    finally drops the vertices left redundant.
+    IGWO's jitter seldom wins back in its iteration budget.  Each of up to
+    :data:`TIGHTEN_ROUNDS` rounds splits the segments in two (spare vertices, so that one
+    vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
+    redundant with :func:`string_pull`; the rounds stop once the length gains less than a
+    hundredth of a cell.  The length never grows and every segment stays collision-free.
     """
-    mids = 0.5 * (points[:-1] + points[1:])
-    pts = np.empty((2 * points.shape[0] - 1, 2))
-    pts[0::2], pts[1::2] = points, mids
-    count = TIGHTEN_STEPS.size
+    pts = points
+    length = _length(pts)
+    for _ in range(TIGHTEN_ROUNDS):
+        mids = 0.5 * (pts[:-1] + pts[1:])
+        split = np.empty((2 * pts.shape[0] - 1, 2))
+        split[0::2], split[1::2] = pts, mids
+        pts = string_pull(grid, _band(grid, split, passes))
+        before, length = length, _length(pts)
+        if before - length < TIGHTEN_SETTLED * grid.resolution:
+            break
+    return pts
+
+
+def _length(points: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
+def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
+    """
+    Shorten every other interior vertex's two segments, ``passes`` times.
+
+    Candidate moves go towards the foot of the vertex's perpendicular on the chord of its
+    neighbours and towards each neighbour (which lets a vertex slide round a corner whose
+    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the shortest candidate whose two
+    segments are collision-free wins (exact test, one batch per pass and parity).  Stops
+    early when no vertex gained :data:`TIGHTEN_SETTLED` cells.
+    """
+    pts = pts.copy()
     settled = TIGHTEN_SETTLED * grid.resolution
     for _ in range(passes):
-        moved = 0.0
+        gained = 0.0
         for parity in (1, 2):
             idx = np.arange(parity, pts.shape[0] - 1, 2)
             if idx.size == 0:
@@ -381,17 +405,24 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
             ab = b - a
             t = np.clip(np.einsum('ij,ij->i', v - a, ab) / np.maximum(
                 np.einsum('ij,ij->i', ab, ab), 1e-300), 0.0, 1.0)
-            move = a + t[:, None] * ab - v
-            cand = (v[:, None] + TIGHTEN_STEPS[None, :, None] * move[:, None]).reshape(-1, 2)
-            ends = np.repeat(np.stack([a, b]), count, axis=1).reshape(-1, 2)
-            bad = segments_collide(grid, ends, np.vstack([cand, cand]))
-            free = ~(bad[:cand.shape[0]] | bad[cand.shape[0]:]).reshape(idx.size, count)
-            first = np.argmax(free, axis=1)
-            ok = free[np.arange(idx.size), first]
-            step = TIGHTEN_STEPS[first[ok]]
-            pts[idx[ok]] += step[:, None] * move[ok]
-            if ok.any():
-                moved = max(moved, float(np.max(step * np.hypot(*move[ok].T))))
-        if moved < settled:
+            targets = np.stack([a + t[:, None] * ab, a, b], axis=1)  # (k, 3, 2)
+            cand = (v[:, None, None] + TIGHTEN_STEPS[None, None, :, None]
+                    * (targets - v[:, None])[:, :, None]).reshape(idx.size, -1, 2)
+            per = cand.shape[1]
+            flat = cand.reshape(-1, 2)
+            ends_a, ends_b = np.repeat(a, per, axis=0), np.repeat(b, per, axis=0)
+            bad = segments_collide(grid, np.vstack([ends_a, ends_b]), np.vstack([flat, flat]))
+            bad = (bad[:flat.shape[0]] | bad[flat.shape[0]:]).reshape(idx.size, per)
+            length = (np.hypot(*(flat - ends_a).T) + np.hypot(*(ends_b - flat).T)).reshape(
+                idx.size, per)
+            length[bad] = np.inf
+            pick = np.argmin(length, axis=1)
+            best = length[np.arange(idx.size), pick]
+            now = np.hypot(*(v - a).T) + np.hypot(*(b - v).T)
+            better = best < now
+            pts[idx[better]] = cand[np.flatnonzero(better), pick[better]]
+            if better.any():
+                gained = max(gained, float(np.max(now[better] - best[better])))
+        if gained < settled:
             break
-    return string_pull(grid, pts)
+    return pts

@@ -1,0 +1,114 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The seeding options of issue 12: seed_neighbours (homotopy) and seed_tighten."""
+
+from igwo_planner import visibility
+from igwo_planner.collision import path_collides, segments_collide
+from igwo_planner.experiments import paper_maps
+from igwo_planner.grid import Grid
+from igwo_planner.planning import plan, PlanConfig, seeding
+from igwo_planner.planning.polyline import path_length
+import numpy as np
+import pytest
+
+#: A query on paper map1 where the 8-connected search takes the wrong side of an obstacle
+#: (found by bench/planners.py's queries: 1.035 x the exact shortest once tightened).
+MAP1_START, MAP1_GOAL = np.array([18.5, 2.5]), np.array([9.5, 17.5])
+
+
+def _random_grid(seed: int, size: int = 40, density: float = 0.25) -> Grid:
+    rng = np.random.default_rng(seed)
+    return Grid.from_mask(rng.random((size, size)) < density, 0.5)
+
+
+def _seed(grid: Grid, start: np.ndarray, goal: np.ndarray, neighbours: int) -> np.ndarray:
+    index = seeding.grid_index(grid)
+    polyline = seeding.grid_polyline(index, grid, start, goal, grid.world_to_cell(start),
+                                     grid.world_to_cell(goal), neighbours)
+    return seeding.string_pull(grid, polyline)
+
+
+@pytest.mark.parametrize('neighbours', [8, 16, 32])
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_every_search_move_is_collision_free(neighbours: int, seed: int) -> None:
+    grid = _random_grid(seed)
+    graph = seeding.grid_index(grid).graph_of(neighbours).tocoo()
+    cells = np.column_stack([np.arange(grid.width * grid.height) % grid.width,
+                             np.arange(grid.width * grid.height) // grid.width])
+    a, b = grid.cell_to_world(cells[graph.row]), grid.cell_to_world(cells[graph.col])
+    assert graph.nnz > 0
+    assert not segments_collide(grid, a, b).any()
+    assert np.allclose(graph.data, np.hypot(*(b - a).T) / grid.resolution)
+
+
+def test_more_directions_give_more_moves_on_a_free_map() -> None:
+    grid = Grid.from_mask(np.zeros((10, 10), dtype=bool), 1.0)
+    counts = [seeding.grid_index(grid).graph_of(n).nnz for n in (8, 16, 32)]
+    # interior cells have 8, 16 and 32 neighbours: the counts grow accordingly
+    assert counts[0] < counts[1] < counts[2]
+
+
+@pytest.mark.parametrize('seed', [3, 4, 5, 6])
+def test_tighten_keeps_the_path_feasible_and_never_longer(seed: int) -> None:
+    grid = _random_grid(seed)
+    labels = seeding.grid_index(grid).labels
+    largest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
+    region = np.argwhere(labels == largest)  # (row, col), start and goal connected
+    start, goal = grid.cell_to_world(region[0][::-1]), grid.cell_to_world(region[-1][::-1])
+    pulled = _seed(grid, start, goal, 8)
+    tight = seeding.tighten(grid, pulled, 20)
+    assert not path_collides(grid, tight)
+    assert np.array_equal(tight[0], start) and np.array_equal(tight[-1], goal)
+    assert path_length(tight) <= path_length(pulled) + 1e-9
+
+
+def test_tighten_pulls_the_seed_onto_the_corners() -> None:
+    occupied = np.zeros((30, 30), dtype=bool)
+    occupied[8:22, 12:18] = True  # one block across the straight line
+    grid = Grid.from_mask(occupied, 1.0)
+    start, goal = np.array([3.5, 14.5]), np.array([26.5, 16.5])
+    exact, _ = visibility.shortest_path(grid, start, goal)
+    pulled = _seed(grid, start, goal, 8)
+    tight = seeding.tighten(grid, pulled, 20)
+    assert path_length(pulled) / exact > 1.01  # vertices at cell centres: slack
+    assert path_length(tight) / exact < 1.001
+    assert not path_collides(grid, tight)
+
+
+def test_bad_seed_options_are_refused() -> None:
+    for bad in ({'seed_neighbours': 8}, {'seed_neighbours': ()}, {'seed_neighbours': (12,)},
+                {'seed_neighbours': (True,)}, {'seed_tighten': -1},
+                {'seed_tighten': 2.5}):
+        with pytest.raises(ValueError):
+            PlanConfig(**bad)
+
+
+def test_more_directions_find_the_shorter_side_of_an_obstacle() -> None:
+    grid = paper_maps.paper_map('map1').grid()
+    exact, _ = visibility.shortest_path(grid, MAP1_START, MAP1_GOAL)
+    seeds = {n: seeding.tighten(grid, _seed(grid, MAP1_START, MAP1_GOAL, n), 20)
+             for n in (8, 32)}
+    for path in seeds.values():
+        assert not path_collides(grid, path)
+    # the two searches take different sides: no tightening closes the gap between them
+    assert path_length(seeds[8]) / exact > 1.02
+    assert path_length(seeds[32]) / exact < 1.01
+    default = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_tighten=20))
+    both = plan(grid, MAP1_START, MAP1_GOAL,
+                PlanConfig(seed=0, seed_tighten=20, seed_neighbours=(8, 32)))
+    assert default.feasible and both.feasible
+    assert both.length < default.length - 0.01 * exact
+    assert both.length / exact < 1.01
+    assert both.initial_length == pytest.approx(path_length(seeds[32]))
