@@ -78,8 +78,10 @@ REAL_MAPS = ('depot', 'tb3_sandbox')
 IGWO_VARIANTS: dict[str, dict[str, Any]] = {
     'IGWO': {},
     'IGWO tighten': {'seed_tighten': 20},
-    'IGWO 8+32': {'seed_neighbours': (8, 32)},
+    'IGWO tighten 32': {'seed_tighten': 20, 'seed_neighbours': (32,)},
     'IGWO tighten 8+32': {'seed_tighten': 20, 'seed_neighbours': (8, 32)},
+    'IGWO tighten 32, 100 it': {'seed_tighten': 20, 'seed_neighbours': (32,),
+                                'iterations': 100},
 }
 
 
