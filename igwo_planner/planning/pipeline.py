@@ -28,8 +28,11 @@ Pipeline, and where it departs from the paper:
    from there (see bench/planning.py).  ``init='grid'`` (default) seeds ``seed_fraction`` of
    the agents from the grid search of :mod:`igwo_planner.planning.seeding` (Dijkstra without
    corner cutting, coarse on large maps, shortcut by string pulling with the exact collision
-   test), resampled to ``waypoints`` points (raised to the number of corners the shortcut
-   path needs, when it needs more: the topology decides m, not a constant).  The agents are
+   test; with ``seed_neighbours`` several searches of 8/16/32 directions, the shortest
+   kept, and with ``seed_tighten`` pulled taut onto the obstacle corners: see
+   :class:`PlanConfig`), resampled to ``waypoints`` points (raised to the number of
+   corners the shortcut path needs, when it needs more: the topology decides m, not a
+   constant).  The agents are
    displacements from that seed path (see :mod:`igwo_planner.objective`): one agent is the
    seed itself, the others copies jittered by 0.5 to ``seed_jitter`` cells; the rest stay
    uniform in the map.  IGWO then does the optimizing; its result is never worse than the
