@@ -363,7 +363,7 @@ def markdown(doc: dict[str, Any]) -> str:
                 f'| {_f(st["time_p90_s"] * 1e3, ".0f")} ms |')
         lines.append('')
     lines += ['## Goals of issue 5', '', *goal_lines(doc), '',
-              '## Goals of issue 12 (path quality, at no more than the default\'s time)', '',
+              "## Goals of issue 12 (path quality, at no more than the default's time)", '',
               *quality_lines(doc), '']
     below = {(group, planner): st['below_lower_bound'] for group, table in
              doc['summary'].items() for planner, st in table.items() if st['below_lower_bound']}
