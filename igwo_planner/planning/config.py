@@ -33,6 +33,8 @@ import numpy as np
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
 #: the paper's uniform initialisation).
 INIT_MODES = ('grid', 'random')
+#: The connectivities of the seed's grid search (see PlanConfig.seed_neighbours).
+SEED_NEIGHBOURS = (8, 16, 32)
 
 
 @dataclass
@@ -64,6 +66,22 @@ class PlanConfig:
     init, seed_fraction, seed_jitter
         'grid' (default) seeds ``seed_fraction`` of the agents from the grid search, with
         jitter up to ``seed_jitter`` cells; 'random' is the paper's uniform initialisation.
+    seed_neighbours
+        Connectivities (8, 16, 32) of the seed's grid search, each searched in turn; the
+        shortest candidate after string pulling (and ``seed_tighten``) seeds IGWO.  Why:
+        the 8-connected octile metric is up to 8 % off the Euclidean one, so its shortest
+        path can take the wrong side of an obstacle, a homotopy class IGWO's local
+        refinement never leaves; 32 directions are within about 1 %.  (8, 32) fixes most
+        of the wrong sides on depot at the cost of a second, 4x larger search.  Default
+        (8,): today's seed.  On maps searched coarse only the coarse 8-connected search
+        runs.
+    seed_tighten
+        Passes of :func:`igwo_planner.planning.seeding.tighten` over the seed (0: off):
+        an elastic band that pulls the string-pulled vertices from cell centres onto the
+        obstacle corners, staying collision-free.  Why: the string-pulled seed is 1-7 %
+        long on the paper maps and IGWO's jitter wins only part of it back in 200
+        iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
+        A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).
@@ -86,6 +104,8 @@ class PlanConfig:
     seed_fraction: float = 0.5
     seed_jitter: float = 8.0
     goal_tolerance: float = 0.0
+    seed_neighbours: tuple[int, ...] = (8,)
+    seed_tighten: int = 0
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -97,7 +117,8 @@ class PlanConfig:
             raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
-        for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2)):
+        for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
+                          ('seed_tighten', 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or value < low:
@@ -111,6 +132,10 @@ class PlanConfig:
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
+        if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(
+                isinstance(n, bool) or n not in SEED_NEIGHBOURS for n in self.seed_neighbours):
+            raise ValueError(f'seed_neighbours must be a non-empty tuple of values from '
+                             f'{SEED_NEIGHBOURS}, got {self.seed_neighbours!r}')
         if not 0.0 <= float(self.seed_fraction) <= 1.0:
             raise ValueError(f'seed_fraction must be in [0, 1], got {self.seed_fraction}')
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(

@@ -28,8 +28,11 @@ Pipeline, and where it departs from the paper:
    from there (see bench/planning.py).  ``init='grid'`` (default) seeds ``seed_fraction`` of
    the agents from the grid search of :mod:`igwo_planner.planning.seeding` (Dijkstra without
    corner cutting, coarse on large maps, shortcut by string pulling with the exact collision
-   test), resampled to ``waypoints`` points (raised to the number of corners the shortcut
-   path needs, when it needs more: the topology decides m, not a constant).  The agents are
+   test; with ``seed_neighbours`` several searches of 8/16/32 directions, the shortest
+   kept, and with ``seed_tighten`` pulled taut onto the obstacle corners: see
+   :class:`PlanConfig`), resampled to ``waypoints`` points (raised to the number of
+   corners the shortcut path needs, when it needs more: the topology decides m, not a
+   constant).  The agents are
    displacements from that seed path (see :mod:`igwo_planner.objective`): one agent is the
    seed itself, the others copies jittered by 0.5 to ``seed_jitter`` cells; the rest stay
    uniform in the map.  IGWO then does the optimizing; its result is never worse than the
@@ -121,6 +124,9 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
     config = PlanConfig() if config is None else config
     if isinstance(grid, Grid):
         prepare(grid)  # one-time set-up, a few microseconds once done: see setup_s
+        index = seeding.grid_index(grid)
+        for neighbours in config.seed_neighbours if index.factor == 1 else ():
+            index.graph_of(neighbours)  # set-up too: the graphs of seed_neighbours
     started = time.perf_counter()
     try:
         result = _plan(grid, start, goal, config, started)
@@ -184,8 +190,7 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         if not bool(segments_collide(grid, start, goal)):
             vertices = np.stack([start, goal])
         else:
-            polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell)
-            vertices = seeding.string_pull(grid, polyline)
+            vertices = _grid_seed(index, grid, start, goal, start_cell, goal_cell, config)
         initial_length = path_length(vertices)
         if vertices.shape[0] == 2:
             return _finish(grid, vertices, config, started, Reason.NONE,
@@ -252,6 +257,29 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
                                           f'{result.iterations} iterations (best touches '
                                           f'{int(n_obstacles[0])} blocked cells)',
                     started, **extra)
+
+
+def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
+               start_cell: np.ndarray, goal_cell: np.ndarray,
+               config: PlanConfig) -> np.ndarray:
+    """
+    Return the seed path: per ``seed_neighbours`` a grid search, string-pulled, tightened.
+
+    Searches of different connectivity weigh the two sides of an obstacle differently, so
+    when they are close they can pick different homotopy classes; the shortest candidate
+    after pulling and tightening is the one IGWO refines (a wrong side is the one thing its
+    local refinement cannot undo).
+    """
+    best = None
+    for neighbours in config.seed_neighbours:
+        polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
+                                         neighbours)
+        vertices = seeding.string_pull(grid, polyline)
+        if config.seed_tighten > 0:
+            vertices = seeding.tighten(grid, vertices, config.seed_tighten)
+        if best is None or path_length(vertices) < path_length(best):
+            best = vertices
+    return best
 
 
 def _seed_population(objective: PathObjective, path: np.ndarray, config: PlanConfig,

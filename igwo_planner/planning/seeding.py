@@ -74,15 +74,19 @@ class GridIndex:
         self.free = free
         self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(free.size / COARSE_NODES))
-        self._graph: csr_matrix | None = None
+        self._graphs: dict[int, csr_matrix] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
     @property
     def graph(self) -> csr_matrix:
         """Directed CSR graph over all cells (blocked ones isolated), weights 1 and sqrt 2."""
-        if self._graph is None:
-            self._graph = _build_graph(self.free)
-        return self._graph
+        return self.graph_of(8)
+
+    def graph_of(self, neighbours: int) -> csr_matrix:
+        """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
+        if neighbours not in self._graphs:
+            self._graphs[neighbours] = _build_graph(self.free, neighbours)
+        return self._graphs[neighbours]
 
     def coarse(self, factor: int) -> CoarseGrid:
         """Return the coarse search grid of a factor (> 1), built on first use."""
@@ -125,25 +129,72 @@ def _graph_search() -> tuple[Any, Any]:
     return csr_matrix, dijkstra
 
 
-def _build_graph(free: np.ndarray) -> csr_matrix:
-    """Edges between free neighbours; a diagonal needs both cells beside it free."""
+def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
+    """
+    Return the cells (col, row offsets) whose closed square the centre-to-centre move meets.
+
+    Liang-Barsky clipping of the segment (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each
+    cell of its bounding box, boundaries included (the closed-cell rule: touching a blocked
+    cell, even at a corner, is a collision).  Once per move at import, a handful of cells.
+    """
+    cells = []
+    for col in range(min(0, dc), max(0, dc) + 1):
+        for row in range(min(0, dr), max(0, dr) + 1):
+            low, high = 0.0, 1.0
+            for start, delta, lo, hi in ((0.5, dc, col, col + 1), (0.5, dr, row, row + 1)):
+                if delta == 0:
+                    if not lo <= start <= hi:
+                        low, high = 1.0, 0.0
+                    continue
+                t0, t1 = sorted(((lo - start) / delta, (hi - start) / delta))
+                low, high = max(low, t0), min(high, t1)
+            if low <= high:
+                cells.append((col, row))
+    return tuple(cells)
+
+
+def _moves(neighbours: int) -> tuple[tuple[int, int, float, tuple[tuple[int, int], ...]], ...]:
+    """
+    Return half the moves of a 8-, 16- or 32-connected grid (the reverses are implied).
+
+    A move (dc, dr) with coprime components, its length and the cells it sweeps.  More
+    directions bring the grid metric closer to the Euclidean one: the octile distance of
+    the 8-connected grid is up to 8 % long, so its shortest path can pick the wrong side of
+    an obstacle when the two sides differ by less; 16 directions cut that to 2.7 %, 32 to
+    about 1 %.
+    """
+    reach = {8: 1, 16: 2, 32: 3}[neighbours]
+    out = []
+    for dc in range(0, reach + 1):
+        for dr in range(-reach, reach + 1):
+            if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
+                continue
+            out.append((dc, dr, math.hypot(dc, dr), _swept(dc, dr)))
+    return tuple(out)
+
+
+#: The seed search's neighbourhoods (``PlanConfig.seed_neighbours``), moves precomputed.
+MOVES = {n: _moves(n) for n in (8, 16, 32)}
+
+
+def _build_graph(free: np.ndarray, neighbours: int = 8) -> csr_matrix:
+    """Edges between free cells whose centre-to-centre move sweeps only free cells."""
     height, width = free.shape
+    pad = 3
+    padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
+    padded[pad:pad + height, pad:pad + width] = free
     ids = np.arange(height * width, dtype=np.int32).reshape(height, width)
     src: list[np.ndarray] = []
     dst: list[np.ndarray] = []
     cost: list[np.ndarray] = []
-    # (drow, dcol): right, up, up-right, up-left; the reverse edges are added below.
-    for dr, dc, weight in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2.0)),
-                           (1, -1, math.sqrt(2.0))):
-        c0, c1 = max(0, -dc), width - max(0, dc)
-        a = (slice(0, height - dr), slice(c0, c1))
-        b = (slice(dr, height), slice(c0 + dc, c1 + dc))
-        ok = free[a] & free[b]
-        if dr and dc:
-            ok &= free[dr:height, c0:c1] & free[0:height - dr, c0 + dc:c1 + dc]
-        src.append(ids[a][ok])
-        dst.append(ids[b][ok])
-        cost.append(np.full(int(ok.sum()), weight))
+    for dc, dr, weight, swept in MOVES[neighbours]:
+        ok = free.copy()
+        for col, row in swept:  # the padding is blocked: targets off the map drop out
+            ok &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
+        out = ids[ok]
+        src.append(out)
+        dst.append(out + dr * width + dc)
+        cost.append(np.full(out.size, weight))
     s = np.concatenate(src + dst)
     d = np.concatenate(dst + src)
     w = np.concatenate(cost + cost)
@@ -242,15 +293,21 @@ def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell
 
 
 def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
-                  start_cell: np.ndarray, goal_cell: np.ndarray) -> np.ndarray:
-    """Return a feasible world polyline start -> goal from the grid search (see module)."""
+                  start_cell: np.ndarray, goal_cell: np.ndarray,
+                  neighbours: int = 8) -> np.ndarray:
+    """
+    Return a feasible world polyline start -> goal from the grid search (see module).
+
+    ``neighbours`` (8, 16 or 32) is the fine search's connectivity; the coarse search of a
+    large map stays 8-connected.
+    """
     middle = None
     for factor in index.factors():  # halve the factor when a passage is too narrow
         middle = coarse_polyline(index, index.coarse(factor), grid, start_cell, goal_cell)
         if middle is not None:
             break
     if middle is None:
-        cells = _shortest(index.graph, grid.width, start_cell, goal_cell)
+        cells = _shortest(index.graph_of(neighbours), grid.width, start_cell, goal_cell)
         middle = grid.cell_to_world(cells)
     return np.vstack([start, middle, goal])
 
@@ -287,3 +344,85 @@ def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
         keep.append(best)
         i = best
     return points[np.array(keep)]
+
+
+#: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
+TIGHTEN_STEPS = 0.5 ** np.arange(10)
+#: :func:`tighten` stops early once no vertex moved (a round gained) this many cells.
+TIGHTEN_SETTLED = 0.01
+#: At most this many rounds of split, band, string pull in :func:`tighten`.
+TIGHTEN_ROUNDS = 6
+
+
+def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
+    """
+    Pull a feasible polyline taut within its homotopy class (an elastic band), keep it feasible.
+
+    Why: string pulling keeps vertices on the grid path, at cell centres half a cell or more
+    from the obstacle corners the shortest path bends at, a few per cent of length that
+    IGWO's jitter seldom wins back in its iteration budget.  Each of up to
+    :data:`TIGHTEN_ROUNDS` rounds splits the segments in two (spare vertices, so that one
+    vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
+    redundant with :func:`string_pull`; the rounds stop once the length gains less than a
+    hundredth of a cell.  The length never grows and every segment stays collision-free.
+    """
+    pts = points
+    length = _length(pts)
+    for _ in range(TIGHTEN_ROUNDS):
+        mids = 0.5 * (pts[:-1] + pts[1:])
+        split = np.empty((2 * pts.shape[0] - 1, 2))
+        split[0::2], split[1::2] = pts, mids
+        pts = string_pull(grid, _band(grid, split, passes))
+        before, length = length, _length(pts)
+        if before - length < TIGHTEN_SETTLED * grid.resolution:
+            break
+    return pts
+
+
+def _length(points: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
+def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
+    """
+    Shorten every other interior vertex's two segments, ``passes`` times.
+
+    Candidate moves go towards the foot of the vertex's perpendicular on the chord of its
+    neighbours and towards each neighbour (which lets a vertex slide round a corner whose
+    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the shortest candidate whose two
+    segments are collision-free wins (exact test, one batch per pass and parity).  Stops
+    early when no vertex gained :data:`TIGHTEN_SETTLED` cells.
+    """
+    pts = pts.copy()
+    settled = TIGHTEN_SETTLED * grid.resolution
+    for _ in range(passes):
+        gained = 0.0
+        for parity in (1, 2):
+            idx = np.arange(parity, pts.shape[0] - 1, 2)
+            if idx.size == 0:
+                continue
+            a, v, b = pts[idx - 1], pts[idx], pts[idx + 1]
+            ab = b - a
+            t = np.clip(np.einsum('ij,ij->i', v - a, ab) / np.maximum(
+                np.einsum('ij,ij->i', ab, ab), 1e-300), 0.0, 1.0)
+            targets = np.stack([a + t[:, None] * ab, a, b], axis=1)  # (k, 3, 2)
+            cand = (v[:, None, None] + TIGHTEN_STEPS[None, None, :, None]
+                    * (targets - v[:, None])[:, :, None]).reshape(idx.size, -1, 2)
+            per = cand.shape[1]
+            flat = cand.reshape(-1, 2)
+            ends_a, ends_b = np.repeat(a, per, axis=0), np.repeat(b, per, axis=0)
+            bad = segments_collide(grid, np.vstack([ends_a, ends_b]), np.vstack([flat, flat]))
+            bad = (bad[:flat.shape[0]] | bad[flat.shape[0]:]).reshape(idx.size, per)
+            length = (np.hypot(*(flat - ends_a).T) + np.hypot(*(ends_b - flat).T)).reshape(
+                idx.size, per)
+            length[bad] = np.inf
+            pick = np.argmin(length, axis=1)
+            best = length[np.arange(idx.size), pick]
+            now = np.hypot(*(v - a).T) + np.hypot(*(b - v).T)
+            better = best < now
+            pts[idx[better]] = cand[np.flatnonzero(better), pick[better]]
+            if better.any():
+                gained = max(gained, float(np.max(now[better] - best[better])))
+        if gained < settled:
+            break
+    return pts
