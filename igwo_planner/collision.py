@@ -101,10 +101,40 @@ class _Tables:
         np.cumsum(blocked.T, axis=1, dtype=dtype, out=cols[1:-1, 2:height + 2])
         cols[1:-1, height + 2:] = cols[1:-1, height + 1:height + 2]
         self.stride = stride
+        self.blocks = _block_table(blocked)
         self.column_shift = np.array([[1.0 - EPS + stride], [2.0 + EPS + stride]])
         self.col_offset = rows.size
         self.width = width
         self.height = height
+
+
+#: Side (cells, a power of two) of the blocks of :func:`_block_table`, and its log2.
+BLOCK_SHIFT = 3
+#: Bands the compiled kernel walks per box test (see :func:`_segment_py`).
+CHUNK_BANDS = 16
+
+
+def _block_table(blocked: np.ndarray) -> np.ndarray:
+    """
+    Return the summed-area table of the blocked-cell counts of 8 x 8 blocks (int32).
+
+    Entry ``[i, j]`` is the number of blocked cells in block rows < i and block columns
+    < j, so any rectangle of blocks is counted in four lookups.  The compiled kernel uses
+    it to skip, exactly, every run of bands whose bounding box holds no blocked cell: the
+    work of a long segment in open space is then its number of chunks, not of bands.  A
+    1/64-size table (about 1 MB on a 4000 x 4000 map) stays in cache, unlike a full-size
+    one, and takes a few milliseconds to build.
+    """
+    height, width = blocked.shape
+    side = 1 << BLOCK_SHIFT
+    rows, cols = -(-height // side), -(-width // side)
+    padded = np.zeros((rows * side, cols * side), dtype=np.int32)
+    padded[:height, :width] = blocked
+    table = np.zeros((rows + 1, cols + 1), dtype=np.int32)
+    counts = padded.reshape(rows, side, cols, side).sum(axis=(1, 3), dtype=np.int32)
+    np.cumsum(np.cumsum(counts, axis=0, dtype=np.int32), axis=1, dtype=np.int32,
+              out=table[1:, 1:])
+    return table
 
 
 #: Use the compiled kernels when numba is installed (``IGWO_PLANNER_JIT=0`` disables them).
@@ -137,17 +167,57 @@ def _compile() -> dict[str, Any]:
         import numba
     except ImportError:
         return {'none': None}
-    # The loops call _segment by its global name: point it at the compiled version first.
+    # The loops call _segment (and it _box_blocked) by their global names: point them at
+    # the compiled versions first.
+    globals()['_box_blocked'] = numba.njit(cache=True, nogil=True)(_box_blocked_py)
     globals()['_segment'] = numba.njit(cache=True, nogil=True)(_segment_py)
     return {'segments': numba.njit(cache=True, nogil=True)(_segments_loop),
             'paths': numba.njit(cache=True, nogil=True)(_paths_loop)}
 
 
-def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, v0: float,
-                u1: float, v1: float) -> int:
-    """Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`."""
+def _box_blocked_py(blocks: np.ndarray, band0: float, band1: float, along0: float,
+                    along1: float, row_mode: bool) -> bool:
+    """
+    Return whether the cells of bands band0..band1, along-axis cells along0..along1, may
+    hold a blocked cell (False: certainly none; the arguments are integer-valued floats).
+
+    Counted on the block table (:func:`_block_table`) over the blocks covering the box, a
+    superset of it, so False is exact and True only means "walk these bands".  Indices
+    past the map (the pad bands -1 and height, or width) are clamped onto it: the pad holds
+    no blocked cell, so the superset stays a superset.
+    """
+    if row_mode:
+        r0, r1, c0, c1 = band0, band1, along0, along1
+    else:
+        r0, r1, c0, c1 = along0, along1, band0, band1
+    last_row = ((blocks.shape[0] - 1) << BLOCK_SHIFT) - 1
+    last_col = ((blocks.shape[1] - 1) << BLOCK_SHIFT) - 1
+    i0 = int(min(max(r0, 0.0), last_row)) >> BLOCK_SHIFT
+    i1 = (int(min(max(r1, 0.0), last_row)) >> BLOCK_SHIFT) + 1
+    j0 = int(min(max(c0, 0.0), last_col)) >> BLOCK_SHIFT
+    j1 = (int(min(max(c1, 0.0), last_col)) >> BLOCK_SHIFT) + 1
+    return blocks[i1, j1] - blocks[i0, j1] - blocks[i1, j0] + blocks[i0, j0] > 0
+
+
+_box_blocked = _box_blocked_py  # replaced by the compiled version in _kernels()
+
+
+def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
+                u0: float, v0: float, u1: float, v1: float) -> int:
+    """
+    Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
+
+    The bands are walked in chunks of :data:`CHUNK_BANDS`; a chunk whose bounding box holds
+    no blocked cell (:func:`_box_blocked`) adds nothing and is skipped.  Exact, not a
+    filter: the long-axis value is monotone along the segment, so each band's interval
+    lies within the chunk's (the values at its first and last band lines, computed with
+    the same operations as the band walk, hence the same floats), and a skipped chunk's
+    cells are all free.  The whole segment's box is tried first (one lookup for a segment
+    in open space).
+    """
     du, dv = u1 - u0, v1 - v0
-    if abs(dv) <= abs(du):
+    row_mode = abs(dv) <= abs(du)
+    if row_mode:
         band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
     else:
         band0, band1, along0, along1 = u0, u1, v0, v1
@@ -161,30 +231,48 @@ def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, 
     flat = db < EPS
     slope = ratio0 / (1.0 if flat else ratio1)
     low, high = min(along0, along1), max(along0, along1)
+    if not _box_blocked(blocks, band_lo, band_lo + (bands - 1), np.floor(low - EPS),
+                        np.floor(high + EPS), row_mode):
+        return 0
     shift_lo = 1.0 - EPS + stride
     shift_hi = 2.0 + EPS + stride
     line = band_lo
     prev = min(max(line - b0, 0.0), db) * slope + a0
     total = 0
-    for _ in range(bands):
-        following = line + 1.0
-        value = min(max(following - b0, 0.0), db) * slope + a0
+    done = 0
+    while done < bands:
+        count = min(CHUNK_BANDS, bands - done)
+        done += count
+        end = line + count
+        last = min(max(end - b0, 0.0), db) * slope + a0
         if flat:
             lo, hi = low, high
         else:
-            lo, hi = min(prev, value), max(prev, value)
-        base = line * stride + offset
-        total += table[int(np.floor(hi + shift_hi) + base)] - table[
-            int(np.floor(lo + shift_lo) + base)]
-        prev = value
-        line = following
+            lo, hi = min(prev, last), max(prev, last)
+        if not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS), np.floor(hi + EPS),
+                            row_mode):
+            line, prev = end, last
+            continue
+        for _ in range(count):
+            following = line + 1.0
+            value = min(max(following - b0, 0.0), db) * slope + a0
+            if flat:
+                lo, hi = low, high
+            else:
+                lo, hi = min(prev, value), max(prev, value)
+            base = line * stride + offset
+            total += table[int(np.floor(hi + shift_hi) + base)] - table[
+                int(np.floor(lo + shift_lo) + base)]
+            prev = value
+            line = following
     return total
 
 
 _segment = _segment_py  # replaced by the compiled version in _kernels()
 
 
-def _segments_loop(table: np.ndarray, stride: float, col_offset: float, pts: np.ndarray,
+def _segments_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
+                   pts: np.ndarray,
                    lengths: np.ndarray, want_lengths: bool) -> np.ndarray:
     """Band counts of a (4, S) batch (compiled; see :func:`_kernels`)."""
     nseg = pts.shape[1]
@@ -193,11 +281,12 @@ def _segments_loop(table: np.ndarray, stride: float, col_offset: float, pts: np.
         u0, v0, u1, v1 = pts[0, s], pts[1, s], pts[2, s], pts[3, s]
         if want_lengths:
             lengths[s] = math.hypot(u1 - u0, v1 - v0)
-        out[s] = _segment(table, stride, col_offset, u0, v0, u1, v1)
+        out[s] = _segment(table, blocks, stride, col_offset, u0, v0, u1, v1)
     return out
 
 
-def _paths_loop(table: np.ndarray, stride: float, col_offset: float, interior: np.ndarray,
+def _paths_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
+                interior: np.ndarray,
                 start: np.ndarray, goal: np.ndarray, limits: np.ndarray,
                 lengths: np.ndarray) -> np.ndarray:
     """Return nO of the paths start -> interior[i] -> goal, lengths (cells) into ``lengths``."""
@@ -218,7 +307,7 @@ def _paths_loop(table: np.ndarray, stride: float, col_offset: float, interior: n
             else:
                 qu, qv = goal[0], goal[1]
             length += math.hypot(qu - pu, qv - pv)
-            total += _segment(table, stride, col_offset, pu, pv, qu, qv)
+            total += _segment(table, blocks, stride, col_offset, pu, pv, qu, qv)
             pu, pv = qu, qv
         lengths[i] = length
         out[i] = total + (1 if outside else 0)
@@ -267,8 +356,9 @@ def _band_counts(tables: _Tables, pts: np.ndarray,
         return _band_counts_numpy(tables, pts, lengths)
     pts = np.ascontiguousarray(pts, dtype=float)
     want = lengths is not None
-    return kernels['segments'](tables.flat, float(tables.stride), float(tables.col_offset),
-                               pts, lengths if want else np.empty(0), want)
+    return kernels['segments'](tables.flat, tables.blocks, float(tables.stride),
+                               float(tables.col_offset), pts,
+                               lengths if want else np.empty(0), want)
 
 
 def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
@@ -397,7 +487,8 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
     kernels = _kernels()
     if kernels is not None:
         lengths = np.empty(n)
-        counts = kernels['paths'](tables.flat, float(tables.stride), float(tables.col_offset),
+        counts = kernels['paths'](tables.flat, tables.blocks, float(tables.stride),
+                                  float(tables.col_offset),
                                   np.ascontiguousarray(interior, dtype=float),
                                   np.asarray(start, dtype=float),
                                   np.asarray(goal, dtype=float), limits, lengths)
