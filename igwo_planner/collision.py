@@ -79,15 +79,18 @@ class _Tables:
     ``flat`` holds two tables back to back, both with ``stride = max(W, H) + 3`` entries per
     band: rows (``height + 2`` bands: -1 .. height) and columns (``width + 2`` bands), then
     a zero tail.  Entry ``[band + 1, c + 2]`` is the number of blocked cells of that band up
-    to and including cell ``c`` (entries past the band's end repeat its total).  int32 for
-    maps up to 8 M cells (no conversion in the hot path), int16 above to halve the memory.
+    to and including cell ``c`` (entries past the band's end repeat its total).  int16 (a
+    band's count is at most its length) for maps up to 32 000 cells a side, so that
+    every map of that size runs the same compiled specialization: a second one (int32, as
+    small maps had) costs its compile, or ~0.3 s of cache loading, in the first plan on
+    the first large map of a process.
     """
 
     def __init__(self, grid: Grid) -> None:
         blocked = grid.blocked
         height, width = blocked.shape
         stride = max(height, width) + 3
-        dtype = np.int32 if blocked.size <= 8_000_000 else np.int16
+        dtype = np.int16 if stride <= np.iinfo(np.int16).max else np.int32
         # Both tables are views into one zeroed buffer (no concatenating copy, which costs
         # about a fifth of the build on a 4000 x 4000 map).  Zero tail: the junk pair
         # between two segments may index up to one band row plus one row length past the
@@ -98,23 +101,32 @@ class _Tables:
         np.cumsum(blocked, axis=1, dtype=dtype, out=rows[1:-1, 2:width + 2])
         rows[1:-1, width + 2:] = rows[1:-1, width + 1:width + 2]
         cols = self.flat[n_rows:n_rows + n_cols].reshape(width + 2, stride)
-        np.cumsum(blocked.T, axis=1, dtype=dtype, out=cols[1:-1, 2:height + 2])
+        # Column prefix sums down strips of _STRIP columns: the transposed write of one
+        # strip stays in cache, where a whole-map transposed cumsum runs ~3x slower.
+        for c0 in range(0, width, _STRIP):
+            c1 = min(c0 + _STRIP, width)
+            np.cumsum(blocked[:, c0:c1], axis=0, dtype=dtype,
+                      out=cols[1 + c0:1 + c1, 2:height + 2].T)
         cols[1:-1, height + 2:] = cols[1:-1, height + 1:height + 2]
         self.stride = stride
-        self.blocks = _block_table(blocked)
+        self.blocks = _block_table(rows, height, width)
         self.column_shift = np.array([[1.0 - EPS + stride], [2.0 + EPS + stride]])
         self.col_offset = rows.size
         self.width = width
         self.height = height
 
 
-#: Side (cells, a power of two) of the blocks of :func:`_block_table`, and its log2.
+#: Columns per strip of the column table's build (see :class:`_Tables`).
+_STRIP = 32
+#: log2 of the side (cells) of the blocks of :func:`_block_table`.
 BLOCK_SHIFT = 3
-#: Bands the compiled kernel walks per box test (see :func:`_segment_py`).
-CHUNK_BANDS = 16
+#: Bands per box test of the compiled kernel: chunks, then sub-chunks of blocked chunks
+#: (see :func:`_segment_py`; 32 / 8 measured fastest of 8..64 / 4..16 at 4000 x 4000).
+CHUNK_BANDS = 32
+INNER_BANDS = 8
 
 
-def _block_table(blocked: np.ndarray) -> np.ndarray:
+def _block_table(row_prefix: np.ndarray, height: int, width: int) -> np.ndarray:
     """
     Return the summed-area table of the blocked-cell counts of 8 x 8 blocks (int32).
 
@@ -123,15 +135,18 @@ def _block_table(blocked: np.ndarray) -> np.ndarray:
     it to skip, exactly, every run of bands whose bounding box holds no blocked cell: the
     work of a long segment in open space is then its number of chunks, not of bands.  A
     1/64-size table (about 1 MB on a 4000 x 4000 map) stays in cache, unlike a full-size
-    one, and takes a few milliseconds to build.
+    one.  Read off the row table's prefix sums (``row_prefix``, laid out as in
+    :class:`_Tables`) at the block edges, so the blocked mask is not scanned again.
     """
-    height, width = blocked.shape
     side = 1 << BLOCK_SHIFT
     rows, cols = -(-height // side), -(-width // side)
-    padded = np.zeros((rows * side, cols * side), dtype=np.int32)
-    padded[:height, :width] = blocked
+    # Entry c + 2 of a row counts its cells up to column c: block j starts after entry
+    # j * side + 1; past the row's end the entries repeat its total.
+    edges = np.minimum(np.arange(cols + 1) * side + 1, width + 1)
+    per_row = np.zeros((rows * side, cols), dtype=np.int32)
+    per_row[:height] = np.diff(row_prefix[1:height + 1, edges], axis=1)
+    counts = per_row.reshape(rows, side, cols).sum(axis=1, dtype=np.int32)
     table = np.zeros((rows + 1, cols + 1), dtype=np.int32)
-    counts = padded.reshape(rows, side, cols, side).sum(axis=(1, 3), dtype=np.int32)
     np.cumsum(np.cumsum(counts, axis=0, dtype=np.int32), axis=1, dtype=np.int32,
               out=table[1:, 1:])
     return table
@@ -253,18 +268,32 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
                             row_mode):
             line, prev = end, last
             continue
-        for _ in range(count):
-            following = line + 1.0
-            value = min(max(following - b0, 0.0), db) * slope + a0
+        inner_done = 0
+        while inner_done < count:
+            step = min(INNER_BANDS, count - inner_done)
+            inner_done += step
+            stop = line + step
+            stop_value = min(max(stop - b0, 0.0), db) * slope + a0
             if flat:
                 lo, hi = low, high
             else:
-                lo, hi = min(prev, value), max(prev, value)
-            base = line * stride + offset
-            total += table[int(np.floor(hi + shift_hi) + base)] - table[
-                int(np.floor(lo + shift_lo) + base)]
-            prev = value
-            line = following
+                lo, hi = min(prev, stop_value), max(prev, stop_value)
+            if not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
+                                np.floor(hi + EPS), row_mode):
+                line, prev = stop, stop_value
+                continue
+            for _ in range(step):
+                following = line + 1.0
+                value = min(max(following - b0, 0.0), db) * slope + a0
+                if flat:
+                    lo, hi = low, high
+                else:
+                    lo, hi = min(prev, value), max(prev, value)
+                base = line * stride + offset
+                total += table[int(np.floor(hi + shift_hi) + base)] - table[
+                    int(np.floor(lo + shift_lo) + base)]
+                prev = value
+                line = following
     return total
 
 

@@ -120,6 +120,34 @@ def test_compiled_and_numpy_agree_bit_for_bit() -> None:
         assert np.array_equal(results[1], results[3]), 'paths'
 
 
+@settings(deadline=None, max_examples=15)
+@given(seed=st.integers(0, 10 ** 6), density=st.sampled_from([0.0005, 0.003, 0.02]))
+def test_chunk_skipping_is_exact_on_long_segments(seed: int, density: float) -> None:
+    # The compiled kernel skips chunks of bands whose block box is free; the numpy code
+    # walks every band.  On a big sparse grid (long segments: many chunks, most skipped,
+    # some grazing a block with a blocked cell just off the segment) both must give the
+    # same counts, and a sample must match the exact oracle.
+    rng = np.random.default_rng(seed)
+    width, height = rng.integers(300, 700, 2)
+    blocked = rng.random((height, width)) < density
+    blocked[rng.integers(0, height, 3), :] |= rng.random((3, width)) < 0.5  # wall pieces
+    grid = Grid.from_mask(blocked, 1.0)
+    p0, p1 = _random_segments(rng, width, height, 400, int(rng.choice([1, 4, 1024])))
+    p1[3::11] = np.clip(p0[3::11] + rng.normal(0.0, 1e-7, p0[3::11].shape),
+                        0, [width, height])  # near-degenerate
+    p1[5::13, 0] = p0[5::13, 0] + 1e-10  # within EPS of vertical
+    p1[5::13] = np.clip(p1[5::13], 0, [width, height])
+    counts = []
+    for backend in BACKENDS:
+        with _backend(backend):
+            counts.append(segment_obstacle_counts(grid, p0, p1))
+    assert np.array_equal(counts[0], counts[1])
+    lattice = np.setdiff1d(np.arange(400), np.r_[3:400:11, 5:400:13])  # no EPS decisions
+    sample = rng.choice(lattice, 8, replace=False)
+    assert [int(counts[0][i]) for i in sample] == [
+        _oracle(blocked, p0[i], p1[i]) for i in sample]
+
+
 def test_one_batch_of_many_long_segments_on_a_big_grid() -> None:
     # Thousands of segments in one call (large flat indices), endpoints on the lattice so
     # that every corner crossing is exact: the batch must equal the oracle segment by
