@@ -49,6 +49,11 @@ agents, segments, bands or cells.
 
 Two implementations of that arithmetic, bit-identical (tested): numpy (~45 whole-batch
 calls per batch) and, when numba is installed, the same operations as compiled loops.  The
+compiled loop also skips, exactly, every run of bands whose bounding box holds no blocked
+cell (a summed-area table of 8 x 8 block counts answers that in four lookups; chunks of 32
+bands, then 8): on large maps a long segment in open space costs its chunks instead of its
+bands, and the band walk is left to the stretches near obstacles (issue 12 part 4: 3x
+fewer plan seconds at 4000 x 4000, bench/planning.py's large4000 section).  The
 paper's setting is bound by numpy's per-call overhead (600 batches of a few thousand bands
 per plan), so the kernels plan it about 2.5 times as fast: the figures are bench/planning.py's,
 in docs/results/bench/planning.json and the README's performance table.  Set
