@@ -64,6 +64,7 @@ import array
 from collections.abc import Callable
 import json
 import math
+import os
 from pathlib import Path
 import sys
 import time
@@ -294,6 +295,7 @@ def bench_large(queries: int, repeats: int, width: int = 1000,
     out['plan_time_s'] = _stats(times)
     out['plan_cpu_s'] = _stats([r['cpu_s'] for r in rows])
     out['success_rate'] = float(np.mean([r['feasible'] for r in rows]))
+    out['load_average_1min'] = os.getloadavg()[0]  # a shared machine: how loaded it was
     out['queries'] = rows
     ok = [r for r in rows if r['feasible'] and r['iterations'] > 0]
     if len(ok) >= 3:
@@ -421,7 +423,7 @@ def _print_large(large: dict[str, Any] | None, target: str) -> None:
     t = large['plan_time_s']
     print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
           f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
-          f"{large['success_rate']:.0%}  {target}")
+          f"{large['success_rate']:.0%}, load {large['load_average_1min']:.1f}  {target}")
     if 'time_vs_length' in large:
         fit = large['time_vs_length']
         print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"
