@@ -201,10 +201,11 @@ def _box_blocked_py(blocks: np.ndarray, band0: float, band1: float, along0: floa
     Return whether a box of cells may hold a blocked cell (False: certainly none).
 
     The box is bands band0..band1 by along-axis cells along0..along1 (integer-valued
-    floats; rows by columns in row mode, columns by rows otherwise).  Counted on the block table (:func:`_block_table`) over the blocks covering the box, a
-    superset of it, so False is exact and True only means "walk these bands".  Indices
-    past the map (the pad bands -1 and height, or width) are clamped onto it: the pad holds
-    no blocked cell, so the superset stays a superset.
+    floats; rows by columns in row mode, columns by rows otherwise).  Counted on the
+    block table (:func:`_block_table`) over the blocks covering the box, a superset of it,
+    so False is exact and True only means "walk these bands".  Indices past the map (the
+    pad bands -1 and height, or width) are clamped onto it: the pad holds no blocked cell,
+    so the superset stays a superset.
     """
     if row_mode:
         r0, r1, c0, c1 = band0, band1, along0, along1
