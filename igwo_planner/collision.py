@@ -228,8 +228,9 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
     """
     Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
 
-    The bands are walked in chunks of :data:`CHUNK_BANDS`; a chunk whose bounding box holds
-    no blocked cell (:func:`_box_blocked`) adds nothing and is skipped.  Exact, not a
+    The bands are walked in chunks of :data:`CHUNK_BANDS`, then :data:`INNER_BANDS`; a
+    chunk whose bounding box holds no blocked cell (:func:`_box_blocked`) adds nothing and
+    is skipped (on segments of at least CHUNK_BANDS bands; shorter ones are walked).  Exact, not a
     filter: the long-axis value is monotone along the segment, so each band's interval
     lies within the chunk's (the values at its first and last band lines, computed with
     the same operations as the band walk, hence the same floats), and a skipped chunk's
@@ -252,9 +253,13 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
     flat = db < EPS
     slope = ratio0 / (1.0 if flat else ratio1)
     low, high = min(along0, along1), max(along0, along1)
-    if not _box_blocked(blocks, band_lo, band_lo + (bands - 1), np.floor(low - EPS),
-                        np.floor(high + EPS), row_mode):
+    # Box tests pay only on long segments: a short one (the paper's 20 x 20 map) is walked
+    # band by band in one chunk, without them.
+    boxes = bands >= CHUNK_BANDS
+    if boxes and not _box_blocked(blocks, band_lo, band_lo + (bands - 1),
+                                  np.floor(low - EPS), np.floor(high + EPS), row_mode):
         return 0
+    chunk, inner = (CHUNK_BANDS, INNER_BANDS) if boxes else (bands, bands)
     shift_lo = 1.0 - EPS + stride
     shift_hi = 2.0 + EPS + stride
     line = band_lo
@@ -262,7 +267,7 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
     total = 0
     done = 0
     while done < bands:
-        count = min(CHUNK_BANDS, bands - done)
+        count = min(chunk, bands - done)
         done += count
         end = line + count
         last = min(max(end - b0, 0.0), db) * slope + a0
@@ -270,13 +275,13 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
             lo, hi = low, high
         else:
             lo, hi = min(prev, last), max(prev, last)
-        if not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS), np.floor(hi + EPS),
-                            row_mode):
+        if boxes and not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS),
+                                      np.floor(hi + EPS), row_mode):
             line, prev = end, last
             continue
         inner_done = 0
         while inner_done < count:
-            step = min(INNER_BANDS, count - inner_done)
+            step = min(inner, count - inner_done)
             inner_done += step
             stop = line + step
             stop_value = min(max(stop - b0, 0.0), db) * slope + a0
@@ -284,8 +289,8 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
                 lo, hi = low, high
             else:
                 lo, hi = min(prev, stop_value), max(prev, stop_value)
-            if not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
-                                np.floor(hi + EPS), row_mode):
+            if boxes and not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
+                                          np.floor(hi + EPS), row_mode):
                 line, prev = stop, stop_value
                 continue
             for _ in range(step):
