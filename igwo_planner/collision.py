@@ -187,9 +187,10 @@ def _compile() -> dict[str, Any]:
         import numba
     except ImportError:
         return {'none': None}
-    # The loops call _segment (and it _box_blocked) by their global names: point them at
-    # the compiled versions first.
+    # The loops call _segment and _segment_chunked (and it _box_blocked) by their global
+    # names: point them at the compiled versions first.
     globals()['_box_blocked'] = numba.njit(cache=True, nogil=True)(_box_blocked_py)
+    globals()['_segment_chunked'] = numba.njit(cache=True, nogil=True)(_segment_chunked_py)
     globals()['_segment'] = numba.njit(cache=True, nogil=True)(_segment_py)
     return {'segments': numba.njit(cache=True, nogil=True)(_segments_loop),
             'paths': numba.njit(cache=True, nogil=True)(_paths_loop)}
@@ -223,14 +224,17 @@ def _box_blocked_py(blocks: np.ndarray, band0: float, band1: float, along0: floa
 _box_blocked = _box_blocked_py  # replaced by the compiled version in _kernels()
 
 
-def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
-                u0: float, v0: float, u1: float, v1: float) -> int:
+def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
+                        col_offset: float, u0: float, v0: float, u1: float,
+                        v1: float) -> int:
     """
-    Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
+    Blocked cells one segment touches, skipping blocked-free chunks of bands.
 
-    The bands are walked in chunks of :data:`CHUNK_BANDS`, then :data:`INNER_BANDS`; a
-    chunk whose bounding box holds no blocked cell (:func:`_box_blocked`) adds nothing and
-    is skipped (on segments of at least CHUNK_BANDS bands; shorter ones are walked).  Exact, not a
+    The compiled loops call it for segments of at least :data:`CHUNK_BANDS` bands (where
+    :func:`_segment` returns -1); it counts any segment as :func:`_segment` does.  The
+    bands are walked in chunks of CHUNK_BANDS, then :data:`INNER_BANDS`; a chunk whose
+    bounding box holds no blocked cell (:func:`_box_blocked`) adds nothing and is skipped
+    (on segments of at least CHUNK_BANDS bands; shorter ones are walked).  Exact, not a
     filter: the long-axis value is monotone along the segment, so each band's interval
     lies within the chunk's (the values at its first and last band lines, computed with
     the same operations as the band walk, hence the same floats), and a skipped chunk's
@@ -308,6 +312,59 @@ def _segment_py(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
     return total
 
 
+_segment_chunked = _segment_chunked_py  # replaced by the compiled version in _kernels()
+
+
+def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, v0: float,
+                u1: float, v1: float) -> int:
+    """
+    Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
+
+    The plain band walk, for segments of fewer than :data:`CHUNK_BANDS` bands (all of the
+    paper's 20 x 20 map); -1 for longer ones, which the loops hand to
+    :func:`_segment_chunked`.  Kept apart from it, and without calls or the block table:
+    a compiled function that passes arrays on to another call increfs and decrefs them
+    (atomic NRT operations) on every call, which made the short segments' kernel ~30 %
+    slower when both walks were one function (numba does not prune those refcounts
+    across a call).
+    """
+    du, dv = u1 - u0, v1 - v0
+    if abs(dv) <= abs(du):
+        band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
+    else:
+        band0, band1, along0, along1 = u0, u1, v0, v1
+        ratio0, ratio1, offset = dv, du, col_offset
+    b0 = min(band0, band1)
+    b1 = max(band0, band1)
+    a0 = along1 if band1 < band0 else along0
+    db = b1 - b0
+    band_lo = np.floor(b0 + (-EPS))
+    bands = int(np.floor(b1 + EPS) - band_lo) + 1
+    if bands >= CHUNK_BANDS:
+        return -1
+    flat = db < EPS
+    slope = ratio0 / (1.0 if flat else ratio1)
+    low, high = min(along0, along1), max(along0, along1)
+    shift_lo = 1.0 - EPS + stride
+    shift_hi = 2.0 + EPS + stride
+    line = band_lo
+    prev = min(max(line - b0, 0.0), db) * slope + a0
+    total = 0
+    for _ in range(bands):
+        following = line + 1.0
+        value = min(max(following - b0, 0.0), db) * slope + a0
+        if flat:
+            lo, hi = low, high
+        else:
+            lo, hi = min(prev, value), max(prev, value)
+        base = line * stride + offset
+        total += table[int(np.floor(hi + shift_hi) + base)] - table[
+            int(np.floor(lo + shift_lo) + base)]
+        prev = value
+        line = following
+    return total
+
+
 _segment = _segment_py  # replaced by the compiled version in _kernels()
 
 
@@ -321,7 +378,10 @@ def _segments_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_off
         u0, v0, u1, v1 = pts[0, s], pts[1, s], pts[2, s], pts[3, s]
         if want_lengths:
             lengths[s] = math.hypot(u1 - u0, v1 - v0)
-        out[s] = _segment(table, blocks, stride, col_offset, u0, v0, u1, v1)
+        count = _segment(table, stride, col_offset, u0, v0, u1, v1)
+        if count < 0:
+            count = _segment_chunked(table, blocks, stride, col_offset, u0, v0, u1, v1)
+        out[s] = count
     return out
 
 
@@ -347,7 +407,10 @@ def _paths_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset
             else:
                 qu, qv = goal[0], goal[1]
             length += math.hypot(qu - pu, qv - pv)
-            total += _segment(table, blocks, stride, col_offset, pu, pv, qu, qv)
+            count = _segment(table, stride, col_offset, pu, pv, qu, qv)
+            if count < 0:
+                count = _segment_chunked(table, blocks, stride, col_offset, pu, pv, qu, qv)
+            total += count
             pu, pv = qu, qv
         lengths[i] = length
         out[i] = total + (1 if outside else 0)
