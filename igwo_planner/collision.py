@@ -49,6 +49,11 @@ agents, segments, bands or cells.
 
 Two implementations of that arithmetic, bit-identical (tested): numpy (~45 whole-batch
 calls per batch) and, when numba is installed, the same operations as compiled loops.  The
+compiled loop also skips, exactly, every run of bands whose bounding box holds no blocked
+cell (a summed-area table of 8 x 8 block counts answers that in four lookups; chunks of 32
+bands, then 8): on large maps a long segment in open space costs its chunks instead of its
+bands, and the band walk is left to the stretches near obstacles (issue 12 part 4: 3x
+fewer plan seconds at 4000 x 4000, bench/planning.py's large4000 section).  The
 paper's setting is bound by numpy's per-call overhead (600 batches of a few thousand bands
 per plan), so the kernels plan it about 2.5 times as fast: the figures are bench/planning.py's,
 in docs/results/bench/planning.json and the README's performance table.  Set
@@ -79,15 +84,18 @@ class _Tables:
     ``flat`` holds two tables back to back, both with ``stride = max(W, H) + 3`` entries per
     band: rows (``height + 2`` bands: -1 .. height) and columns (``width + 2`` bands), then
     a zero tail.  Entry ``[band + 1, c + 2]`` is the number of blocked cells of that band up
-    to and including cell ``c`` (entries past the band's end repeat its total).  int32 for
-    maps up to 8 M cells (no conversion in the hot path), int16 above to halve the memory.
+    to and including cell ``c`` (entries past the band's end repeat its total).  int16 (a
+    band's count is at most its length) for maps up to 32 000 cells a side, so that
+    every map of that size runs the same compiled specialization: a second one (int32, as
+    small maps had) costs its compile, or ~0.3 s of cache loading, in the first plan on
+    the first large map of a process.
     """
 
     def __init__(self, grid: Grid) -> None:
         blocked = grid.blocked
         height, width = blocked.shape
         stride = max(height, width) + 3
-        dtype = np.int32 if blocked.size <= 8_000_000 else np.int16
+        dtype = np.int16 if stride <= np.iinfo(np.int16).max else np.int32
         # Both tables are views into one zeroed buffer (no concatenating copy, which costs
         # about a fifth of the build on a 4000 x 4000 map).  Zero tail: the junk pair
         # between two segments may index up to one band row plus one row length past the
@@ -98,13 +106,55 @@ class _Tables:
         np.cumsum(blocked, axis=1, dtype=dtype, out=rows[1:-1, 2:width + 2])
         rows[1:-1, width + 2:] = rows[1:-1, width + 1:width + 2]
         cols = self.flat[n_rows:n_rows + n_cols].reshape(width + 2, stride)
-        np.cumsum(blocked.T, axis=1, dtype=dtype, out=cols[1:-1, 2:height + 2])
+        # Column prefix sums down strips of _STRIP columns: the transposed write of one
+        # strip stays in cache, where a whole-map transposed cumsum runs ~3x slower.
+        for c0 in range(0, width, _STRIP):
+            c1 = min(c0 + _STRIP, width)
+            np.cumsum(blocked[:, c0:c1], axis=0, dtype=dtype,
+                      out=cols[1 + c0:1 + c1, 2:height + 2].T)
         cols[1:-1, height + 2:] = cols[1:-1, height + 1:height + 2]
         self.stride = stride
+        self.blocks = _block_table(rows, height, width)
         self.column_shift = np.array([[1.0 - EPS + stride], [2.0 + EPS + stride]])
         self.col_offset = rows.size
         self.width = width
         self.height = height
+
+
+#: Columns per strip of the column table's build (see :class:`_Tables`).
+_STRIP = 32
+#: log2 of the side (cells) of the blocks of :func:`_block_table`.
+BLOCK_SHIFT = 3
+#: Bands per box test of the compiled kernel: chunks, then sub-chunks of blocked chunks
+#: (see :func:`_segment_py`; 32 / 8 measured fastest of 8..64 / 4..16 at 4000 x 4000).
+CHUNK_BANDS = 32
+INNER_BANDS = 8
+
+
+def _block_table(row_prefix: np.ndarray, height: int, width: int) -> np.ndarray:
+    """
+    Return the summed-area table of the blocked-cell counts of 8 x 8 blocks (int32).
+
+    Entry ``[i, j]`` is the number of blocked cells in block rows < i and block columns
+    < j, so any rectangle of blocks is counted in four lookups.  The compiled kernel uses
+    it to skip, exactly, every run of bands whose bounding box holds no blocked cell: the
+    work of a long segment in open space is then its number of chunks, not of bands.  A
+    1/64-size table (about 1 MB on a 4000 x 4000 map) stays in cache, unlike a full-size
+    one.  Read off the row table's prefix sums (``row_prefix``, laid out as in
+    :class:`_Tables`) at the block edges, so the blocked mask is not scanned again.
+    """
+    side = 1 << BLOCK_SHIFT
+    rows, cols = -(-height // side), -(-width // side)
+    # Entry c + 2 of a row counts its cells up to column c: block j starts after entry
+    # j * side + 1; past the row's end the entries repeat its total.
+    edges = np.minimum(np.arange(cols + 1) * side + 1, width + 1)
+    per_row = np.zeros((rows * side, cols), dtype=np.int32)
+    per_row[:height] = np.diff(row_prefix[1:height + 1, edges], axis=1)
+    counts = per_row.reshape(rows, side, cols).sum(axis=1, dtype=np.int32)
+    table = np.zeros((rows + 1, cols + 1), dtype=np.int32)
+    np.cumsum(np.cumsum(counts, axis=0, dtype=np.int32), axis=1, dtype=np.int32,
+              out=table[1:, 1:])
+    return table
 
 
 #: Use the compiled kernels when numba is installed (``IGWO_PLANNER_JIT=0`` disables them).
@@ -137,15 +187,147 @@ def _compile() -> dict[str, Any]:
         import numba
     except ImportError:
         return {'none': None}
-    # The loops call _segment by its global name: point it at the compiled version first.
+    # The loops call _segment and _segment_chunked (and it _box_blocked) by their global
+    # names: point them at the compiled versions first.
+    globals()['_box_blocked'] = numba.njit(cache=True, nogil=True)(_box_blocked_py)
+    globals()['_segment_chunked'] = numba.njit(cache=True, nogil=True)(_segment_chunked_py)
     globals()['_segment'] = numba.njit(cache=True, nogil=True)(_segment_py)
     return {'segments': numba.njit(cache=True, nogil=True)(_segments_loop),
             'paths': numba.njit(cache=True, nogil=True)(_paths_loop)}
 
 
+def _box_blocked_py(blocks: np.ndarray, band0: float, band1: float, along0: float,
+                    along1: float, row_mode: bool) -> bool:
+    """
+    Return whether a box of cells may hold a blocked cell (False: certainly none).
+
+    The box is bands band0..band1 by along-axis cells along0..along1 (integer-valued
+    floats; rows by columns in row mode, columns by rows otherwise).  Counted on the
+    block table (:func:`_block_table`) over the blocks covering the box, a superset of it,
+    so False is exact and True only means "walk these bands".  Indices past the map (the
+    pad bands -1 and height, or width) are clamped onto it: the pad holds no blocked cell,
+    so the superset stays a superset.
+    """
+    if row_mode:
+        r0, r1, c0, c1 = band0, band1, along0, along1
+    else:
+        r0, r1, c0, c1 = along0, along1, band0, band1
+    last_row = ((blocks.shape[0] - 1) << BLOCK_SHIFT) - 1
+    last_col = ((blocks.shape[1] - 1) << BLOCK_SHIFT) - 1
+    i0 = int(min(max(r0, 0.0), last_row)) >> BLOCK_SHIFT
+    i1 = (int(min(max(r1, 0.0), last_row)) >> BLOCK_SHIFT) + 1
+    j0 = int(min(max(c0, 0.0), last_col)) >> BLOCK_SHIFT
+    j1 = (int(min(max(c1, 0.0), last_col)) >> BLOCK_SHIFT) + 1
+    return blocks[i1, j1] - blocks[i0, j1] - blocks[i1, j0] + blocks[i0, j0] > 0
+
+
+_box_blocked = _box_blocked_py  # replaced by the compiled version in _kernels()
+
+
+def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
+                        col_offset: float, u0: float, v0: float, u1: float,
+                        v1: float) -> int:
+    """
+    Blocked cells one segment touches, skipping blocked-free chunks of bands.
+
+    The compiled loops call it for segments of at least :data:`CHUNK_BANDS` bands (where
+    :func:`_segment` returns -1); it counts any segment as :func:`_segment` does.  The
+    bands are walked in chunks of CHUNK_BANDS, then :data:`INNER_BANDS`; a chunk whose
+    bounding box holds no blocked cell (:func:`_box_blocked`) adds nothing and is skipped
+    (on segments of at least CHUNK_BANDS bands; shorter ones are walked).  Exact, not a
+    filter: the long-axis value is monotone along the segment, so each band's interval
+    lies within the chunk's (the values at its first and last band lines, computed with
+    the same operations as the band walk, hence the same floats), and a skipped chunk's
+    cells are all free.  The whole segment's box is tried first (one lookup for a segment
+    in open space).
+    """
+    du, dv = u1 - u0, v1 - v0
+    row_mode = abs(dv) <= abs(du)
+    if row_mode:
+        band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
+    else:
+        band0, band1, along0, along1 = u0, u1, v0, v1
+        ratio0, ratio1, offset = dv, du, col_offset
+    b0 = min(band0, band1)
+    b1 = max(band0, band1)
+    a0 = along1 if band1 < band0 else along0
+    db = b1 - b0
+    band_lo = np.floor(b0 + (-EPS))
+    bands = int(np.floor(b1 + EPS) - band_lo) + 1
+    flat = db < EPS
+    slope = ratio0 / (1.0 if flat else ratio1)
+    low, high = min(along0, along1), max(along0, along1)
+    # Box tests pay only on long segments: a short one (the paper's 20 x 20 map) is walked
+    # band by band in one chunk, without them.
+    boxes = bands >= CHUNK_BANDS
+    if boxes and not _box_blocked(blocks, band_lo, band_lo + (bands - 1),
+                                  np.floor(low - EPS), np.floor(high + EPS), row_mode):
+        return 0
+    chunk, inner = (CHUNK_BANDS, INNER_BANDS) if boxes else (bands, bands)
+    shift_lo = 1.0 - EPS + stride
+    shift_hi = 2.0 + EPS + stride
+    line = band_lo
+    prev = min(max(line - b0, 0.0), db) * slope + a0
+    total = 0
+    done = 0
+    while done < bands:
+        count = min(chunk, bands - done)
+        done += count
+        end = line + count
+        last = min(max(end - b0, 0.0), db) * slope + a0
+        if flat:
+            lo, hi = low, high
+        else:
+            lo, hi = min(prev, last), max(prev, last)
+        if boxes and not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS),
+                                      np.floor(hi + EPS), row_mode):
+            line, prev = end, last
+            continue
+        inner_done = 0
+        while inner_done < count:
+            step = min(inner, count - inner_done)
+            inner_done += step
+            stop = line + step
+            stop_value = min(max(stop - b0, 0.0), db) * slope + a0
+            if flat:
+                lo, hi = low, high
+            else:
+                lo, hi = min(prev, stop_value), max(prev, stop_value)
+            if boxes and not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
+                                          np.floor(hi + EPS), row_mode):
+                line, prev = stop, stop_value
+                continue
+            for _ in range(step):
+                following = line + 1.0
+                value = min(max(following - b0, 0.0), db) * slope + a0
+                if flat:
+                    lo, hi = low, high
+                else:
+                    lo, hi = min(prev, value), max(prev, value)
+                base = line * stride + offset
+                total += table[int(np.floor(hi + shift_hi) + base)] - table[
+                    int(np.floor(lo + shift_lo) + base)]
+                prev = value
+                line = following
+    return total
+
+
+_segment_chunked = _segment_chunked_py  # replaced by the compiled version in _kernels()
+
+
 def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, v0: float,
                 u1: float, v1: float) -> int:
-    """Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`."""
+    """
+    Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
+
+    The plain band walk, for segments of fewer than :data:`CHUNK_BANDS` bands (all of the
+    paper's 20 x 20 map); -1 for longer ones, which the loops hand to
+    :func:`_segment_chunked`.  Kept apart from it, and without calls or the block table:
+    a compiled function that passes arrays on to another call increfs and decrefs them
+    (atomic NRT operations) on every call, which made the short segments' kernel ~30 %
+    slower when both walks were one function (numba does not prune those refcounts
+    across a call).
+    """
     du, dv = u1 - u0, v1 - v0
     if abs(dv) <= abs(du):
         band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
@@ -158,6 +340,8 @@ def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, 
     db = b1 - b0
     band_lo = np.floor(b0 + (-EPS))
     bands = int(np.floor(b1 + EPS) - band_lo) + 1
+    if bands >= CHUNK_BANDS:
+        return -1
     flat = db < EPS
     slope = ratio0 / (1.0 if flat else ratio1)
     low, high = min(along0, along1), max(along0, along1)
@@ -184,7 +368,8 @@ def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, 
 _segment = _segment_py  # replaced by the compiled version in _kernels()
 
 
-def _segments_loop(table: np.ndarray, stride: float, col_offset: float, pts: np.ndarray,
+def _segments_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
+                   pts: np.ndarray,
                    lengths: np.ndarray, want_lengths: bool) -> np.ndarray:
     """Band counts of a (4, S) batch (compiled; see :func:`_kernels`)."""
     nseg = pts.shape[1]
@@ -193,11 +378,15 @@ def _segments_loop(table: np.ndarray, stride: float, col_offset: float, pts: np.
         u0, v0, u1, v1 = pts[0, s], pts[1, s], pts[2, s], pts[3, s]
         if want_lengths:
             lengths[s] = math.hypot(u1 - u0, v1 - v0)
-        out[s] = _segment(table, stride, col_offset, u0, v0, u1, v1)
+        count = _segment(table, stride, col_offset, u0, v0, u1, v1)
+        if count < 0:
+            count = _segment_chunked(table, blocks, stride, col_offset, u0, v0, u1, v1)
+        out[s] = count
     return out
 
 
-def _paths_loop(table: np.ndarray, stride: float, col_offset: float, interior: np.ndarray,
+def _paths_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
+                interior: np.ndarray,
                 start: np.ndarray, goal: np.ndarray, limits: np.ndarray,
                 lengths: np.ndarray) -> np.ndarray:
     """Return nO of the paths start -> interior[i] -> goal, lengths (cells) into ``lengths``."""
@@ -218,7 +407,10 @@ def _paths_loop(table: np.ndarray, stride: float, col_offset: float, interior: n
             else:
                 qu, qv = goal[0], goal[1]
             length += math.hypot(qu - pu, qv - pv)
-            total += _segment(table, stride, col_offset, pu, pv, qu, qv)
+            count = _segment(table, stride, col_offset, pu, pv, qu, qv)
+            if count < 0:
+                count = _segment_chunked(table, blocks, stride, col_offset, pu, pv, qu, qv)
+            total += count
             pu, pv = qu, qv
         lengths[i] = length
         out[i] = total + (1 if outside else 0)
@@ -267,8 +459,9 @@ def _band_counts(tables: _Tables, pts: np.ndarray,
         return _band_counts_numpy(tables, pts, lengths)
     pts = np.ascontiguousarray(pts, dtype=float)
     want = lengths is not None
-    return kernels['segments'](tables.flat, float(tables.stride), float(tables.col_offset),
-                               pts, lengths if want else np.empty(0), want)
+    return kernels['segments'](tables.flat, tables.blocks, float(tables.stride),
+                               float(tables.col_offset), pts,
+                               lengths if want else np.empty(0), want)
 
 
 def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
@@ -397,7 +590,8 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
     kernels = _kernels()
     if kernels is not None:
         lengths = np.empty(n)
-        counts = kernels['paths'](tables.flat, float(tables.stride), float(tables.col_offset),
+        counts = kernels['paths'](tables.flat, tables.blocks, float(tables.stride),
+                                  float(tables.col_offset),
                                   np.ascontiguousarray(interior, dtype=float),
                                   np.asarray(start, dtype=float),
                                   np.asarray(goal, dtype=float), limits, lengths)
