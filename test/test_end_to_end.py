@@ -108,13 +108,25 @@ def test_planned_path_reaches_the_autopilot_within_1cm(processes: dict[str, Any]
         assert arrived.wait(30.0), 'no plan from the planner'
         planned = convert.path_to_array(plans[-1])
         assert len(planned) >= 2 and np.allclose(planned[-1], (18.0, 18.0), atol=1e-6)
-        future = upload.call_async(Trigger.Request())
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        assert done.wait(30.0), 'upload_mission did not answer'
-        response = future.result()
+        # The plan reaches this probe and the bridge separately, and `plan` is volatile (as
+        # Nav2's): published before the planner's writer has matched the bridge's reader
+        # (graph discovery, which the wait above sees, runs ahead of endpoint matching), it
+        # is not delivered to the bridge. Then upload_mission answers 'no plan received yet';
+        # the goal is sent again, as an operator would, until the bridge has a plan.
+        deadline = time.monotonic() + 20.0
+        while True:
+            response = probe.call_service(upload, Trigger.Request(), 30.0)
+            assert response is not None, 'upload_mission did not answer'
+            if 'no plan received yet' not in response.message:
+                break
+            assert time.monotonic() < deadline, 'the bridge never received a plan'
+            arrived.clear()
+            goal_pub.publish(pose(18.0, 18.0))
+            assert arrived.wait(30.0), 'no plan from the planner'
+            time.sleep(0.2)
         assert response.success, response.message
         assert 'accepted and read back identical' in response.message
+        planned = convert.path_to_array(plans[-1])  # the plan the bridge uploaded
         received = processes['autopilot'].wait_for_mission(10.0)
     finally:
         probe.close()
