@@ -231,10 +231,10 @@ def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
     Blocked cells one segment touches, skipping blocked-free chunks of bands.
 
     The compiled loops call it for segments of at least :data:`CHUNK_BANDS` bands (where
-    :func:`_segment` returns -1); it counts any segment as :func:`_segment` does.  The
-    bands are walked in chunks of CHUNK_BANDS, then :data:`INNER_BANDS`; a chunk whose
-    bounding box holds no blocked cell (:func:`_box_blocked`) adds nothing and is skipped
-    (on segments of at least CHUNK_BANDS bands; shorter ones are walked).  Exact, not a
+    :func:`_segment` returns -1; shorter ones never reach it); it counts a segment as
+    :func:`_segment` does.  The bands are walked in chunks of CHUNK_BANDS, then
+    :data:`INNER_BANDS`; a chunk whose bounding box holds no blocked cell
+    (:func:`_box_blocked`) adds nothing and is skipped.  Exact, not a
     filter: the long-axis value is monotone along the segment, so each band's interval
     lies within the chunk's (the values at its first and last band lines, computed with
     the same operations as the band walk, hence the same floats), and a skipped chunk's
@@ -257,13 +257,9 @@ def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
     flat = db < EPS
     slope = ratio0 / (1.0 if flat else ratio1)
     low, high = min(along0, along1), max(along0, along1)
-    # Box tests pay only on long segments: a short one (the paper's 20 x 20 map) is walked
-    # band by band in one chunk, without them.
-    boxes = bands >= CHUNK_BANDS
-    if boxes and not _box_blocked(blocks, band_lo, band_lo + (bands - 1),
-                                  np.floor(low - EPS), np.floor(high + EPS), row_mode):
+    if not _box_blocked(blocks, band_lo, band_lo + (bands - 1),
+                        np.floor(low - EPS), np.floor(high + EPS), row_mode):
         return 0
-    chunk, inner = (CHUNK_BANDS, INNER_BANDS) if boxes else (bands, bands)
     shift_lo = 1.0 - EPS + stride
     shift_hi = 2.0 + EPS + stride
     line = band_lo
@@ -271,7 +267,7 @@ def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
     total = 0
     done = 0
     while done < bands:
-        count = min(chunk, bands - done)
+        count = min(CHUNK_BANDS, bands - done)
         done += count
         end = line + count
         last = min(max(end - b0, 0.0), db) * slope + a0
@@ -279,13 +275,13 @@ def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
             lo, hi = low, high
         else:
             lo, hi = min(prev, last), max(prev, last)
-        if boxes and not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS),
-                                      np.floor(hi + EPS), row_mode):
+        if not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS),
+                            np.floor(hi + EPS), row_mode):
             line, prev = end, last
             continue
         inner_done = 0
         while inner_done < count:
-            step = min(inner, count - inner_done)
+            step = min(INNER_BANDS, count - inner_done)
             inner_done += step
             stop = line + step
             stop_value = min(max(stop - b0, 0.0), db) * slope + a0
@@ -293,8 +289,8 @@ def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
                 lo, hi = low, high
             else:
                 lo, hi = min(prev, stop_value), max(prev, stop_value)
-            if boxes and not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
-                                          np.floor(hi + EPS), row_mode):
+            if not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
+                                np.floor(hi + EPS), row_mode):
                 line, prev = stop, stop_value
                 continue
             for _ in range(step):
