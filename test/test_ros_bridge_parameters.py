@@ -18,9 +18,9 @@
 import math
 
 from igwo_planner.mission.items import MissionConfigError
-from igwo_planner.ros import bridge_parameters
+from igwo_planner.ros import parameters as planner_parameters
 from igwo_planner.ros.bridge_parameters import configs, PARAMETERS, refusal
-from igwo_planner.ros.parameters import descriptor as planner_descriptor, float_range
+from igwo_planner.ros.parameter_table import descriptor, float_range
 import pytest
 
 DEFAULTS = {name: default for name, (default, _, _) in PARAMETERS.items()}
@@ -49,8 +49,9 @@ def test_refusals_name_the_problem_and_accept_the_defaults() -> None:
 
 
 def test_descriptors_carry_the_ranges_built_as_the_planners_are() -> None:
-    baud = bridge_parameters.descriptor('baud')
+    baud = descriptor('baud', PARAMETERS['baud'])
     assert (baud.integer_range[0].from_value, baud.integer_range[0].to_value) == (1, 4000000)
-    timeout = bridge_parameters.descriptor('timeout')
+    timeout = descriptor('timeout', PARAMETERS['timeout'])
     assert timeout.floating_point_range == float_range(0.01, 60.0)['floating_point_range']
-    assert planner_descriptor('penalty').floating_point_range[0].step == 0.0
+    penalty = descriptor('penalty', planner_parameters.PARAMETERS['penalty'])
+    assert penalty.floating_point_range[0].step == 0.0

@@ -21,7 +21,7 @@ from conftest import ROOT
 from igwo_planner import optim
 from igwo_planner.grid import Grid
 from igwo_planner.objective import OBJECTIVES
-from igwo_planner.ros import parameters
+from igwo_planner.ros import parameter_table, parameters
 from igwo_planner.ros.parameters import PARAMETERS
 import numpy as np
 import pytest
@@ -54,7 +54,7 @@ def test_the_defaults_lie_in_their_bounds_and_are_accepted() -> None:
 def test_each_descriptor_carries_the_description_and_a_range_of_the_right_type(
         name: str) -> None:
     spec = PARAMETERS[name]
-    descriptor = parameters.descriptor(name)
+    descriptor = parameter_table.descriptor(name, spec)
     assert isinstance(descriptor, ParameterDescriptor)
     assert (descriptor.name, descriptor.description) == (name, spec.description)
     ranges = [(r.from_value, r.to_value, r.step) for r in descriptor.integer_range]

@@ -33,9 +33,7 @@ from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.origin import ORIGIN_SOURCES
 from igwo_planner.mission.protocol import LinkConfig, parse_signing_key
-from igwo_planner.ros import parameter_table
 from igwo_planner.ros.parameter_table import Spec
-from rcl_interfaces.msg import ParameterDescriptor
 
 # Defaults equal config/mission_bridge.yaml (a test checks it).
 PARAMETERS: dict[str, Spec] = {
@@ -131,11 +129,6 @@ def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
         if problem:
             return f'parameter {name}: {problem}'
     return ''
-
-
-def descriptor(name: str) -> ParameterDescriptor:
-    """Return the ParameterDescriptor of parameter `name`: description and range."""
-    return parameter_table.descriptor(name, PARAMETERS[name])
 
 
 def parameter_origin(values: Mapping[str, Any]) -> GeoOrigin:

@@ -34,11 +34,8 @@ from typing import Any
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
-from igwo_planner.ros import parameter_table
-# Spec, int_range and float_range are the shared table's; imported from here too.
-from igwo_planner.ros.parameter_table import float_range, int_range, Spec  # noqa: F401
+from igwo_planner.ros.parameter_table import Spec
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 
 
 PARAMETERS: dict[str, Spec] = {
@@ -71,11 +68,6 @@ PARAMETERS: dict[str, Spec] = {
 
 # The parameters that change the Grid built from a map (Grid.from_occupancy_grid keywords).
 GRID_PARAMETERS = ('occupied_threshold', 'unknown_is_occupied', 'inflation_radius')
-
-
-def descriptor(name: str) -> ParameterDescriptor:
-    """Return the ParameterDescriptor of parameter `name`: description and range."""
-    return parameter_table.descriptor(name, PARAMETERS[name])
 
 
 def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
