@@ -82,9 +82,7 @@ class ProbeNode:
         while :meth:`_spin` runs; an unanswered request is dropped from the client.
         """
         future = client.call_async(request)
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
+        if not _done_within(future, timeout):
             client.remove_pending_request(future)
             return None
         return future.result()
@@ -92,9 +90,7 @@ class ProbeNode:
     @staticmethod
     def wait_future(future: Any, timeout: float, what: str) -> Any:
         """Wait for a future that the spin thread resolves, and return its result."""
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
+        if not _done_within(future, timeout):
             raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
         return future.result()
 
@@ -132,3 +128,10 @@ class ProbeNode:
         self.node.destroy_node()
         self.context.try_shutdown()
         self._thread.join(timeout=2.0)
+
+
+def _done_within(future: Any, timeout: float) -> bool:
+    """Wait on an event the spin thread sets when `future` is done (not by spinning here)."""
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    return done.wait(timeout)
