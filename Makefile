@@ -14,6 +14,7 @@ NAV2_MSGS_STAMP := $(VENV)/.stamp-nav2_msgs
 NAV2_MSGS_BUILD := build/nav2_msgs
 NAV2_MSGS_LOG := $(VENV)/build-nav2_msgs.log
 RESULTS ?= results
+C_SOURCES := $(wildcard igwo_planner/*.c igwo_planner/*/*.c)
 
 # ROS isolation: localhost discovery, logs inside the build tree, a fresh DDS domain per run
 # (tests pick a fresh one per test on top of this).
@@ -57,7 +58,8 @@ $(NAV2_MSGS_STAMP): $(WHEELS) $(NAV2_MSGS_SOURCES)
 		"full log: $(NAV2_MSGS_LOG)" >&2; exit 1; }
 	touch $@
 
-$(STAMP): $(NAV2_MSGS_STAMP) setup.py setup.cfg package.xml
+# The package, with its C extensions built in place (a C compiler and Python.h, checked above).
+$(STAMP): $(NAV2_MSGS_STAMP) setup.py setup.cfg package.xml $(C_SOURCES)
 	$(BIN)/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . \
 		> $(VENV)/install-package.log 2>&1 || { cat $(VENV)/install-package.log; exit 1; }
 	@mkdir -p $(ROS_LOG_DIR)
@@ -100,3 +102,4 @@ lock: $(STAMP)
 
 clean:
 	rm -rf build install log $(RESULTS) *.egg-info
+	find igwo_planner -name '*.so' -delete

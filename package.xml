@@ -11,6 +11,9 @@
   <maintainer email="igwo-planner@example.org">igwo_planner developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the C extensions (_collision.c, planning/_grid_search.c): a C compiler and Python.h -->
+  <build_depend>python3-dev</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -23,7 +26,6 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pymavlink</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>

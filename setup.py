@@ -14,14 +14,24 @@
 
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = 'igwo_planner'
+# The compiled loops of the collision test and the seed's grid search (plain C API, no
+# numpy headers).  No FP contraction: the collision counts must stay bit-identical to the
+# numpy reference (no fused multiply-add changing a rounding).
+C_FLAGS = ['-O3', '-ffp-contract=off', '-fno-math-errno', '-std=c11']
 
 setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'bench']),
+    ext_modules=[
+        Extension('igwo_planner._collision', ['igwo_planner/_collision.c'],
+                  extra_compile_args=C_FLAGS),
+        Extension('igwo_planner.planning._grid_search',
+                  ['igwo_planner/planning/_grid_search.c'], extra_compile_args=C_FLAGS),
+    ],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -30,7 +40,7 @@ setup(
         ('share/' + package_name + '/maps', glob('maps/*.yaml') + glob('maps/*.pgm')),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='igwo_planner developers',
     maintainer_email='igwo-planner@example.org',
     description='Improved Grey Wolf Optimizer global path planner for UAVs, with a MAVLink '

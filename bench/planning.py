@@ -27,8 +27,8 @@ Sections (issue 4):
     The paper's setting: 20 m x 20 m at 1 m, 40 agents, 200 iterations, m = 20, start
     (0.5, 0.5), goal (19.5, 19.5), on maps from :mod:`igwo_planner.experiments.paper_maps`
     (its map1-map4 and further seeds).  Median plan time (target < 100 ms, aim 50 ms) for
-    the default configuration (with the numba collision kernels when numba is installed,
-    and again with the numpy code), for the paper-faithful one (random init, eq. 11) and
+    the default configuration (with the compiled collision loops of ``_collision.c``, and
+    again with the numpy reference code), for the paper-faithful one (random init, eq. 11) and
     two mixes; success rates, and where the time goes (objective: collision test / rest;
     grid search and string pulling; optimizer).
 ``large``
@@ -190,7 +190,7 @@ def bench_paper(count: int) -> dict[str, Any]:
     optimum = [m.shortest()[0] for m in maps]
     configs = {
         'default (grid init, default objective)': {},
-        'default, numpy collision test (no numba)': {'_numpy': True},
+        'default, numpy collision test (reference)': {'_numpy': True},
         'paper-faithful (random init, eq. 11)': {'init': 'random', 'objective': 'paper'},
         'random init, default objective': {'init': 'random'},
         'grid init, eq. 11': {'objective': 'paper'},
@@ -202,7 +202,7 @@ def bench_paper(count: int) -> dict[str, Any]:
                            'waypoints': 20, 'configs': {}}
     for label, options in configs.items():
         options = dict(options)
-        saved, collision.JIT = collision.JIT, collision.JIT and not options.pop('_numpy', False)
+        collision.COMPILED = not options.pop('_numpy', False)
         times, cpu, ratios, feasible = [], [], [], 0
         with _Timers() as timers:
             for k, (grid, best) in enumerate(zip(grids, optimum, strict=True)):
@@ -214,7 +214,7 @@ def bench_paper(count: int) -> dict[str, Any]:
                 if result.feasible:
                     feasible += 1
                     ratios.append(result.length / best)
-        collision.JIT = saved
+        collision.COMPILED = True
         total = sum(times)
         split = {key: value / total for key, value in timers.totals.items()}
         split['optimizer_and_rest'] = 1.0 - split['objective'] - split['grid_search'] - \
@@ -392,7 +392,7 @@ def bench_anytime(repeats: int) -> dict[str, Any]:
     """Return how far past ``max_planning_time`` plans run, per init mode and limit."""
     paper_map = paper_maps.paper_maps()[0]
     grid = paper_map.grid()
-    # The first plan of a process pays the one-time set-up (JIT compilation, caches) inside
+    # The first plan of a process pays any one-time set-up (first calls, caches) inside
     # its time limit; reported apart, the rows below are the steady state.
     first = plan(grid, paper_map.start, paper_map.goal,
                  PlanConfig(seed=0, iterations=10 ** 6, max_planning_time=0.1))
@@ -495,9 +495,7 @@ def main() -> int:
                         help='fewer maps, queries and pairs (a smoke run, not the figures)')
     args = parser.parse_args()
     quick = args.quick
-    results: dict[str, Any] = {
-        'quick': quick,
-        'collision_backend': 'numba' if collision._kernels() is not None else 'numpy'}
+    results: dict[str, Any] = {'quick': quick}
     if 'grid' in args.sections:
         results['grid'] = bench_grid(1 if quick else 3)
     if 'paper' in args.sections:

@@ -15,12 +15,13 @@
 """
 Start-up cost, timed as whole processes (issue 12, part 2).
 
-Three scenarios, each a fresh Python process, numba's disk cache warm (one uncounted
-warm-up run first):
+Three scenarios, each a fresh Python process (one uncounted warm-up run first, for the
+page cache and, at a numba-era baseline, numba's disk cache):
 
 ``import``
-    ``import igwo_planner.planning``, wall time of the process (target <= 0.25 s for the
-    import; the process adds the interpreter's own start, ~20 ms).
+    ``import igwo_planner.planning``: wall time of the process, and the import's own time
+    measured inside it (target <= 0.25 s for the import; the process adds the
+    interpreter's own start, ~30 ms, and an editable install's path finder, ~20 ms).
 ``cli``
     ``igwo-plan maps/demo.yaml --start 1 1 --goal 19 19 --json`` (fixed seeds), wall time
     of the process (target <= 0.5 s), with the ``time_s`` (and ``setup_s``) it reports.
@@ -68,32 +69,42 @@ for seed in range(6):
                  'setup_s': getattr(result, 'setup_s', None), 'feasible': result.feasible})
 print(json.dumps({'package': igwo_planner.__file__, 'runs': runs}))
 """
+IMPORT = ('import time; began = time.perf_counter(); import igwo_planner.planning; '
+          'print(time.perf_counter() - began)')
 TARGETS = {'import_s': 0.25, 'cli_s': 0.5, 'first_over_steady': 2.0}
 
 
 def _export(rev: str, into: Path) -> Path:
-    """Extract ``igwo_planner/`` at ``rev`` into ``into``; return the directory to import from."""
+    """
+    Extract ``igwo_planner/`` at ``rev`` into ``into``; return the directory to import from.
+
+    A revision with C extensions (``igwo_planner/**/*.c``) gets them built in place with
+    its own setup.py, as ``pip install -e .`` does.
+    """
     archive = into / 'baseline.tar'
     with archive.open('wb') as out:
-        subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'igwo_planner'], check=True,
-                       stdout=out)
+        subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'igwo_planner', 'setup.py'],
+                       check=True, stdout=out)
+    source = into / 'src'
     with tarfile.open(archive) as tar:
-        tar.extractall(into / 'src', filter='data')
-    return into / 'src'
+        tar.extractall(source, filter='data')
+    if any(source.glob('igwo_planner/**/*.c')):
+        subprocess.run([sys.executable, 'setup.py', '-q', 'build_ext', '--inplace'],
+                       cwd=source, check=True, capture_output=True)
+    return source
 
 
-def _run(source: Path, argv: list[str], env: dict[str, str]) -> tuple[float, str]:
+def _run(source: Path, argv: list[str]) -> tuple[float, str]:
     """
     Run one process with ``source`` first on the path; return its wall time and stdout.
 
     The working directory is ``source``'s parent, not this checkout: ``python -c`` puts the
     working directory first on ``sys.path``, ahead of ``PYTHONPATH``.
     """
-    full_env = {**os.environ, **env, 'PYTHONPATH': str(source)}
-    if not env:
-        full_env.pop('IGWO_PLANNER_JIT', None)
+    env = {**os.environ, 'PYTHONPATH': str(source)}
+    env.pop('IGWO_PLANNER_JIT', None)  # a numba-era baseline's switch: its defaults
     started = time.perf_counter()
-    done = subprocess.run([sys.executable, *argv], cwd=source.parent, env=full_env,
+    done = subprocess.run([sys.executable, *argv], cwd=source.parent, env=env,
                           capture_output=True, text=True, timeout=300)
     wall = time.perf_counter() - started
     if done.returncode not in (0, 1):
@@ -107,17 +118,17 @@ def _stats(values: list[float]) -> dict[str, float]:
             'min': float(arr.min())}
 
 
-def _scenarios(source: Path, run: int, env: dict[str, str]) -> dict[str, Any]:
+def _scenarios(source: Path, run: int) -> dict[str, Any]:
     """Run the three scenarios once; return their raw figures."""
     out: dict[str, Any] = {}
-    out['import_s'], _ = _run(source, ['-c', 'import igwo_planner.planning'], env)
-    wall, text = _run(source, ['-m', 'igwo_planner.cli.plan', *QUERY, '--seed', str(run)],
-                      env)
+    out['import_s'], text = _run(source, ['-c', IMPORT])
+    out['import_in_process_s'] = float(text)
+    wall, text = _run(source, ['-m', 'igwo_planner.cli.plan', *QUERY, '--seed', str(run)])
     doc = json.loads(text)
     out['cli_s'] = wall
     out['cli_time_s'] = doc['time_s']
     out['cli_setup_s'] = doc.get('setup_s')
-    _, text = _run(source, ['-c', f'DEMO = {DEMO!r}\n{FIRST_PLAN}'], env)
+    _, text = _run(source, ['-c', f'DEMO = {DEMO!r}\n{FIRST_PLAN}'])
     doc = json.loads(text)
     if not doc['package'].startswith(str(source)):
         raise RuntimeError(f'imported {doc["package"]}, not the package under {source}')
@@ -142,7 +153,7 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def bench(runs: int, baseline: str | None, env: dict[str, str]) -> dict[str, Any]:
+def bench(runs: int, baseline: str | None) -> dict[str, Any]:
     """Run the scenarios ``runs`` times (after a warm-up), alternating with the baseline."""
     with tempfile.TemporaryDirectory(prefix='igwo_startup_') as tmp:
         trees = {'current': ROOT}
@@ -152,11 +163,11 @@ def bench(runs: int, baseline: str | None, env: dict[str, str]) -> dict[str, Any
         load = [os.getloadavg()[0]]
         for run in range(runs + 1):
             for name, source in trees.items():
-                figures = _scenarios(source, run, env)
-                if run:  # run 0 warms numba's cache (a fresh tree compiles once)
+                figures = _scenarios(source, run)
+                if run:  # run 0 warms the page cache (and a numba-era baseline's cache)
                     rows[name].append(figures)
             load.append(os.getloadavg()[0])
-    out: dict[str, Any] = {'runs': runs, 'baseline': baseline, 'env': env,
+    out: dict[str, Any] = {'runs': runs, 'baseline': baseline,
                            'load_average_1min': _stats(load), 'targets': TARGETS}
     for name, row in rows.items():
         out[name] = _summary(row)
@@ -172,14 +183,16 @@ def bench(runs: int, baseline: str | None, env: dict[str, str]) -> dict[str, Any
 def _print(result: dict[str, Any]) -> None:
     load = result['load_average_1min']
     print(f"{result['runs']} runs, 1-min load average {load['min']:.1f}-{load['max']:.1f} "
-          f"(2 cores), env {result['env'] or 'default'}")
+          '(2 cores)')
     for name in ('current', 'baseline'):
         row = result.get(name)
         if not row:
             continue
         setup = row.get('first_setup_s', {}).get('median')
         print(f"{name}: import {row['import_s']['median']:.3f} s (max "
-              f"{row['import_s']['max']:.3f}) [<= 0.25]; igwo-plan {row['cli_s']['median']:.3f}"
+              f"{row['import_s']['max']:.3f}; in the process "
+              f"{row['import_in_process_s']['median']:.3f}) [<= 0.25]; igwo-plan "
+              f"{row['cli_s']['median']:.3f}"
               f" s (max {row['cli_s']['max']:.3f}; time_s {row['cli_time_s']['median']:.3f})"
               f" [<= 0.5]; first plan {row['first_plan_s']['median']:.3f} s vs steady "
               f"{row['steady_plan_s']['median']:.3f} s = {row['first_over_steady']['median']:.2f}"
@@ -199,11 +212,8 @@ def main() -> int:
     parser.add_argument('--runs', type=int, default=7, help='counted runs (default 7)')
     parser.add_argument('--baseline', default=None,
                         help='git revision to compare with, run in turn (e.g. main)')
-    parser.add_argument('--jit', choices=['default', '0', '1'], default='default',
-                        help='IGWO_PLANNER_JIT for every process (default: unset)')
     args = parser.parse_args()
-    env = {} if args.jit == 'default' else {'IGWO_PLANNER_JIT': args.jit}
-    result = bench(args.runs, args.baseline, env)
+    result = bench(args.runs, args.baseline)
     _print(result)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / 'startup.json'

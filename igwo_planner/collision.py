@@ -48,25 +48,28 @@ All segments of all agents are processed in one flat (ragged) batch: no Python l
 agents, segments, bands or cells.
 
 Two implementations of that arithmetic, bit-identical (tested): numpy (~45 whole-batch
-calls per batch) and, when numba is installed, the same operations as compiled loops.  The
+calls per batch), the reference, and the same operations as compiled loops in the C
+extension :mod:`igwo_planner._collision` (``_collision.c``), which the planner uses.  The
 compiled loop also skips, exactly, every run of bands whose bounding box holds no blocked
 cell (a summed-area table of 8 x 8 block counts answers that in four lookups; chunks of 32
 bands, then 8): on large maps a long segment in open space costs its chunks instead of its
-bands, and the band walk is left to the stretches near obstacles (issue 12 part 4: 3x
-fewer plan seconds at 4000 x 4000, bench/planning.py's large4000 section).  The
-paper's setting is bound by numpy's per-call overhead (600 batches of a few thousand bands
-per plan), so the kernels plan it about 2.5 times as fast: the figures are bench/planning.py's,
-in docs/results/bench/planning.json and the README's performance table.  Set
-``IGWO_PLANNER_JIT=0`` to force numpy.
+bands, and the band walk is left to the stretches near obstacles (issue 12 part 4,
+bench/planning.py's large4000 section).  The paper's setting is bound by numpy's per-call
+overhead (600 batches of a few thousand bands per plan), so the compiled loops plan it
+several times as fast: the figures are bench/planning.py's, in
+docs/results/bench/planning.json and the README's performance table.  Why C rather than
+a JIT (numba, used before): numba's import and the first call of its cached kernels cost
+~1 s in every process, more than a whole plan (issue 12 part 2); the extension loads in a
+millisecond.  Maps wider or taller than 32 000 cells (int32 tables) run the numpy form.
+(Counting each band on bit rows of the mask instead, 16 times less memory, was tried: 2x
+slower per band on both small and 4000 x 4000 maps.)
 """
 
 from __future__ import annotations
 
-import math
-import os
-import threading
 from typing import Any
 
+from igwo_planner import _collision
 from igwo_planner.grid import Grid
 from igwo_planner.per_grid import PerGrid
 import numpy as np
@@ -85,10 +88,8 @@ class _Tables:
     band: rows (``height + 2`` bands: -1 .. height) and columns (``width + 2`` bands), then
     a zero tail.  Entry ``[band + 1, c + 2]`` is the number of blocked cells of that band up
     to and including cell ``c`` (entries past the band's end repeat its total).  int16 (a
-    band's count is at most its length) for maps up to 32 000 cells a side, so that
-    every map of that size runs the same compiled specialization: a second one (int32, as
-    small maps had) costs its compile, or ~0.3 s of cache loading, in the first plan on
-    the first large map of a process.
+    band's count is at most its length) for maps up to 32 000 cells a side: half the
+    memory traffic of int32 on a large map, and the one type the compiled loops take.
     """
 
     def __init__(self, grid: Grid) -> None:
@@ -123,12 +124,14 @@ class _Tables:
 
 #: Columns per strip of the column table's build (see :class:`_Tables`).
 _STRIP = 32
-#: log2 of the side (cells) of the blocks of :func:`_block_table`.
-BLOCK_SHIFT = 3
-#: Bands per box test of the compiled kernel: chunks, then sub-chunks of blocked chunks
-#: (see :func:`_segment_py`; 32 / 8 measured fastest of 8..64 / 4..16 at 4000 x 4000).
-CHUNK_BANDS = 32
-INNER_BANDS = 8
+#: log2 of the side (cells) of the blocks of :func:`_block_table`, and the bands per box
+#: test of the compiled walk: chunks, then sub-chunks of blocked chunks (32 / 8 measured
+#: fastest of 8..64 / 4..16 at 4000 x 4000).  Defined in _collision.c.
+BLOCK_SHIFT = _collision.BLOCK_SHIFT
+CHUNK_BANDS = _collision.CHUNK_BANDS
+INNER_BANDS = _collision.INNER_BANDS
+#: Use the compiled loops (False: the numpy form everywhere, for tests that compare them).
+COMPILED = True
 
 
 def _block_table(row_prefix: np.ndarray, height: int, width: int) -> np.ndarray:
@@ -155,262 +158,6 @@ def _block_table(row_prefix: np.ndarray, height: int, width: int) -> np.ndarray:
     np.cumsum(np.cumsum(counts, axis=0, dtype=np.int32), axis=1, dtype=np.int32,
               out=table[1:, 1:])
     return table
-
-
-#: Use the compiled kernels when numba is installed (``IGWO_PLANNER_JIT=0`` disables them).
-JIT = os.environ.get('IGWO_PLANNER_JIT', '1') != '0'
-_KERNELS: dict[str, Any] = {}  # {} = not tried yet; {'none': None} when numba is missing
-_KERNELS_LOCK = threading.Lock()  # the planner node plans on a worker thread
-
-
-def _kernels() -> dict[str, Any] | None:
-    """
-    Return the numba versions of the band count ('segments') and the path batch ('paths').
-
-    Same arithmetic as :func:`_band_counts_numpy`, operation for operation, in one loop per
-    segment instead of ~45 whole-array numpy calls: the paper's setting is bound by numpy's
-    per-call overhead (a few thousand bands per call, 600 calls per plan), which the loop
-    does not have.  Compiled on first use, cached on disk (``cache=True``); None without
-    numba (or with ``JIT`` off), and the numpy code runs instead.
-    """
-    if not JIT:
-        return None
-    if not _KERNELS:
-        with _KERNELS_LOCK:
-            if not _KERNELS:
-                _KERNELS.update(_compile())
-    return None if 'none' in _KERNELS else _KERNELS
-
-
-def _compile() -> dict[str, Any]:
-    try:
-        import numba
-    except ImportError:
-        return {'none': None}
-    # The loops call _segment and _segment_chunked (and it _box_blocked) by their global
-    # names: point them at the compiled versions first.
-    globals()['_box_blocked'] = numba.njit(cache=True, nogil=True)(_box_blocked_py)
-    globals()['_segment_chunked'] = numba.njit(cache=True, nogil=True)(_segment_chunked_py)
-    globals()['_segment'] = numba.njit(cache=True, nogil=True)(_segment_py)
-    return {'segments': numba.njit(cache=True, nogil=True)(_segments_loop),
-            'paths': numba.njit(cache=True, nogil=True)(_paths_loop)}
-
-
-def _box_blocked_py(blocks: np.ndarray, band0: float, band1: float, along0: float,
-                    along1: float, row_mode: bool) -> bool:
-    """
-    Return whether a box of cells may hold a blocked cell (False: certainly none).
-
-    The box is bands band0..band1 by along-axis cells along0..along1 (integer-valued
-    floats; rows by columns in row mode, columns by rows otherwise).  Counted on the
-    block table (:func:`_block_table`) over the blocks covering the box, a superset of it,
-    so False is exact and True only means "walk these bands".  Indices past the map (the
-    pad bands -1 and height, or width) are clamped onto it: the pad holds no blocked cell,
-    so the superset stays a superset.
-    """
-    if row_mode:
-        r0, r1, c0, c1 = band0, band1, along0, along1
-    else:
-        r0, r1, c0, c1 = along0, along1, band0, band1
-    last_row = ((blocks.shape[0] - 1) << BLOCK_SHIFT) - 1
-    last_col = ((blocks.shape[1] - 1) << BLOCK_SHIFT) - 1
-    i0 = int(min(max(r0, 0.0), last_row)) >> BLOCK_SHIFT
-    i1 = (int(min(max(r1, 0.0), last_row)) >> BLOCK_SHIFT) + 1
-    j0 = int(min(max(c0, 0.0), last_col)) >> BLOCK_SHIFT
-    j1 = (int(min(max(c1, 0.0), last_col)) >> BLOCK_SHIFT) + 1
-    return blocks[i1, j1] - blocks[i0, j1] - blocks[i1, j0] + blocks[i0, j0] > 0
-
-
-_box_blocked = _box_blocked_py  # replaced by the compiled version in _kernels()
-
-
-def _segment_chunked_py(table: np.ndarray, blocks: np.ndarray, stride: float,
-                        col_offset: float, u0: float, v0: float, u1: float,
-                        v1: float) -> int:
-    """
-    Blocked cells one segment touches, skipping blocked-free chunks of bands.
-
-    The compiled loops call it for segments of at least :data:`CHUNK_BANDS` bands (where
-    :func:`_segment` returns -1; shorter ones never reach it); it counts a segment as
-    :func:`_segment` does.  The bands are walked in chunks of CHUNK_BANDS, then
-    :data:`INNER_BANDS`; a chunk whose bounding box holds no blocked cell
-    (:func:`_box_blocked`) adds nothing and is skipped.  Exact, not a
-    filter: the long-axis value is monotone along the segment, so each band's interval
-    lies within the chunk's (the values at its first and last band lines, computed with
-    the same operations as the band walk, hence the same floats), and a skipped chunk's
-    cells are all free.  The whole segment's box is tried first (one lookup for a segment
-    in open space).
-    """
-    du, dv = u1 - u0, v1 - v0
-    row_mode = abs(dv) <= abs(du)
-    if row_mode:
-        band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
-    else:
-        band0, band1, along0, along1 = u0, u1, v0, v1
-        ratio0, ratio1, offset = dv, du, col_offset
-    b0 = min(band0, band1)
-    b1 = max(band0, band1)
-    a0 = along1 if band1 < band0 else along0
-    db = b1 - b0
-    band_lo = np.floor(b0 + (-EPS))
-    bands = int(np.floor(b1 + EPS) - band_lo) + 1
-    flat = db < EPS
-    slope = ratio0 / (1.0 if flat else ratio1)
-    low, high = min(along0, along1), max(along0, along1)
-    if not _box_blocked(blocks, band_lo, band_lo + (bands - 1),
-                        np.floor(low - EPS), np.floor(high + EPS), row_mode):
-        return 0
-    shift_lo = 1.0 - EPS + stride
-    shift_hi = 2.0 + EPS + stride
-    line = band_lo
-    prev = min(max(line - b0, 0.0), db) * slope + a0
-    total = 0
-    done = 0
-    while done < bands:
-        count = min(CHUNK_BANDS, bands - done)
-        done += count
-        end = line + count
-        last = min(max(end - b0, 0.0), db) * slope + a0
-        if flat:
-            lo, hi = low, high
-        else:
-            lo, hi = min(prev, last), max(prev, last)
-        if not _box_blocked(blocks, line, end - 1.0, np.floor(lo - EPS),
-                            np.floor(hi + EPS), row_mode):
-            line, prev = end, last
-            continue
-        inner_done = 0
-        while inner_done < count:
-            step = min(INNER_BANDS, count - inner_done)
-            inner_done += step
-            stop = line + step
-            stop_value = min(max(stop - b0, 0.0), db) * slope + a0
-            if flat:
-                lo, hi = low, high
-            else:
-                lo, hi = min(prev, stop_value), max(prev, stop_value)
-            if not _box_blocked(blocks, line, stop - 1.0, np.floor(lo - EPS),
-                                np.floor(hi + EPS), row_mode):
-                line, prev = stop, stop_value
-                continue
-            for _ in range(step):
-                following = line + 1.0
-                value = min(max(following - b0, 0.0), db) * slope + a0
-                if flat:
-                    lo, hi = low, high
-                else:
-                    lo, hi = min(prev, value), max(prev, value)
-                base = line * stride + offset
-                total += table[int(np.floor(hi + shift_hi) + base)] - table[
-                    int(np.floor(lo + shift_lo) + base)]
-                prev = value
-                line = following
-    return total
-
-
-_segment_chunked = _segment_chunked_py  # replaced by the compiled version in _kernels()
-
-
-def _segment_py(table: np.ndarray, stride: float, col_offset: float, u0: float, v0: float,
-                u1: float, v1: float) -> int:
-    """
-    Blocked cells one segment touches: the loop form of :func:`_band_counts_numpy`.
-
-    The plain band walk, for segments of fewer than :data:`CHUNK_BANDS` bands (all of the
-    paper's 20 x 20 map); -1 for longer ones, which the loops hand to
-    :func:`_segment_chunked`.  Kept apart from it, and without calls or the block table:
-    a compiled function that passes arrays on to another call increfs and decrefs them
-    (atomic NRT operations) on every call, which made the short segments' kernel ~30 %
-    slower when both walks were one function (numba does not prune those refcounts
-    across a call).
-    """
-    du, dv = u1 - u0, v1 - v0
-    if abs(dv) <= abs(du):
-        band0, band1, along0, along1, ratio0, ratio1, offset = v0, v1, u0, u1, du, dv, 0.0
-    else:
-        band0, band1, along0, along1 = u0, u1, v0, v1
-        ratio0, ratio1, offset = dv, du, col_offset
-    b0 = min(band0, band1)
-    b1 = max(band0, band1)
-    a0 = along1 if band1 < band0 else along0
-    db = b1 - b0
-    band_lo = np.floor(b0 + (-EPS))
-    bands = int(np.floor(b1 + EPS) - band_lo) + 1
-    if bands >= CHUNK_BANDS:
-        return -1
-    flat = db < EPS
-    slope = ratio0 / (1.0 if flat else ratio1)
-    low, high = min(along0, along1), max(along0, along1)
-    shift_lo = 1.0 - EPS + stride
-    shift_hi = 2.0 + EPS + stride
-    line = band_lo
-    prev = min(max(line - b0, 0.0), db) * slope + a0
-    total = 0
-    for _ in range(bands):
-        following = line + 1.0
-        value = min(max(following - b0, 0.0), db) * slope + a0
-        if flat:
-            lo, hi = low, high
-        else:
-            lo, hi = min(prev, value), max(prev, value)
-        base = line * stride + offset
-        total += table[int(np.floor(hi + shift_hi) + base)] - table[
-            int(np.floor(lo + shift_lo) + base)]
-        prev = value
-        line = following
-    return total
-
-
-_segment = _segment_py  # replaced by the compiled version in _kernels()
-
-
-def _segments_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
-                   pts: np.ndarray,
-                   lengths: np.ndarray, want_lengths: bool) -> np.ndarray:
-    """Band counts of a (4, S) batch (compiled; see :func:`_kernels`)."""
-    nseg = pts.shape[1]
-    out = np.empty(nseg, dtype=np.int64)
-    for s in range(nseg):
-        u0, v0, u1, v1 = pts[0, s], pts[1, s], pts[2, s], pts[3, s]
-        if want_lengths:
-            lengths[s] = math.hypot(u1 - u0, v1 - v0)
-        count = _segment(table, stride, col_offset, u0, v0, u1, v1)
-        if count < 0:
-            count = _segment_chunked(table, blocks, stride, col_offset, u0, v0, u1, v1)
-        out[s] = count
-    return out
-
-
-def _paths_loop(table: np.ndarray, blocks: np.ndarray, stride: float, col_offset: float,
-                interior: np.ndarray,
-                start: np.ndarray, goal: np.ndarray, limits: np.ndarray,
-                lengths: np.ndarray) -> np.ndarray:
-    """Return nO of the paths start -> interior[i] -> goal, lengths (cells) into ``lengths``."""
-    n, points = interior.shape[0], interior.shape[1] // 2
-    out = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        pu, pv = start[0], start[1]
-        total = 0
-        length = 0.0
-        outside = False
-        for j in range(points + 1):
-            if j < points:
-                qu, qv = interior[i, 2 * j], interior[i, 2 * j + 1]
-                if not (0.0 <= qu <= limits[0] and 0.0 <= qv <= limits[1]):
-                    outside = True  # NaN fails the comparisons too
-                    qu = 0.0 if math.isnan(qu) else min(max(qu, 0.0), limits[0])
-                    qv = 0.0 if math.isnan(qv) else min(max(qv, 0.0), limits[1])
-            else:
-                qu, qv = goal[0], goal[1]
-            length += math.hypot(qu - pu, qv - pv)
-            count = _segment(table, stride, col_offset, pu, pv, qu, qv)
-            if count < 0:
-                count = _segment_chunked(table, blocks, stride, col_offset, pu, pv, qu, qv)
-            total += count
-            pu, pv = qu, qv
-        lengths[i] = length
-        out[i] = total + (1 if outside else 0)
-    return out
 
 
 _tables: PerGrid[_Tables] = PerGrid(_Tables)
@@ -449,15 +196,20 @@ def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any) -> np.ndarray:
 
 def _band_counts(tables: _Tables, pts: np.ndarray,
                  lengths: np.ndarray | None = None) -> np.ndarray:
-    """Count blocked cells per segment: the compiled kernel if available, else numpy."""
-    kernels = _kernels()
-    if kernels is None:
+    """Count blocked cells per segment: the compiled loop when it applies, else numpy."""
+    if not _compiled(tables):
         return _band_counts_numpy(tables, pts, lengths)
-    pts = np.ascontiguousarray(pts, dtype=float)
-    want = lengths is not None
-    return kernels['segments'](tables.flat, tables.blocks, float(tables.stride),
-                               float(tables.col_offset), pts,
-                               lengths if want else np.empty(0), want)
+    out = np.empty(pts.shape[1], dtype=np.int64)
+    _collision.segment_counts(tables.flat, tables.blocks, float(tables.stride),
+                              float(tables.col_offset), float(tables.width),
+                              float(tables.height), np.ascontiguousarray(pts, dtype=float),
+                              lengths, out)
+    return out
+
+
+def _compiled(tables: _Tables) -> bool:
+    """Whether the compiled loops take this grid (int16 tables: up to 32 000 cells a side)."""
+    return COMPILED and tables.flat.dtype == np.int16
 
 
 def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
@@ -583,14 +335,15 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
     tables = _tables(grid)
     limits = np.array([grid.width, grid.height], dtype=float)
     n, dim = interior.shape
-    kernels = _kernels()
-    if kernels is not None:
+    if _compiled(tables):
         lengths = np.empty(n)
-        counts = kernels['paths'](tables.flat, tables.blocks, float(tables.stride),
-                                  float(tables.col_offset),
-                                  np.ascontiguousarray(interior, dtype=float),
-                                  np.asarray(start, dtype=float),
-                                  np.asarray(goal, dtype=float), limits, lengths)
+        counts = np.empty(n, dtype=np.int64)
+        _collision.path_counts(tables.flat, tables.blocks, float(tables.stride),
+                               float(tables.col_offset),
+                               np.ascontiguousarray(interior, dtype=float),
+                               np.ascontiguousarray(start, dtype=float),
+                               np.ascontiguousarray(goal, dtype=float), limits, lengths,
+                               counts)
         return lengths, counts
     m = dim // 2 + 2
     pts = np.empty((4, n, m - 1))

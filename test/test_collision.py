@@ -59,15 +59,13 @@ BACKENDS = ('compiled', 'numpy')
 
 @contextlib.contextmanager
 def _backend(name: str) -> Iterator[None]:
-    """Run the collision test with numba's kernels or with the numpy code."""
-    saved = collision.JIT
-    collision.JIT = name == 'compiled'
+    """Run the collision test with the compiled loops (_collision.c) or with the numpy code."""
+    saved = collision.COMPILED
+    collision.COMPILED = name == 'compiled'
     try:
-        if name == 'compiled' and collision._kernels() is None:
-            pytest.skip('numba is not installed')
         yield
     finally:
-        collision.JIT = saved
+        collision.COMPILED = saved
 
 
 def _random_segments(rng: np.random.Generator, width: int, height: int, count: int,

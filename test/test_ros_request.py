@@ -24,7 +24,7 @@ from igwo_planner import collision
 from igwo_planner.ros import convert
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import grid_options, PARAMETERS
-from igwo_planner.ros.request import attempt, Outcome, Start, throttled, warm_up
+from igwo_planner.ros.request import attempt, Outcome, Start, throttled
 from igwo_planner.testing.messages import pose
 import numpy as np
 import pytest
@@ -163,19 +163,3 @@ def test_progress_is_throttled_to_one_path_per_period_and_stops_on_cancel() -> N
     for k in range(5):
         unthrottled(np.zeros((k, 2)))
     assert every == [0, 1, 2, 3, 4]
-
-
-@pytest.mark.skipif(not collision.JIT, reason='IGWO_PLANNER_JIT=0: nothing to compile')
-def test_warm_up_compiles_both_kernels_with_the_types_a_plan_uses() -> None:
-    pytest.importorskip('numba')
-    result = warm_up()
-    assert result.feasible
-    kernels = collision._KERNELS
-    assert set(kernels) == {'segments', 'paths'}
-    assert all(kernel.signatures for kernel in kernels.values()), 'a kernel was not called'
-    signatures = {name: list(kernel.signatures) for name, kernel in kernels.items()}
-    outcome = attempt(pose(1.0, 1.0), Start(np.array([1.0, 9.0]), 'map', 'start_pose'), 0.0,
-                      snapshot(), VALUES, lambda: False, lambda path: None)
-    assert outcome.found
-    assert {name: list(kernel.signatures) for name, kernel in kernels.items()} == \
-        signatures, 'a real plan compiled another specialisation after the warm-up'

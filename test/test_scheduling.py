@@ -293,14 +293,14 @@ def test_background_tasks_run_on_the_worker_before_the_next_job_newest_per_key(
     ran: list[tuple[str, str]] = []
     worker.scheduler.submit('A', 'goal_pose')
     running = worker.next_started()
-    for name in ('warm_up', 'map 1', 'map 2'):
-        key = 'warm_up' if name == 'warm_up' else 'prepare'
+    for name in ('status', 'map 1', 'map 2'):
+        key = 'status' if name == 'status' else 'prepare'
         worker.scheduler.background(key, lambda name=name: ran.append(
             (name, threading.current_thread().name)))
     worker.scheduler.submit('B', 'goal_pose')  # cancels A; B waits for the tasks
     assert running.cancel.wait(WAIT_S)
     assert worker.next_started().goal == 'B'
-    assert ran == [('warm_up', 'test_worker'), ('map 2', 'test_worker')], \
+    assert ran == [('status', 'test_worker'), ('map 2', 'test_worker')], \
         'not on the worker, not before the next job, or a replaced task ran'
     assert worker.ended[0] == ('A', 'goal_pose', True)
 

@@ -22,6 +22,9 @@ from igwo_planner.planning import plan, PlanConfig, seeding
 from igwo_planner.planning.polyline import path_length
 import numpy as np
 import pytest
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
 #: A query on paper map1 where the 8-connected search takes the wrong side of an obstacle
 #: (found by bench/planners.py's queries: 1.035 x the exact shortest once tightened).
@@ -40,22 +43,67 @@ def _seed(grid: Grid, start: np.ndarray, goal: np.ndarray, neighbours: int) -> n
     return seeding.string_pull(grid, polyline)
 
 
+def _edges(graph: seeding.SearchGraph) -> tuple[np.ndarray, np.ndarray]:
+    """Return the forward moves of a search graph as (from, to) (col, row) cell arrays."""
+    sources, targets = [], []
+    for mask, move in zip(graph.masks, graph.moves, strict=True):
+        nodes = np.flatnonzero(mask)
+        cells = np.column_stack([nodes % graph.width, nodes // graph.width])
+        sources.append(cells)
+        targets.append(cells + move)
+    return np.vstack(sources), np.vstack(targets)
+
+
 @pytest.mark.parametrize('neighbours', [8, 16, 32])
 @pytest.mark.parametrize('seed', [0, 1, 2])
 def test_every_search_move_is_collision_free(neighbours: int, seed: int) -> None:
     grid = _random_grid(seed)
-    graph = seeding.grid_index(grid).graph_of(neighbours).tocoo()
-    cells = np.column_stack([np.arange(grid.width * grid.height) % grid.width,
-                             np.arange(grid.width * grid.height) // grid.width])
-    a, b = grid.cell_to_world(cells[graph.row]), grid.cell_to_world(cells[graph.col])
-    assert graph.nnz > 0
+    a, b = (grid.cell_to_world(cells)
+            for cells in _edges(seeding.grid_index(grid).graph_of(neighbours)))
+    assert len(a) > 0
     assert not segments_collide(grid, a, b).any()
-    assert np.allclose(graph.data, np.hypot(*(b - a).T) / grid.resolution)
+
+
+@pytest.mark.parametrize('neighbours', [8, 16, 32])
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_search_is_shortest_against_scipy_dijkstra(neighbours: int, seed: int) -> None:
+    """The compiled A* (both move directions) against scipy's Dijkstra on the same edges."""
+    grid = _random_grid(seed, density=0.2)
+    graph = seeding.grid_index(grid).graph_of(neighbours)
+    a, b = _edges(graph)
+    ids = np.concatenate([a[:, 1] * grid.width + a[:, 0], b[:, 1] * grid.width + b[:, 0]])
+    other = np.concatenate([ids[len(a):], ids[:len(a)]])
+    weights = np.tile(np.hypot(*(b - a).T), 2)
+    n = grid.width * grid.height
+    labels = seeding.grid_index(grid).labels.ravel()
+    source = int(np.flatnonzero(labels == np.argmax(np.bincount(labels)[1:]) + 1)[0])
+    dist = dijkstra(coo_matrix((weights, (ids, other)), shape=(n, n)).tocsr(), indices=source)
+    source_cell = np.array([source % grid.width, source // grid.width])
+    reachable = np.flatnonzero(labels == labels[source])
+    assert reachable.size > 100
+    for target in reachable[::7]:
+        cells = graph.shortest(source_cell, np.array([target % grid.width,
+                                                      target // grid.width]))
+        steps = np.diff(cells, axis=0)
+        assert {tuple(s) for s in np.abs(steps)} <= {tuple(np.abs(m)) for m in graph.moves}
+        assert np.hypot(*steps.T).sum() == pytest.approx(dist[target], abs=1e-9)
+    for target in np.flatnonzero((labels != labels[source]) & (labels > 0))[:5]:
+        assert graph.shortest(source_cell, np.array([target % grid.width,
+                                                     target // grid.width])) is None
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2, 3])
+def test_components_are_scipys_four_connected_labels(seed: int) -> None:
+    free = ~_random_grid(seed, size=60, density=0.4).blocked
+    expected, count = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    labels = seeding._components(free)
+    assert labels.max() == count
+    assert np.array_equal(labels, expected)
 
 
 def test_more_directions_give_more_moves_on_a_free_map() -> None:
     grid = Grid.from_mask(np.zeros((10, 10), dtype=bool), 1.0)
-    counts = [seeding.grid_index(grid).graph_of(n).nnz for n in (8, 16, 32)]
+    counts = [len(_edges(seeding.grid_index(grid).graph_of(n))[0]) for n in (8, 16, 32)]
     # interior cells have 8, 16 and 32 neighbours: the counts grow accordingly
     assert counts[0] < counts[1] < counts[2]
 

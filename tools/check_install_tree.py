@@ -70,6 +70,18 @@ def check(source: Path, base: Path) -> list[str]:
     if lookup.returncode != 0 or Path(lookup.stdout.strip()) != prefix:
         problems.append(f'ament index does not find igwo_planner at {prefix}: '
                         f'{lookup.stdout.strip()} {lookup.stderr.strip()[-200:]}')
+    site = prefix / 'lib' / f'python{sys.version_info[0]}.{sys.version_info[1]}' / \
+        'site-packages'
+    compiled = subprocess.run(
+        [sys.executable, '-c',
+         'import igwo_planner._collision as a, igwo_planner.planning._grid_search as b;'
+         'print(a.__file__); print(b.__file__)'],
+        env=dict(env, PYTHONPATH=str(site)), cwd=base, capture_output=True, text=True)
+    found = compiled.stdout.split()
+    if compiled.returncode != 0 or len(found) != 2 or not all(
+            Path(path).is_relative_to(prefix) for path in found):
+        problems.append(f'the compiled extensions do not import from {site}: '
+                        f'{found} {compiled.stderr.strip()[-200:]}')
     return problems
 
 
@@ -90,7 +102,7 @@ def main() -> int:
         print(f'install tree: {problem}', file=sys.stderr)
     if not problems:
         print('install tree: colcon workspace build OK, only igwo_planner; ament index finds it; '
-              f'lib/igwo_planner/{{{",".join(EXECUTABLES)}}} present')
+              f'lib/igwo_planner/{{{",".join(EXECUTABLES)}}} present; C extensions import')
     return 1 if problems else 0
 
 

@@ -21,12 +21,6 @@ file not writable), always with a single-line error on stderr and no traceback.
 
 Without ``--seed`` a random seed is drawn here and reported (text and JSON), so that every
 run can be repeated exactly.
-
-One plan per process: the collision test runs its numpy form unless ``IGWO_PLANNER_JIT`` is
-set.  Loading numba and its compiled kernels costs ~0.5 s per process, more than they save
-on one plan of a usual map (demo.yaml: ~0.3 s of planning with numpy against ~0.12 s
-compiled; bench/startup.py).  ``IGWO_PLANNER_JIT=1`` brings them back for a long plan on
-a large map.
 """
 
 from __future__ import annotations
@@ -40,7 +34,7 @@ import secrets
 import sys
 from typing import Any
 
-from igwo_planner import collision, mapfile
+from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
@@ -218,8 +212,6 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-plan``."""
     args = build_parser().parse_args(argv)
-    if 'IGWO_PLANNER_JIT' not in os.environ:
-        collision.JIT = False  # one plan per process (see the module docstring)
     return run_command('igwo-plan', lambda: run(args))
 
 

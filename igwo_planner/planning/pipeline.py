@@ -70,9 +70,8 @@ def prepare(grid: Grid) -> None:
 
     Builds (and caches, for as long as the grid lives) the free-space components, the
     search graph plan() seeds from (the coarse one on a large map) and the collision
-    test's prefix sums, and, once per process, loads what they need (numba's compiled
-    kernels, scipy).  Call it when a new map arrives, off the planning path; plan() calls
-    it too and reports its time as ``setup_s``.
+    test's prefix sums.  Call it when a new map arrives, off the planning path; plan()
+    calls it too and reports its time as ``setup_s``.
     """
     index = seeding.grid_index(grid)
     _ = index.coarse(index.factor) if index.factor > 1 else index.graph
@@ -113,12 +112,12 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
     Never raises on bad input: a malformed map, pose or unreachable goal is reported in
     ``reason`` / ``message`` (see the module docstring for the pipeline).
 
-    The one-time set-up comes first and is timed apart (``setup_s``, not in ``time_s``, not
-    counted against ``max_planning_time``): per process, loading the compiled collision
-    kernels (numba) and scipy's components and graph search (~0.5 s together, first plan
-    only); per map, what :func:`prepare` builds.  A long-lived caller takes it off the
-    planning path with :func:`prepare` when a map arrives (the planner node also plans
-    once at start-up).
+    The per-map set-up comes first and is timed apart (``setup_s``, not in ``time_s``, not
+    counted against ``max_planning_time``): what :func:`prepare` builds, a few ms on a
+    usual map.  A long-lived caller takes it off the planning path with :func:`prepare`
+    when a map arrives (the planner node does).  Nothing is loaded or compiled per process:
+    the compiled loops are a C extension, so a process's first plan costs what the next
+    one does (bench/startup.py).
     """
     entered = time.perf_counter()
     config = PlanConfig() if config is None else config

@@ -16,14 +16,18 @@
 The grid-search seed of ``init='grid'``: a feasible polyline start -> goal, shortcut.
 
 Per grid (built lazily, cached for as long as the grid lives, see :data:`grid_index`):
-the 4-connected components of the free cells (``scipy.ndimage.label``), which decide at
-once whether any collision-free path exists, and the search graph.  Four-connected because
-under the closed-cell rule two free cells that share only a corner are joined only if one
-of the two other cells at that corner is free too.
+the 4-connected components of the free cells, which decide at once whether any
+collision-free path exists, and the search graph.  Four-connected because under the
+closed-cell rule two free cells that share only a corner are joined only if one of the two
+other cells at that corner is free too.
 
-Per query (:func:`grid_polyline`): Dijkstra (scipy.sparse.csgraph) on the free cells,
-8-connected without corner cutting (every move is collision-free under the closed-cell
-rule), with a search radius that doubles until the goal is reached.  Maps above
+Per query (:func:`grid_polyline`): A* on the free cells, 8-connected (or 16, 32) without
+corner cutting (every move is collision-free under the closed-cell rule).  The search and
+the labelling are the C extension :mod:`igwo_planner.planning._grid_search` over an
+implicit graph, :class:`SearchGraph` (one mask per move, built with numpy): scipy's
+``ndimage.label`` and ``csgraph.dijkstra`` did the same, but cost ~0.5 s to import and a
+CSR graph to build, a first plan several times as slow as the next (issue 12 part 2).
+Maps above
 :data:`FINE_SEARCH_MAX_CELLS` are searched on a coarse grid of about :data:`COARSE_NODES`
 cells (a coarse cell is free when all its cells are), joined to start and goal by a small
 fine search (:func:`coarse_polyline`); a passage too narrow for it makes the search retry
@@ -34,21 +38,17 @@ polyline with the exact collision test.
 from __future__ import annotations
 
 import math
-from typing import Any, TYPE_CHECKING
 
 from igwo_planner.collision import segments_collide
 from igwo_planner.grid import Grid
 from igwo_planner.per_grid import PerGrid
+from igwo_planner.planning import _grid_search
 import numpy as np
-
-if TYPE_CHECKING:
-    from scipy.sparse import csr_matrix
 
 #: Grids up to this many cells are searched at full resolution; larger ones on a coarse
 #: grid of about COARSE_NODES cells (each coarse cell f x f fine cells, free if all are).
 FINE_SEARCH_MAX_CELLS = 400_000
 COARSE_NODES = 100_000
-FOUR_CONNECTED = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
 
 
 class CoarseGrid:
@@ -61,7 +61,7 @@ class CoarseGrid:
         padded[:height, :width] = free
         self.factor = factor
         self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
-        self.graph = _build_graph(self.free)
+        self.graph = SearchGraph(self.free)
         self.labels = _components(self.free)
 
 
@@ -74,18 +74,18 @@ class GridIndex:
         self.free = free
         self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(free.size / COARSE_NODES))
-        self._graphs: dict[int, csr_matrix] = {}
+        self._graphs: dict[int, SearchGraph] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
     @property
-    def graph(self) -> csr_matrix:
-        """Directed CSR graph over all cells (blocked ones isolated), weights 1 and sqrt 2."""
+    def graph(self) -> SearchGraph:
+        """Return the 8-connected search graph of the free cells."""
         return self.graph_of(8)
 
-    def graph_of(self, neighbours: int) -> csr_matrix:
+    def graph_of(self, neighbours: int) -> SearchGraph:
         """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
         if neighbours not in self._graphs:
-            self._graphs[neighbours] = _build_graph(self.free, neighbours)
+            self._graphs[neighbours] = SearchGraph(self.free, neighbours)
         return self._graphs[neighbours]
 
     def coarse(self, factor: int) -> CoarseGrid:
@@ -110,23 +110,9 @@ grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 def _components(free: np.ndarray) -> np.ndarray:
     """Label the 4-connected components of the free cells (0 = blocked)."""
-    from scipy import ndimage  # here, not at import: scipy.ndimage takes ~0.2 s to import
-
-    return ndimage.label(free, structure=FOUR_CONNECTED)[0]
-
-
-def _graph_search() -> tuple[Any, Any]:
-    """
-    Return scipy's ``csr_matrix`` and ``dijkstra``, imported on first use.
-
-    scipy.sparse.csgraph takes ~0.2 s to import: a cost for the first plan's set-up
-    (:func:`igwo_planner.planning.prepare` builds the graph), not for ``import
-    igwo_planner.planning``.
-    """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
-
-    return csr_matrix, dijkstra
+    labels = np.empty(free.shape, dtype=np.int32)
+    _grid_search.label4(np.ascontiguousarray(free), labels)
+    return labels
 
 
 def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
@@ -177,90 +163,71 @@ def _moves(neighbours: int) -> tuple[tuple[int, int, float, tuple[tuple[int, int
 MOVES = {n: _moves(n) for n in (8, 16, 32)}
 
 
-def _build_graph(free: np.ndarray, neighbours: int = 8) -> csr_matrix:
-    """Edges between free cells whose centre-to-centre move sweeps only free cells."""
-    height, width = free.shape
-    pad = 3
-    padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
-    padded[pad:pad + height, pad:pad + width] = free
-    ids = np.arange(height * width, dtype=np.int32).reshape(height, width)
-    src: list[np.ndarray] = []
-    dst: list[np.ndarray] = []
-    cost: list[np.ndarray] = []
-    for dc, dr, weight, swept in MOVES[neighbours]:
-        ok = free.copy()
-        for col, row in swept:  # the padding is blocked: targets off the map drop out
-            ok &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
-        out = ids[ok]
-        src.append(out)
-        dst.append(out + dr * width + dc)
-        cost.append(np.full(out.size, weight))
-    s = np.concatenate(src + dst)
-    d = np.concatenate(dst + src)
-    w = np.concatenate(cost + cost)
-    csr_matrix, _ = _graph_search()
-    return csr_matrix((w, (s, d)), shape=(height * width, height * width))
-
-
-def _shortest(graph: csr_matrix, width: int, source: np.ndarray,
-              target: np.ndarray) -> np.ndarray | None:
+class SearchGraph:
     """
-    Return the (col, row) nodes of a shortest path in an 8-connected grid graph, or None.
+    The moves between free cells whose centre-to-centre segment sweeps only free cells.
 
-    Dijkstra's search radius (``limit``) starts at twice the straight-line distance and
-    doubles until the target is reached, so the work grows with the path, not the map.
+    Implicit: ``masks[m]`` marks the cells from which half-move ``moves[m] = (dc, dr)`` is
+    allowed (the reverse move from a cell is allowed when the forward one is from its
+    target), one byte per cell and move, built with a few numpy calls per move.
     """
-    s = int(source[1]) * width + int(source[0])
-    t = int(target[1]) * width + int(target[0])
-    limit = 2.0 * float(np.hypot(*(np.asarray(target) - source))) + 16.0
-    _, dijkstra = _graph_search()
-    while True:
-        dist, pred = dijkstra(graph, directed=True, indices=s, return_predecessors=True,
-                              limit=limit)
-        if math.isfinite(dist[t]):
-            break
-        if not np.isfinite(limit):
-            return None
-        limit = limit * 2.0 if limit < 4.0 * graph.shape[0] else np.inf
-    return _chain(pred, s, t, width)
 
+    def __init__(self, free: np.ndarray, neighbours: int = 8) -> None:
+        height, width = free.shape
+        pad = 3
+        padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
+        padded[pad:pad + height, pad:pad + width] = free
+        moves = MOVES[neighbours]
+        self.masks = np.empty((len(moves), height, width), dtype=bool)
+        for mask, (_, _, _, swept) in zip(self.masks, moves, strict=True):
+            mask[:] = free  # the padding is blocked: targets off the map drop out
+            for col, row in swept:
+                mask &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
+        self.masks = self.masks.reshape(len(moves), -1)
+        self.moves = np.array([(dc, dr) for dc, dr, _, _ in moves], dtype=np.int32)
+        self.width = width
+        self.height = height
 
-def _chain(pred: np.ndarray, source: int, target: int, width: int) -> np.ndarray:
-    """Walk Dijkstra's predecessors back (one step per path node, once per plan)."""
-    chain = [target]
-    node = target
-    while node != source:
-        node = int(pred[node])
-        chain.append(node)
-    nodes = np.array(chain[::-1], dtype=np.int64)
-    return np.stack([nodes % width, nodes // width], axis=1)
+    def shortest(self, source: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """Return the (col, row) cells of a shortest path source -> target, or None (A*)."""
+        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
+                                      self._node(source), self._node(target), None)
+        return None if found is None else self._cells(found)
+
+    def nearest(self, source: np.ndarray, targets: np.ndarray) -> np.ndarray | None:
+        """Return the cells of a shortest path from source to the nearest True of targets."""
+        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
+                                      self._node(source), 0,
+                                      np.ascontiguousarray(targets, dtype=bool).reshape(-1))
+        return None if found is None else self._cells(found)
+
+    def _node(self, cell: np.ndarray) -> int:
+        return int(cell[1]) * self.width + int(cell[0])
+
+    def _cells(self, found: bytes) -> np.ndarray:
+        nodes = np.frombuffer(found, dtype=np.int64)
+        return np.stack([nodes % self.width, nodes // self.width], axis=1)
 
 
 def _to_coarse(index: GridIndex, coarse: CoarseGrid, cell: np.ndarray) -> np.ndarray | None:
     """
     Return fine cells from ``cell`` into a free coarse cell, nearest first found, or None.
 
-    A local Dijkstra on the fine cells of a window around ``cell`` (growing 2f, 4f, 8f)
+    A local search on the fine cells of a window around ``cell`` (growing 2f, 4f, 8f)
     finds the nearest reachable fine cell lying in a free coarse cell.
     """
     factor = coarse.factor
     height, width = index.free.shape
     col, row = int(cell[0]), int(cell[1])
-    _, dijkstra = _graph_search()
     for half in (2 * factor, 4 * factor, 8 * factor):
         c0, c1 = max(col - half, 0), min(col + half + 1, width)
         r0, r1 = max(row - half, 0), min(row + half + 1, height)
-        window = index.free[r0:r1, c0:c1]
-        local_width = c1 - c0
-        source = (row - r0) * local_width + (col - c0)
-        dist, pred = dijkstra(_build_graph(window), directed=True, indices=source,
-                              return_predecessors=True)
-        rows, cols = np.divmod(np.arange(window.size), local_width)
-        inside = coarse.free[(rows + r0) // factor, (cols + c0) // factor]
-        ok = np.isfinite(dist) & inside
-        if ok.any():
-            target = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
-            return _chain(pred, source, target, local_width) + np.array([c0, r0])
+        inside = coarse.free[np.arange(r0, r1)[:, None] // factor,
+                             np.arange(c0, c1)[None, :] // factor]
+        path = SearchGraph(index.free[r0:r1, c0:c1]).nearest(
+            np.array([col - c0, row - r0]), inside)
+        if path is not None:
+            return path + np.array([c0, r0])
         if c0 == 0 and r0 == 0 and c1 == width and r1 == height:
             return None
     return None
@@ -284,7 +251,7 @@ def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell
     c_start, c_goal = head[-1] // factor, tail[-1] // factor
     if coarse.labels[c_start[1], c_start[0]] != coarse.labels[c_goal[1], c_goal[0]]:
         return None
-    middle = _shortest(coarse.graph, coarse.free.shape[1], c_start, c_goal)
+    middle = coarse.graph.shortest(c_start, c_goal)
     if middle is None:
         return None
     centres = (middle * factor + 0.5 * factor) * grid.resolution + np.array(
@@ -307,7 +274,7 @@ def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndar
         if middle is not None:
             break
     if middle is None:
-        cells = _shortest(index.graph_of(neighbours), grid.width, start_cell, goal_cell)
+        cells = index.graph_of(neighbours).shortest(start_cell, goal_cell)
         middle = grid.cell_to_world(cells)
     return np.vstack([start, middle, goal])
 

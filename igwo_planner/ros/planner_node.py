@@ -52,7 +52,7 @@ from igwo_planner.ros.publishing import publish
 from igwo_planner.ros.qos import (
     DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
     subscription_events)
-from igwo_planner.ros.request import attempt, Outcome, Start, throttled, warm_up
+from igwo_planner.ros.request import attempt, Outcome, Start, throttled
 from igwo_planner.ros.scheduling import Job, Scheduler
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan
@@ -109,7 +109,6 @@ class PlannerBase(PlannerInputs):
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics, callback_group=inputs)
         self.nav2 = Nav2Server(self)
 
-        self.jobs.background('warm_up', self._warm_up)  # the first job the worker runs
         self.jobs.start()
         log.info(
             f"ready: map '{self.resolve_topic_name('map')}', goals "
@@ -183,14 +182,6 @@ class PlannerBase(PlannerInputs):
         if not self._shutting_down():
             self.get_logger().warn(f'goal kept until it can be planned: {outcome.message}')
         self._set_status(DiagnosticStatus.WARN, outcome.message)
-
-    def _warm_up(self) -> None:
-        """Compile the planning kernels (on the worker, before any plan): see warm_up()."""
-        began = time.monotonic()
-        warm_up()
-        if not self._shutting_down():
-            self.get_logger().info(
-                f'planning kernels ready in {(time.monotonic() - began) * 1e3:.0f} ms')
 
     def _prepare(self, snapshot: MapSnapshot) -> None:
         """Build a new map's per-map caches (on the worker), unless it was replaced already."""

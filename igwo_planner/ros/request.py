@@ -34,8 +34,8 @@ import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
-from igwo_planner.grid import Grid, InvalidMapError
-from igwo_planner.planning import plan, PlanConfig, PlanResult, Reason
+from igwo_planner.grid import InvalidMapError
+from igwo_planner.planning import plan, PlanResult, Reason
 from igwo_planner.ros import convert, parameters
 from igwo_planner.ros.map_snapshot import MapSnapshot
 import numpy as np
@@ -176,19 +176,3 @@ def attempt(goal: PoseStamped, start: Start | PoseStamped | None, tolerance: flo
     except ValueError as exc:  # parameters the validation let through
         return Outcome('INVALID_CONFIG', str(exc), goal_xy)
     return Outcome.from_result(plan(grid, start.xy, goal_xy, config), goal_xy)
-
-
-def warm_up() -> PlanResult:
-    """
-    Plan once on a tiny map so that the numba kernels are compiled before the first request.
-
-    The kernels (collision band counts, the objective's path batch) compile, or load from
-    numba's disk cache, on their first call: a few hundred ms that would otherwise go to
-    the first plan. A block between start and goal makes the optimizer run, so both
-    kernels are called with the argument types a real plan uses. Without numba (or with
-    IGWO_PLANNER_JIT=0) it is a ~ms numpy plan.
-    """
-    data = np.zeros((8, 8), dtype=np.int8)
-    data[2:6, 3:5] = 100
-    grid = Grid.from_occupancy_grid(data.reshape(-1), 8, 8, 1.0, 0.0, 0.0)
-    return plan(grid, (0.5, 0.5), (7.5, 7.5), PlanConfig(agents=5, iterations=2, seed=0))

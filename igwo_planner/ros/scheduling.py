@@ -26,7 +26,7 @@ starve it. The caller of a request may withdraw it by setting its :attr:`Job.can
 action goal canceled or preempted by its client): a running one stops at the optimizer's
 next iteration, a queued one is answered at once without running. A topic goal that finds
 no map or no start yet is *parked* and re-queued when one arrives. Besides plans, the
-worker runs *background tasks* (the node's JIT warm-up and per-map preparation): work a
+worker runs *background tasks* (the node's per-map preparation): work a
 plan would otherwise do first, so it runs before the next plan and on the same thread,
 never twice at once.
 

@@ -1,0 +1,461 @@
+// Copyright 2026 The igwo_planner Authors
+//
+// Licensed under the Apache License, Version 2.0 (the "License");
+// you may not use this file except in compliance with the License.
+// You may obtain a copy of the License at
+//
+//     http://www.apache.org/licenses/LICENSE-2.0
+//
+// Unless required by applicable law or agreed to in writing, software
+// distributed under the License is distributed on an "AS IS" BASIS,
+// WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+// See the License for the specific language governing permissions and
+// limitations under the License.
+
+/*
+ * igwo_planner._collision: the band walk of collision.py as compiled loops.
+ *
+ * Why C and not a JIT: numba's import plus the first call of a cached kernel cost ~1 s per
+ * process, more than a whole plan of a usual map (issue 12, part 2); this module loads in
+ * about a millisecond.  Same arithmetic as collision._band_counts_numpy, operation for
+ * operation, so the counts are bit-identical (tested against it); built without FP
+ * contraction (setup.py: -ffp-contract=off) so that no fused multiply-add changes a
+ * rounding.  The layout of the prefix-sum tables and of the 8 x 8 block table is
+ * collision._Tables's; see collision.py for the method and the proofs.  Buffers are
+ * passed in (numpy arrays through the buffer protocol: no numpy headers needed), results
+ * are written into caller-allocated arrays, and the GIL is released while the loops run
+ * (the planner node plans on a worker thread).
+ */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define EPS 1e-9
+
+// floor, min and max as inline arithmetic: without SSE4.1 (the x86-64 baseline this is
+// built for) floor() and fmin()/fmax() are libm calls, which made the walk ~40 % slower
+// than a host-tuned JIT.  Exact for the finite cell coordinates the walk sees
+// (|x| < 2^52); min/max return the first argument on ties, as Python's do.
+static inline double floor_of(double x)
+{
+  const double t = (double)(int64_t)x;
+  return t > x ? t - 1.0 : t;
+}
+
+static inline double min_of(double a, double b) {return b < a ? b : a;}
+
+static inline double max_of(double a, double b) {return b > a ? b : a;}
+
+// Segment length as sqrt(du^2 + dv^2): within an ulp or two of numpy's hypot (no overflow
+// is possible for cell coordinates), and a quarter of the paper setting's walk time
+// cheaper than glibc's correctly rounded hypot().
+static inline double length_of(double du, double dv) {return sqrt(du * du + dv * dv);}
+#define BLOCK_SHIFT 3
+#define CHUNK_BANDS 32
+#define INNER_BANDS 8
+
+typedef struct {
+  const int16_t * table;
+  const int32_t * blocks;
+  Py_ssize_t block_rows;  // blocks.shape[0]
+  Py_ssize_t block_cols;  // blocks.shape[1]
+  double stride;
+  double col_offset;
+} Tables;
+
+// Whether a box of cells may hold a blocked cell (0: certainly none); see _box_blocked_py.
+static inline int box_blocked(
+  const Tables * t, double band0, double band1, double along0, double along1, int row_mode)
+{
+  double r0, r1, c0, c1;
+  if (row_mode) {
+    r0 = band0; r1 = band1; c0 = along0; c1 = along1;
+  } else {
+    r0 = along0; r1 = along1; c0 = band0; c1 = band1;
+  }
+  const double last_row = (double)(((t->block_rows - 1) << BLOCK_SHIFT) - 1);
+  const double last_col = (double)(((t->block_cols - 1) << BLOCK_SHIFT) - 1);
+  const Py_ssize_t i0 = ((Py_ssize_t)min_of(max_of(r0, 0.0), last_row)) >> BLOCK_SHIFT;
+  const Py_ssize_t i1 = (((Py_ssize_t)min_of(max_of(r1, 0.0), last_row)) >> BLOCK_SHIFT) + 1;
+  const Py_ssize_t j0 = ((Py_ssize_t)min_of(max_of(c0, 0.0), last_col)) >> BLOCK_SHIFT;
+  const Py_ssize_t j1 = (((Py_ssize_t)min_of(max_of(c1, 0.0), last_col)) >> BLOCK_SHIFT) + 1;
+  const int32_t * b = t->blocks;
+  const Py_ssize_t w = t->block_cols;
+  return b[i1 * w + j1] - b[i0 * w + j1] - b[i1 * w + j0] + b[i0 * w + j0] > 0;
+}
+
+// One band's count: cells lo..hi of the band whose row (or column) starts at base.
+static inline int64_t band_count(
+  const Tables * t, double base, double lo, double hi, double shift_lo, double shift_hi)
+{
+  return (int64_t)t->table[(Py_ssize_t)(floor_of(hi + shift_hi) + base)] -
+         (int64_t)t->table[(Py_ssize_t)(floor_of(lo + shift_lo) + base)];
+}
+
+// Blocked cells one segment touches (cell units, inside the map): _segment_py, and for
+// segments of CHUNK_BANDS bands or more _segment_chunked_py's exact skipping of chunks
+// whose bounding box holds no blocked cell.
+static int64_t segment(const Tables * t, double u0, double v0, double u1, double v1)
+{
+  const double du = u1 - u0, dv = v1 - v0;
+  const int row_mode = fabs(dv) <= fabs(du);
+  double band0, band1, along0, along1, ratio0, ratio1, offset;
+  if (row_mode) {
+    band0 = v0; band1 = v1; along0 = u0; along1 = u1; ratio0 = du; ratio1 = dv; offset = 0.0;
+  } else {
+    band0 = u0; band1 = u1; along0 = v0; along1 = v1; ratio0 = dv; ratio1 = du;
+    offset = t->col_offset;
+  }
+  const double b0 = min_of(band0, band1);
+  const double b1 = max_of(band0, band1);
+  const double a0 = band1 < band0 ? along1 : along0;
+  const double db = b1 - b0;
+  const double band_lo = floor_of(b0 + (-EPS));
+  const Py_ssize_t bands = (Py_ssize_t)(floor_of(b1 + EPS) - band_lo) + 1;
+  const int flat = db < EPS;
+  const double slope = ratio0 / (flat ? 1.0 : ratio1);
+  const double low = min_of(along0, along1), high = max_of(along0, along1);
+  const double shift_lo = 1.0 - EPS + t->stride;
+  const double shift_hi = 2.0 + EPS + t->stride;
+  double line = band_lo;
+  double prev = min_of(max_of(line - b0, 0.0), db) * slope + a0;
+  int64_t total = 0;
+  if (bands < CHUNK_BANDS) {
+    for (Py_ssize_t k = 0; k < bands; ++k) {
+      const double following = line + 1.0;
+      const double value = min_of(max_of(following - b0, 0.0), db) * slope + a0;
+      const double lo = flat ? low : min_of(prev, value);
+      const double hi = flat ? high : max_of(prev, value);
+      total += band_count(t, line * t->stride + offset, lo, hi, shift_lo, shift_hi);
+      prev = value;
+      line = following;
+    }
+    return total;
+  }
+  if (!box_blocked(t, band_lo, band_lo + (double)(bands - 1), floor_of(low - EPS),
+    floor_of(high + EPS), row_mode))
+  {
+    return 0;
+  }
+  Py_ssize_t done = 0;
+  while (done < bands) {
+    const Py_ssize_t count = bands - done < CHUNK_BANDS ? bands - done : CHUNK_BANDS;
+    done += count;
+    const double end = line + (double)count;
+    const double last = min_of(max_of(end - b0, 0.0), db) * slope + a0;
+    double lo = flat ? low : min_of(prev, last);
+    double hi = flat ? high : max_of(prev, last);
+    if (!box_blocked(t, line, end - 1.0, floor_of(lo - EPS), floor_of(hi + EPS), row_mode)) {
+      line = end;
+      prev = last;
+      continue;
+    }
+    Py_ssize_t inner_done = 0;
+    while (inner_done < count) {
+      const Py_ssize_t step = count - inner_done < INNER_BANDS ? count - inner_done : INNER_BANDS;
+      inner_done += step;
+      const double stop = line + (double)step;
+      const double stop_value = min_of(max_of(stop - b0, 0.0), db) * slope + a0;
+      lo = flat ? low : min_of(prev, stop_value);
+      hi = flat ? high : max_of(prev, stop_value);
+      if (!box_blocked(t, line, stop - 1.0, floor_of(lo - EPS), floor_of(hi + EPS), row_mode)) {
+        line = stop;
+        prev = stop_value;
+        continue;
+      }
+      for (Py_ssize_t k = 0; k < step; ++k) {
+        const double following = line + 1.0;
+        const double value = min_of(max_of(following - b0, 0.0), db) * slope + a0;
+        lo = flat ? low : min_of(prev, value);
+        hi = flat ? high : max_of(prev, value);
+        total += band_count(t, line * t->stride + offset, lo, hi, shift_lo, shift_hi);
+        prev = value;
+        line = following;
+      }
+    }
+  }
+  return total;
+}
+
+// ---- argument handling -------------------------------------------------------------
+
+// Get a C-contiguous buffer of the given struct format ("h", "i", "d", or "q" for int64,
+// which numpy spells "l" on LP64) and dimension count; set a Python error and return 0 on
+// a mismatch.
+static int get_buffer(PyObject * obj, Py_buffer * view, const char * name, char kind,
+  int ndim, int writable)
+{
+  int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+  if (PyObject_GetBuffer(obj, view, flags) < 0) {
+    PyErr_Format(PyExc_TypeError, "%s: a C-contiguous%s array is required", name,
+      writable ? " writable" : "");
+    return 0;
+  }
+  const char * format = view->format ? view->format : "B";
+  if (*format == '<' || *format == '=' || *format == '@') {
+    ++format;
+  }
+  Py_ssize_t itemsize = kind == 'h' ? 2 : kind == 'i' ? 4 : 8;
+  int ok = view->itemsize == itemsize && view->ndim == ndim;
+  if (kind == 'q') {
+    ok = ok && (format[0] == 'q' || format[0] == 'l') && format[1] == '\0';
+  } else {
+    ok = ok && format[0] == kind && format[1] == '\0';
+  }
+  if (!ok) {
+    PyErr_Format(PyExc_TypeError, "%s: expected a %d-d array of format '%c', got %d-d '%s'",
+      name, ndim, kind, view->ndim, format);
+    PyBuffer_Release(view);
+    return 0;
+  }
+  return 1;
+}
+
+// Fill a Tables from the (table, blocks) buffers; 0 with a Python error on a bad layout.
+static int tables_from(Tables * t, Py_buffer * table, Py_buffer * blocks, double stride,
+  double col_offset)
+{
+  if (blocks->shape[0] < 2 || blocks->shape[1] < 2 || stride < 1.0 || col_offset < 0.0) {
+    PyErr_SetString(PyExc_ValueError, "malformed collision tables");
+    return 0;
+  }
+  t->table = (const int16_t *)table->buf;
+  t->blocks = (const int32_t *)blocks->buf;
+  t->block_rows = blocks->shape[0];
+  t->block_cols = blocks->shape[1];
+  t->stride = stride;
+  t->col_offset = col_offset;
+  return 1;
+}
+
+// Whether a cell-unit point lies inside [0, width] x [0, height] (NaN does not): the
+// tables are only read in bounds for such points.
+static inline int inside(double u, double v, double width, double height)
+{
+  return u >= 0.0 && u <= width && v >= 0.0 && v <= height;
+}
+
+PyDoc_STRVAR(segment_counts_doc,
+  "segment_counts(table, blocks, stride, col_offset, width, height, pts, lengths, out)\n\n"
+  "Write the blocked-cell count of each segment of the (4, S) cell-unit batch ``pts``\n"
+  "into ``out`` (int64, S) and, unless ``lengths`` is None, the segment lengths into it.\n"
+  "Every end point must lie inside [0, width] x [0, height] (ValueError otherwise).");
+
+static PyObject * segment_counts(PyObject * self, PyObject * args)
+{
+  (void)self;
+  PyObject *table_obj, *blocks_obj, *pts_obj, *lengths_obj, *out_obj;
+  double stride, col_offset, width, height;
+  if (!PyArg_ParseTuple(args, "OOddddOOO", &table_obj, &blocks_obj, &stride, &col_offset,
+    &width, &height, &pts_obj, &lengths_obj, &out_obj))
+  {
+    return NULL;
+  }
+  Py_buffer table, blocks, pts, lengths, out;
+  int want_lengths = lengths_obj != Py_None;
+  PyObject * result = NULL;
+  if (!get_buffer(table_obj, &table, "table", 'h', 1, 0)) {
+    return NULL;
+  }
+  if (!get_buffer(blocks_obj, &blocks, "blocks", 'i', 2, 0)) {
+    goto release_table;
+  }
+  if (!get_buffer(pts_obj, &pts, "pts", 'd', 2, 0)) {
+    goto release_blocks;
+  }
+  if (!get_buffer(out_obj, &out, "out", 'q', 1, 1)) {
+    goto release_pts;
+  }
+  if (want_lengths && !get_buffer(lengths_obj, &lengths, "lengths", 'd', 1, 1)) {
+    goto release_out;
+  }
+  Tables t;
+  const Py_ssize_t n = pts.shape[0] == 4 ? pts.shape[1] : -1;
+  if (n < 0 || out.shape[0] != n || (want_lengths && lengths.shape[0] != n)) {
+    PyErr_SetString(PyExc_ValueError, "pts must be (4, S), out and lengths (S,)");
+    goto release_lengths;
+  }
+  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
+    goto release_lengths;
+  }
+  const double * p = (const double *)pts.buf;
+  int64_t * counts = (int64_t *)out.buf;
+  double * len = want_lengths ? (double *)lengths.buf : NULL;
+  int bad = 0;
+  Py_BEGIN_ALLOW_THREADS
+  for (Py_ssize_t s = 0; s < n; ++s) {
+    const double u0 = p[s], v0 = p[n + s], u1 = p[2 * n + s], v1 = p[3 * n + s];
+    if (!inside(u0, v0, width, height) || !inside(u1, v1, width, height)) {
+      bad = 1;
+      break;
+    }
+    if (len) {
+      len[s] = length_of(u1 - u0, v1 - v0);
+    }
+    counts[s] = segment(&t, u0, v0, u1, v1);
+  }
+  Py_END_ALLOW_THREADS
+  if (bad) {
+    PyErr_SetString(PyExc_ValueError, "segment end point outside the map (or not finite)");
+  } else {
+    result = Py_NewRef(Py_None);
+  }
+release_lengths:
+  if (want_lengths) {
+    PyBuffer_Release(&lengths);
+  }
+release_out:
+  PyBuffer_Release(&out);
+release_pts:
+  PyBuffer_Release(&pts);
+release_blocks:
+  PyBuffer_Release(&blocks);
+release_table:
+  PyBuffer_Release(&table);
+  return result;
+}
+
+PyDoc_STRVAR(path_counts_doc,
+  "path_counts(table, blocks, stride, col_offset, interior, start, goal, limits, lengths,"
+  " out)\n\n"
+  "For each row of ``interior`` ((n, 2k) cell units, x y x y ...), the path start ->\n"
+  "interior points -> goal: its length (cells) into ``lengths`` and its nO into ``out``\n"
+  "(an interior point off the map, or NaN, is clipped onto it and adds one contact).\n"
+  "``limits`` is (width, height); start and goal must lie inside (ValueError otherwise).");
+
+static PyObject * path_counts(PyObject * self, PyObject * args)
+{
+  (void)self;
+  PyObject *table_obj, *blocks_obj, *interior_obj, *start_obj, *goal_obj, *limits_obj;
+  PyObject *lengths_obj, *out_obj;
+  double stride, col_offset;
+  if (!PyArg_ParseTuple(args, "OOddOOOOOO", &table_obj, &blocks_obj, &stride, &col_offset,
+    &interior_obj, &start_obj, &goal_obj, &limits_obj, &lengths_obj, &out_obj))
+  {
+    return NULL;
+  }
+  Py_buffer table, blocks, interior, start, goal, limits, lengths, out;
+  PyObject * result = NULL;
+  if (!get_buffer(table_obj, &table, "table", 'h', 1, 0)) {
+    return NULL;
+  }
+  if (!get_buffer(blocks_obj, &blocks, "blocks", 'i', 2, 0)) {
+    goto release_table;
+  }
+  if (!get_buffer(interior_obj, &interior, "interior", 'd', 2, 0)) {
+    goto release_blocks;
+  }
+  if (!get_buffer(start_obj, &start, "start", 'd', 1, 0)) {
+    goto release_interior;
+  }
+  if (!get_buffer(goal_obj, &goal, "goal", 'd', 1, 0)) {
+    goto release_start;
+  }
+  if (!get_buffer(limits_obj, &limits, "limits", 'd', 1, 0)) {
+    goto release_goal;
+  }
+  if (!get_buffer(lengths_obj, &lengths, "lengths", 'd', 1, 1)) {
+    goto release_limits;
+  }
+  if (!get_buffer(out_obj, &out, "out", 'q', 1, 1)) {
+    goto release_lengths;
+  }
+  Tables t;
+  const Py_ssize_t n = interior.shape[0], dim = interior.shape[1];
+  if (dim % 2 || start.shape[0] != 2 || goal.shape[0] != 2 || limits.shape[0] != 2 ||
+    lengths.shape[0] != n || out.shape[0] != n)
+  {
+    PyErr_SetString(PyExc_ValueError,
+      "interior must be (n, 2k), start, goal and limits (2,), lengths and out (n,)");
+    goto release_out;
+  }
+  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
+    goto release_out;
+  }
+  const double * q = (const double *)interior.buf;
+  const double * s = (const double *)start.buf;
+  const double * g = (const double *)goal.buf;
+  const double width = ((const double *)limits.buf)[0];
+  const double height = ((const double *)limits.buf)[1];
+  if (!inside(s[0], s[1], width, height) || !inside(g[0], g[1], width, height)) {
+    PyErr_SetString(PyExc_ValueError, "start or goal outside the map (or not finite)");
+    goto release_out;
+  }
+  double * len = (double *)lengths.buf;
+  int64_t * counts = (int64_t *)out.buf;
+  const Py_ssize_t points = dim / 2;
+  Py_BEGIN_ALLOW_THREADS
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    double pu = s[0], pv = s[1], length = 0.0;
+    int64_t total = 0;
+    int outside = 0;
+    for (Py_ssize_t j = 0; j <= points; ++j) {
+      double qu, qv;
+      if (j < points) {
+        qu = q[i * dim + 2 * j];
+        qv = q[i * dim + 2 * j + 1];
+        if (!inside(qu, qv, width, height)) {
+          outside = 1;
+          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), width);
+          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), height);
+        }
+      } else {
+        qu = g[0];
+        qv = g[1];
+      }
+      length += length_of(qu - pu, qv - pv);
+      total += segment(&t, pu, pv, qu, qv);
+      pu = qu;
+      pv = qv;
+    }
+    len[i] = length;
+    counts[i] = total + outside;
+  }
+  Py_END_ALLOW_THREADS
+  result = Py_NewRef(Py_None);
+release_out:
+  PyBuffer_Release(&out);
+release_lengths:
+  PyBuffer_Release(&lengths);
+release_limits:
+  PyBuffer_Release(&limits);
+release_goal:
+  PyBuffer_Release(&goal);
+release_start:
+  PyBuffer_Release(&start);
+release_interior:
+  PyBuffer_Release(&interior);
+release_blocks:
+  PyBuffer_Release(&blocks);
+release_table:
+  PyBuffer_Release(&table);
+  return result;
+}
+
+static PyMethodDef methods[] = {
+  {"segment_counts", segment_counts, METH_VARARGS, segment_counts_doc},
+  {"path_counts", path_counts, METH_VARARGS, path_counts_doc},
+  {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+  PyModuleDef_HEAD_INIT, "_collision",
+  "Compiled band walk of igwo_planner.collision (see _collision.c).", -1, methods,
+  NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit__collision(void)
+{
+  PyObject * m = PyModule_Create(&module);
+  if (m && (PyModule_AddIntConstant(m, "CHUNK_BANDS", CHUNK_BANDS) < 0 ||
+    PyModule_AddIntConstant(m, "INNER_BANDS", INNER_BANDS) < 0 ||
+    PyModule_AddIntConstant(m, "BLOCK_SHIFT", BLOCK_SHIFT) < 0))
+  {
+    Py_DECREF(m);
+    return NULL;
+  }
+  return m;
+}
