@@ -28,7 +28,7 @@ setup(
     packages=find_packages(exclude=['test', 'bench']),
     ext_modules=[
         Extension('igwo_planner._collision', ['igwo_planner/_collision.c'],
-                  extra_compile_args=C_FLAGS),
+                  extra_compile_args=[*C_FLAGS, '-pthread'], extra_link_args=['-pthread']),
         Extension('igwo_planner.planning._grid_search',
                   ['igwo_planner/planning/_grid_search.c'], extra_compile_args=C_FLAGS),
     ],

@@ -31,7 +31,9 @@
 #include <Python.h>
 #include <math.h>
 #include <stdint.h>
+#include <pthread.h>
 #include <string.h>
+#include <unistd.h>
 
 #define EPS 1e-9
 
@@ -56,6 +58,8 @@ static inline double length_of(double du, double dv) {return sqrt(du * du + dv *
 #define BLOCK_SHIFT 3
 #define CHUNK_BANDS 32
 #define INNER_BANDS 8
+#define MAX_THREADS 4
+#define PARALLEL_MIN_CELLS 1e6
 
 typedef struct {
   const int16_t * table;
@@ -318,6 +322,89 @@ release_table:
   return result;
 }
 
+// The paths first, first + step, ... < last of a path_counts batch (one thread's share:
+// interleaved, since the population is ordered, seeded agents first).
+typedef struct {
+  const Tables * t;
+  const double * interior;
+  const double * start;
+  const double * goal;
+  double * lengths;
+  int64_t * counts;
+  Py_ssize_t dim;
+  double width;
+  double height;
+  Py_ssize_t first;
+  Py_ssize_t last;
+  Py_ssize_t step;
+} PathBatch;
+
+static void * paths_worker(void * arg)
+{
+  const PathBatch * b = (const PathBatch *)arg;
+  const Py_ssize_t points = b->dim / 2;
+  for (Py_ssize_t i = b->first; i < b->last; i += b->step) {
+    double pu = b->start[0], pv = b->start[1], length = 0.0;
+    int64_t total = 0;
+    int outside = 0;
+    for (Py_ssize_t j = 0; j <= points; ++j) {
+      double qu, qv;
+      if (j < points) {
+        qu = b->interior[i * b->dim + 2 * j];
+        qv = b->interior[i * b->dim + 2 * j + 1];
+        if (!inside(qu, qv, b->width, b->height)) {
+          outside = 1;
+          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), b->width);
+          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), b->height);
+        }
+      } else {
+        qu = b->goal[0];
+        qv = b->goal[1];
+      }
+      length += length_of(qu - pu, qv - pv);
+      total += segment(b->t, pu, pv, qu, qv);
+      pu = qu;
+      pv = qv;
+    }
+    b->lengths[i] = length;
+    b->counts[i] = total + outside;
+  }
+  return NULL;
+}
+
+// Run a batch of n paths, split over up to MAX_THREADS threads (the CPUs online) when the
+// map is large enough for a path to cost more than a thread's start (PARALLEL_MIN_CELLS:
+// a 4000 x 4000 map's paths cost ~10 us each, the paper map's ~1 us).  Every path is
+// counted alone, so the split changes no result; a thread that cannot be started leaves
+// its share to this one.
+static void run_paths(PathBatch * batch, Py_ssize_t n)
+{
+  long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  Py_ssize_t threads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : cpus;
+  if (batch->width * batch->height < PARALLEL_MIN_CELLS || n < 2 * threads) {
+    threads = 1;
+  }
+  pthread_t ids[MAX_THREADS];
+  PathBatch parts[MAX_THREADS];
+  int started[MAX_THREADS] = {0};
+  for (Py_ssize_t k = 0; k < threads; ++k) {
+    parts[k] = *batch;
+    parts[k].first = k;
+    parts[k].step = threads;
+    if (k > 0) {
+      started[k] = pthread_create(&ids[k], NULL, paths_worker, &parts[k]) == 0;
+    }
+  }
+  paths_worker(&parts[0]);
+  for (Py_ssize_t k = 1; k < threads; ++k) {
+    if (started[k]) {
+      pthread_join(ids[k], NULL);
+    } else {
+      paths_worker(&parts[k]);
+    }
+  }
+}
+
 PyDoc_STRVAR(path_counts_doc,
   "path_counts(table, blocks, stride, col_offset, interior, start, goal, limits, lengths,"
   " out)\n\n"
@@ -384,36 +471,10 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
     PyErr_SetString(PyExc_ValueError, "start or goal outside the map (or not finite)");
     goto release_out;
   }
-  double * len = (double *)lengths.buf;
-  int64_t * counts = (int64_t *)out.buf;
-  const Py_ssize_t points = dim / 2;
+  PathBatch batch = {&t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, dim, width,
+    height, 0, n, 1};
   Py_BEGIN_ALLOW_THREADS
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    double pu = s[0], pv = s[1], length = 0.0;
-    int64_t total = 0;
-    int outside = 0;
-    for (Py_ssize_t j = 0; j <= points; ++j) {
-      double qu, qv;
-      if (j < points) {
-        qu = q[i * dim + 2 * j];
-        qv = q[i * dim + 2 * j + 1];
-        if (!inside(qu, qv, width, height)) {
-          outside = 1;
-          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), width);
-          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), height);
-        }
-      } else {
-        qu = g[0];
-        qv = g[1];
-      }
-      length += length_of(qu - pu, qv - pv);
-      total += segment(&t, pu, pv, qu, qv);
-      pu = qu;
-      pv = qv;
-    }
-    len[i] = length;
-    counts[i] = total + outside;
-  }
+  run_paths(&batch, n);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
 release_out:

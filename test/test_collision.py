@@ -118,6 +118,28 @@ def test_compiled_and_numpy_agree_bit_for_bit() -> None:
         assert np.array_equal(results[1], results[3]), 'paths'
 
 
+def test_paths_split_over_threads_on_a_large_map_match_numpy() -> None:
+    # Above _collision.c's PARALLEL_MIN_CELLS (1e6 cells) the path batch is shared out
+    # over threads, interleaved; each path must still get its own count and length.
+    rng = np.random.default_rng(8)
+    width, height = 1200, 1000
+    blocked = rng.random((height, width)) < 0.002
+    blocked[rng.integers(0, height, 20), :] |= rng.random((20, width)) < 0.6
+    grid = Grid.from_mask(blocked, 1.0)
+    interior = rng.random((41, 14)) * np.tile([width, height], 7)
+    interior[::5] = np.round(interior[::5])  # lattice points: corner and edge decisions
+    interior[7, 3] = np.nan  # off the map: clipped, one extra contact
+    start, goal = np.array([3.5, 4.0]), np.array([width - 2.0, height - 7.25])
+    results = []
+    for backend in BACKENDS:
+        with _backend(backend):
+            results.append(collision.cell_path_counts(grid, interior, start, goal))
+    assert np.array_equal(results[0][1], results[1][1])
+    assert np.allclose(results[0][0], results[1][0], rtol=1e-12)
+    alone = [collision.cell_path_counts(grid, row[None], start, goal)[1][0] for row in interior]
+    assert results[0][1].tolist() == alone  # one path per call: never split
+
+
 @settings(deadline=None, max_examples=15)
 @given(seed=st.integers(0, 10 ** 6), density=st.sampled_from([0.0005, 0.003, 0.02]))
 def test_chunk_skipping_is_exact_on_long_segments(seed: int, density: float) -> None:
