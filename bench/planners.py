@@ -73,15 +73,18 @@ from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL_MAPS = ('depot', 'tb3_sandbox')
-#: IGWO rows: the default and the seeding options of issue 12 (see PlanConfig), each alone
-#: and together, so the report shows what each one buys and costs.
+#: IGWO rows: the default (32-connected seed, tightened, stall rule: issue 12 part 3), the
+#: default before issue 12 (8-connected, not tightened, all 200 iterations: the time the
+#: targets are held to), and each of the issue's options alone or changed, so the report
+#: shows what each one buys and costs.
+BEFORE = 'IGWO before issue 12'
 IGWO_VARIANTS: dict[str, dict[str, Any]] = {
     'IGWO': {},
-    'IGWO tighten': {'seed_tighten': 20},
-    'IGWO tighten 32': {'seed_tighten': 20, 'seed_neighbours': (32,)},
-    'IGWO tighten 8+32': {'seed_tighten': 20, 'seed_neighbours': (8, 32)},
-    'IGWO tighten 32, 100 it': {'seed_tighten': 20, 'seed_neighbours': (32,),
-                                'iterations': 100},
+    BEFORE: {'seed_neighbours': (8,), 'seed_tighten': 0, 'stall_iterations': 0},
+    'IGWO tighten 8, 200 it': {'seed_neighbours': (8,), 'stall_iterations': 0},
+    'IGWO 200 it': {'stall_iterations': 0},
+    'IGWO 8+32': {'seed_neighbours': (8, 32)},
+    'IGWO stall 20': {'stall_iterations': 20},
 }
 
 
@@ -363,7 +366,8 @@ def markdown(doc: dict[str, Any]) -> str:
                 f'| {_f(st["time_p90_s"] * 1e3, ".0f")} ms |')
         lines.append('')
     lines += ['## Goals of issue 5', '', *goal_lines(doc), '',
-              "## Goals of issue 12 (path quality, at no more than the default's time)", '',
+              '## Goals of issue 12 (path quality, at no more than the time of the default '
+              'before it)', '',
               *quality_lines(doc), '']
     below = {(group, planner): st['below_lower_bound'] for group, table in
              doc['summary'].items() for planner, st in table.items() if st['below_lower_bound']}
@@ -399,20 +403,20 @@ QUALITY_TARGETS = {'paper maps': (('ratio_median', 1.002), ('ratio_p90', 1.005))
 
 
 def quality_lines(doc: dict[str, Any]) -> list[str]:
-    """Per IGWO row: issue 12's length targets met, and its time against the default's."""
+    """Per IGWO row: issue 12's length targets met, and its time against the old default's."""
     out = []
     for group, targets in QUALITY_TARGETS.items():
         table = doc['summary'].get(group)
         if not table:
             continue
-        base = table['IGWO']['time_median_s']
+        base = table[BEFORE if BEFORE in table else 'IGWO']['time_median_s']
         for label in (p for p in table if p.startswith('IGWO')):
             st = table[label]
             checks = ', '.join(f'{key[6:]} {st.get(key, math.nan):.4f} <= {bound}: '
                                f'{"yes" if st.get(key, math.inf) <= bound else "no"}'
                                for key, bound in targets)
             out.append(f'- {group}, {label}: {checks}; time median '
-                       f'{st["time_median_s"] * 1e3:.0f} ms vs IGWO default '
+                       f'{st["time_median_s"] * 1e3:.0f} ms vs {BEFORE} '
                        f'{base * 1e3:.0f} ms ({st["time_median_s"] / base:.2f} x).')
     return out
 

@@ -63,13 +63,29 @@ def _check_feasible(grid: Grid, result: PlanResult, start: tuple, goal: tuple) -
 # ------------------------------------------------------------------ reason codes
 def test_none_on_the_paper_setting() -> None:
     grid = _blocks()
-    result = plan(grid, START, GOAL, PlanConfig(seed=1))
+    result = plan(grid, START, GOAL, PlanConfig(seed=1, stall_iterations=0))
     _check_feasible(grid, result, START, GOAL)
     assert result.iterations == 200 and result.evaluations == 40 + 3 * 40 * 200
     assert result.waypoints == 20 and result.path.shape == (20, 2)
     assert result.history.shape == (200,) and np.all(np.diff(result.history) <= 0)
     assert result.length <= result.initial_length + 1e-9
     assert result.length >= math.dist(START, GOAL)
+
+
+def test_stall_rule_stops_a_converged_run_and_only_then() -> None:
+    grid = _blocks()
+    full = plan(grid, START, GOAL, PlanConfig(seed=2, stall_iterations=0))
+    stopped = plan(grid, START, GOAL, PlanConfig(seed=2, stall_iterations=25))
+    _check_feasible(grid, stopped, START, GOAL)
+    assert stopped.iterations < 200 and 'stall rule' in stopped.message
+    # the same run up to where it stopped, and the last 25 iterations gained < the tolerance
+    assert np.array_equal(stopped.history, full.history[:stopped.iterations])
+    window = stopped.history[-26] - stopped.history[-1]
+    assert window < 1e-3 * grid.resolution
+    # every earlier window of 25 iterations gained at least the tolerance, or was infeasible
+    earlier = stopped.history[:-26] - stopped.history[25:-1]
+    assert np.all(earlier >= 1e-3 * grid.resolution)
+    assert stopped.length >= full.length - 1e-9
 
 
 @pytest.mark.parametrize(('start', 'goal', 'reason'), [
@@ -165,7 +181,7 @@ def test_canceled() -> None:
 # ------------------------------------------------------------------ anytime, checks
 def test_anytime_returns_the_best_path_when_time_is_up() -> None:
     grid = _serpentine()
-    config = PlanConfig(iterations=10 ** 6, max_planning_time=0.3, seed=0)
+    config = PlanConfig(iterations=10 ** 6, max_planning_time=0.3, seed=0, stall_iterations=0)
     result = plan(grid, (1.0, 0.5), (1.0, 24.0), config)
     _check_feasible(grid, result, (1.0, 0.5), (1.0, 24.0))
     assert 'time limit' in result.message and result.iterations < 10 ** 6

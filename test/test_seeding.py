@@ -153,10 +153,11 @@ def test_more_directions_find_the_shorter_side_of_an_obstacle() -> None:
     # the two searches take different sides: no tightening closes the gap between them
     assert path_length(seeds[8]) / exact > 1.02
     assert path_length(seeds[32]) / exact < 1.01
-    default = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_tighten=20))
-    both = plan(grid, MAP1_START, MAP1_GOAL,
-                PlanConfig(seed=0, seed_tighten=20, seed_neighbours=(8, 32)))
-    assert default.feasible and both.feasible
-    assert both.length < default.length - 0.01 * exact
-    assert both.length / exact < 1.01
+    eight = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8,)))
+    both = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8, 32)))
+    default = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0))  # (32,)
+    assert eight.feasible and both.feasible and default.feasible
+    assert both.length < eight.length - 0.01 * exact
+    assert both.length / exact < 1.01 and default.length / exact < 1.01
     assert both.initial_length == pytest.approx(path_length(seeds[32]))
+    assert default.initial_length == pytest.approx(path_length(seeds[32]))

@@ -73,8 +73,8 @@ class PlanConfig:
         path can take the wrong side of an obstacle, a homotopy class IGWO's local
         refinement never leaves; 32 directions are within about 1 %.  (8, 32) fixes most
         of the wrong sides on depot at the cost of a second, 4x larger search.  Default
-        (8,): today's seed.  On maps searched coarse only the coarse 8-connected search
-        runs.
+        (32,) (issue 12 part 3; (8,) was the seed before it).  On maps searched coarse
+        only the coarse 8-connected search runs.
     seed_tighten
         Passes of :func:`igwo_planner.planning.seeding.tighten` over the seed (0: off):
         an elastic band that pulls the string-pulled vertices from cell centres onto the
@@ -82,6 +82,19 @@ class PlanConfig:
         long on the paper maps and IGWO's jitter wins only part of it back in 200
         iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
         A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
+        Default 20 (0 before issue 12).
+    stall_iterations, stall_tolerance
+        Stop before ``iterations`` once the best feasible length has improved by less than
+        ``stall_tolerance`` cells (times the resolution) over the last
+        ``stall_iterations`` iterations (0: off, every iteration runs, as in the paper).
+        Why: from a tightened seed IGWO has done its work long before iteration 200 on
+        most queries (200 against 100 iterations buys nothing measurable on the paper
+        maps, bench/planners.py), and the spare time is what a larger map or a tighter
+        seed costs.  Only a feasible best counts: while every path collides the run goes
+        on.  Default 40 and 1e-3: on the paper and Nav2 maps the same lengths as all 200
+        iterations (median, p90 and worst within 1e-4) in 0.35-0.40 x the time; 20 was
+        faster still but left a few paper-map queries 5e-4 longer (bench/planners.py rows).
+        Set ``stall_iterations=0`` for the paper's fixed 200 iterations.
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).
@@ -104,8 +117,10 @@ class PlanConfig:
     seed_fraction: float = 0.5
     seed_jitter: float = 8.0
     goal_tolerance: float = 0.0
-    seed_neighbours: tuple[int, ...] = (8,)
-    seed_tighten: int = 0
+    seed_neighbours: tuple[int, ...] = (32,)
+    seed_tighten: int = 20
+    stall_iterations: int = 40
+    stall_tolerance: float = 1e-3
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -118,18 +133,19 @@ class PlanConfig:
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
         for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
-                          ('seed_tighten', 0)):
+                          ('seed_tighten', 0), ('stall_iterations', 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
-                     'goal_tolerance'):
+                     'goal_tolerance', 'stall_tolerance'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                     or math.isnan(value):
                 raise ValueError(f'{name} must be a number, got {value!r}')
-        for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance'):
+        for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance',
+                     'stall_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(

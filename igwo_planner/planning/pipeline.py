@@ -49,6 +49,8 @@ Pipeline, and where it departs from the paper:
 
 from __future__ import annotations
 
+from collections import deque
+from collections.abc import Callable
 import math
 import time
 from typing import Any
@@ -216,7 +218,8 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         initial = _seed_population(objective, reference, config, seed)
 
     best_seen = [math.inf]
-    state_box: dict[str, Any] = {'canceled': False, 'timeout': False}
+    state_box: dict[str, Any] = {'canceled': False, 'timeout': False, 'stalled': False}
+    stalled = _stall_rule(config, grid.resolution)
 
     def callback(state: Any) -> bool:
         if config.progress is not None and state.fun < best_seen[0]:
@@ -229,6 +232,10 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
             return True
         if time.perf_counter() > deadline:
             state_box['timeout'] = True
+            return True
+        if stalled is not None and stalled(
+                state.fun, lambda: objective.evaluate(state.x[None])[1][0] == 0):
+            state_box['stalled'] = True
             return True
         return False
 
@@ -246,7 +253,8 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
     if n_obstacles[0] == 0:
         note = (f'time limit reached after {result.iterations} of {config.iterations} '
                 f'iterations; best path so far' if state_box['timeout'] else
-                f'{result.iterations} iterations')
+                f'{result.iterations} iterations (converged: stall rule)'
+                if state_box['stalled'] else f'{result.iterations} iterations')
         return _finish(grid, path, config, started, Reason.NONE, note, **extra)
     if state_box['timeout']:
         return _failure(Reason.TIMEOUT, f'time limit ({config.max_planning_time:g} s) '
@@ -279,6 +287,29 @@ def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np
         if best is None or path_length(vertices) < path_length(best):
             best = vertices
     return best
+
+
+def _stall_rule(config: PlanConfig,
+                resolution: float) -> Callable[[float, Callable[[], bool]], bool] | None:
+    """
+    Return the stall test of ``PlanConfig.stall_iterations``, or None when the rule is off.
+
+    Fed the best value once per iteration (and how to tell whether the best path is
+    feasible, asked only when the values say stop): True once the last
+    ``stall_iterations`` iterations improved the best by less than ``stall_tolerance *
+    resolution`` and the best path is collision-free.
+    """
+    window = config.stall_iterations
+    if window <= 0:
+        return None
+    tolerance = config.stall_tolerance * resolution
+    history: deque[float] = deque(maxlen=window + 1)
+
+    def stalled(best: float, feasible: Callable[[], bool]) -> bool:
+        history.append(best)
+        return len(history) > window and history[0] - best < tolerance and feasible()
+
+    return stalled
 
 
 def _seed_population(objective: PathObjective, path: np.ndarray, config: PlanConfig,
