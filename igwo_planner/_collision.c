@@ -99,10 +99,12 @@ static inline int64_t band_count(
          (int64_t)t->table[(Py_ssize_t)(floor_of(lo + shift_lo) + base)];
 }
 
-// Blocked cells one segment touches (cell units, inside the map): _segment_py, and for
-// segments of CHUNK_BANDS bands or more _segment_chunked_py's exact skipping of chunks
-// whose bounding box holds no blocked cell.
-static int64_t segment(const Tables * t, double u0, double v0, double u1, double v1)
+// Blocked cells one segment touches (cell units, inside the map): the band walk, and for
+// segments of CHUNK_BANDS bands or more the exact skipping of chunks whose bounding box
+// holds no blocked cell.  With ``any`` set it returns as soon as the count is positive (a
+// yes/no collision test: string pulling, the final re-check), a count no longer exact.
+static inline int64_t segment(
+  const Tables * t, double u0, double v0, double u1, double v1, int any)
 {
   const double du = u1 - u0, dv = v1 - v0;
   const int row_mode = fabs(dv) <= fabs(du);
@@ -134,6 +136,9 @@ static int64_t segment(const Tables * t, double u0, double v0, double u1, double
       const double lo = flat ? low : min_of(prev, value);
       const double hi = flat ? high : max_of(prev, value);
       total += band_count(t, line * t->stride + offset, lo, hi, shift_lo, shift_hi);
+      if (any && total) {
+        return total;
+      }
       prev = value;
       line = following;
     }
@@ -178,6 +183,9 @@ static int64_t segment(const Tables * t, double u0, double v0, double u1, double
         total += band_count(t, line * t->stride + offset, lo, hi, shift_lo, shift_hi);
         prev = value;
         line = following;
+      }
+      if (any && total) {
+        return total;
       }
     }
   }
@@ -243,9 +251,12 @@ static inline int inside(double u, double v, double width, double height)
 }
 
 PyDoc_STRVAR(segment_counts_doc,
-  "segment_counts(table, blocks, stride, col_offset, width, height, pts, lengths, out)\n\n"
+  "segment_counts(table, blocks, stride, col_offset, width, height, pts, lengths, out,"
+  " any)\n\n"
   "Write the blocked-cell count of each segment of the (4, S) cell-unit batch ``pts``\n"
   "into ``out`` (int64, S) and, unless ``lengths`` is None, the segment lengths into it.\n"
+  "With ``any`` true a segment's walk stops at its first blocked cell: out > 0 exactly\n"
+  "when it collides, but the count itself is a lower bound.\n"
   "Every end point must lie inside [0, width] x [0, height] (ValueError otherwise).");
 
 static PyObject * segment_counts(PyObject * self, PyObject * args)
@@ -253,8 +264,9 @@ static PyObject * segment_counts(PyObject * self, PyObject * args)
   (void)self;
   PyObject *table_obj, *blocks_obj, *pts_obj, *lengths_obj, *out_obj;
   double stride, col_offset, width, height;
-  if (!PyArg_ParseTuple(args, "OOddddOOO", &table_obj, &blocks_obj, &stride, &col_offset,
-    &width, &height, &pts_obj, &lengths_obj, &out_obj))
+  int any;
+  if (!PyArg_ParseTuple(args, "OOddddOOOp", &table_obj, &blocks_obj, &stride, &col_offset,
+    &width, &height, &pts_obj, &lengths_obj, &out_obj, &any))
   {
     return NULL;
   }
@@ -299,7 +311,7 @@ static PyObject * segment_counts(PyObject * self, PyObject * args)
     if (len) {
       len[s] = length_of(u1 - u0, v1 - v0);
     }
-    counts[s] = segment(&t, u0, v0, u1, v1);
+    counts[s] = segment(&t, u0, v0, u1, v1, any);
   }
   Py_END_ALLOW_THREADS
   if (bad) {
@@ -362,7 +374,7 @@ static void * paths_worker(void * arg)
         qv = b->goal[1];
       }
       length += length_of(qu - pu, qv - pv);
-      total += segment(b->t, pu, pv, qu, qv);
+      total += segment(b->t, pu, pv, qu, qv, 0);
       pu = qu;
       pv = qv;
     }

@@ -176,11 +176,15 @@ def _to_cells(grid: Grid, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, v
 
 
-def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any) -> np.ndarray:
+def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any, *,
+                            any_hit: bool = False) -> np.ndarray:
     """
     Return, for each segment ``p0[i] -> p1[i]`` (world metres), its nO (see module doc).
 
-    ``p0`` and ``p1`` are (..., 2); the result has shape (...) and dtype int64.
+    ``p0`` and ``p1`` are (..., 2); the result has shape (...) and dtype int64.  With
+    ``any_hit`` the compiled walk of a segment stops at its first blocked cell: the result
+    is positive exactly where nO is, but no longer nO (what a yes/no test needs, at a
+    fraction of the cost for long segments that collide early).
     """
     a = np.asarray(p0, dtype=float)
     b = np.asarray(p1, dtype=float)
@@ -189,13 +193,13 @@ def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any) -> np.ndarray:
     b = np.broadcast_to(b, (*shape, 2)).reshape(-1, 2)
     u0, v0 = _to_cells(grid, a)
     u1, v1 = _to_cells(grid, b)
-    counts = _band_counts(_tables(grid), np.stack([u0, v0, u1, v1]))
+    counts = _band_counts(_tables(grid), np.stack([u0, v0, u1, v1]), any_hit=any_hit)
     outside = ~(grid.contains(a) & grid.contains(b))
     return (counts + outside).reshape(shape)
 
 
-def _band_counts(tables: _Tables, pts: np.ndarray,
-                 lengths: np.ndarray | None = None) -> np.ndarray:
+def _band_counts(tables: _Tables, pts: np.ndarray, lengths: np.ndarray | None = None,
+                 any_hit: bool = False) -> np.ndarray:
     """Count blocked cells per segment: the compiled loop when it applies, else numpy."""
     if not _compiled(tables):
         return _band_counts_numpy(tables, pts, lengths)
@@ -203,7 +207,7 @@ def _band_counts(tables: _Tables, pts: np.ndarray,
     _collision.segment_counts(tables.flat, tables.blocks, float(tables.stride),
                               float(tables.col_offset), float(tables.width),
                               float(tables.height), np.ascontiguousarray(pts, dtype=float),
-                              lengths, out)
+                              lengths, out, any_hit)
     return out
 
 
@@ -371,7 +375,7 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
 
 def segments_collide(grid: Grid, p0: Any, p1: Any) -> np.ndarray:
     """Return whether each segment touches a blocked cell or leaves the map (bool (...))."""
-    return segment_obstacle_counts(grid, p0, p1) > 0
+    return segment_obstacle_counts(grid, p0, p1, any_hit=True) > 0
 
 
 def points_collide(grid: Grid, xy: Any) -> np.ndarray:
