@@ -6,11 +6,14 @@
   ros__parameters:
     algorithm: igwo             # igwo, gwo, pso or woa
     agents: 40                  # search agents (wolves); the paper uses 40
-    iterations: 200             # optimizer iterations per plan
+    iterations: 200             # optimizer iterations per plan (at most: stall_iterations)
     waypoints: 20               # waypoints the optimizer places (the paper's m = 20)
     objective: default          # 'default' or the paper's Eq. (11) 'paper'
     penalty: 10.0               # penalty per obstacle crossing (P = 10 in the paper)
     seed: -1                    # -1 = a fresh random seed per plan
+    seed_neighbours: 32         # seed grid search: 8-, 16- or 32-connected
+    seed_tighten: 20            # elastic-band passes onto obstacle corners; 0 = off
+    stall_iterations: 40        # stop after this many iterations without gain; 0 = all
     occupied_threshold: 65      # occupancy >= this is an obstacle (map_server's 0.65)
     unknown_is_occupied: true   # unknown (-1) cells are obstacles
     inflation_radius: 0.0       # m, obstacles grown by the UAV's radius + margin

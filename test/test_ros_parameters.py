@@ -21,6 +21,7 @@ from conftest import ROOT
 from igwo_planner import optim
 from igwo_planner.grid import Grid
 from igwo_planner.objective import OBJECTIVES
+from igwo_planner.planning import PlanConfig
 from igwo_planner.ros import parameter_table, parameters
 from igwo_planner.ros.parameters import PARAMETERS
 import numpy as np
@@ -73,6 +74,9 @@ def test_refusal_names_the_problem_with_the_known_choices() -> None:
     reason = parameters.refusal(DEFAULTS, {'objective': 'shortest'})
     assert 'shortest' in reason and all(o in reason for o in OBJECTIVES)
     assert parameters.refusal(DEFAULTS, {'algorithm': 'pso', 'objective': 'paper'}) == ''
+    reason = parameters.refusal(DEFAULTS, {'seed_neighbours': 12})
+    assert '12' in reason and all(str(n) in reason for n in (8, 16, 32))
+    assert parameters.refusal(DEFAULTS, {'seed_neighbours': 16}) == ''
 
 
 def test_refusal_checks_agents_against_the_algorithm_in_the_merged_values() -> None:
@@ -100,8 +104,13 @@ def test_plan_config_maps_the_values_and_a_negative_seed_to_a_fresh_one() -> Non
         pass
     config = parameters.plan_config(DEFAULTS, 0.5, cancel, progress)
     for name in ('algorithm', 'agents', 'iterations', 'waypoints', 'objective', 'penalty',
-                 'max_planning_time', 'path_resolution'):
+                 'max_planning_time', 'path_resolution', 'seed_tighten', 'stall_iterations'):
         assert getattr(config, name) == DEFAULTS[name], name
+    assert config.seed_neighbours == (DEFAULTS['seed_neighbours'],)
+    # the node's defaults are the library's (issue 12 part 3's seeding and stall rule)
+    library = PlanConfig()
+    assert (config.seed_neighbours, config.seed_tighten, config.stall_iterations) == (
+        library.seed_neighbours, library.seed_tighten, library.stall_iterations)
     assert DEFAULTS['seed'] < 0 and config.seed is None
     assert (config.goal_tolerance, config.cancel, config.progress) == (0.5, cancel, progress)
     assert parameters.plan_config({**DEFAULTS, 'seed': 0}, 0.0, cancel, progress).seed == 0

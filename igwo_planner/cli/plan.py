@@ -39,6 +39,7 @@ from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
 from igwo_planner.planning import plan, PlanConfig
+from igwo_planner.planning.config import SEED_NEIGHBOURS
 import numpy as np
 
 ALGORITHMS = ('igwo', 'gwo', 'pso', 'woa')
@@ -77,7 +78,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--agents', type=positive_int, default=40, metavar='N',
                    help='search agents (default 40, as in the paper)')
     p.add_argument('--iterations', type=positive_int, default=200, metavar='T',
-                   help='optimizer iterations (default 200, as in the paper)')
+                   help='optimizer iterations at most (default 200, as in the paper; the '
+                        'run stops earlier once it stalls, see --stall-iterations)')
+    p.add_argument('--stall-iterations', type=non_negative_int, default=40, metavar='K',
+                   help='stop once K iterations in a row gained less than 1e-3 cell of '
+                        'length; 0 runs all --iterations, as the paper does (default 40)')
+    p.add_argument('--seed-neighbours', type=int, choices=SEED_NEIGHBOURS, default=32,
+                   help="directions of the seed's grid search: 8, 16 or 32; more keep the "
+                        'seed on the shorter side of an obstacle (default 32)')
+    p.add_argument('--seed-tighten', type=non_negative_int, default=20, metavar='PASSES',
+                   help='elastic-band passes that pull the seed onto the obstacle corners; '
+                        '0 = off (default 20)')
     p.add_argument('--objective', choices=OBJECTIVES, default='default',
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
@@ -167,7 +178,10 @@ def run(args: argparse.Namespace) -> int:
         config = PlanConfig(algorithm=args.algorithm, agents=args.agents,
                             iterations=args.iterations, waypoints=args.waypoints,
                             objective=args.objective, seed=seed,
-                            max_planning_time=args.max_time)
+                            max_planning_time=args.max_time,
+                            stall_iterations=args.stall_iterations,
+                            seed_neighbours=(args.seed_neighbours,),
+                            seed_tighten=args.seed_tighten)
     except ValueError as exc:   # e.g. fewer agents than the algorithm needs
         raise BadInputError(str(exc)) from None
     start, goal = np.array(args.start), np.array(args.goal)

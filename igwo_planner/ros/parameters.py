@@ -34,6 +34,7 @@ from typing import Any
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
+from igwo_planner.planning.config import SEED_NEIGHBOURS
 from igwo_planner.ros.parameter_table import Spec
 import numpy as np
 
@@ -47,6 +48,12 @@ PARAMETERS: dict[str, Spec] = {
     'objective': Spec('default', "path objective: 'default' or the paper's Eq. (11) 'paper'"),
     'penalty': Spec(10.0, 'penalty per obstacle crossing (P in the paper)', (0.0, 1.0e9)),
     'seed': Spec(-1, 'random seed of each plan; -1 draws a fresh random seed', (-1, 2**31 - 1)),
+    'seed_neighbours': Spec(32, "directions of the seed's grid search: 8, 16 or 32 (more: "
+                                'closer to Euclidean, the right side of an obstacle)', (8, 32)),
+    'seed_tighten': Spec(20, 'elastic-band passes pulling the seed onto obstacle corners; '
+                             '0 = off', (0, 1000)),
+    'stall_iterations': Spec(40, 'stop once this many iterations gained < 1e-3 cell; 0 = '
+                                 'run every iteration', (0, 100000)),
     'occupied_threshold': Spec(65, 'cells with occupancy >= this value are obstacles',
                                (1, 100)),
     'unknown_is_occupied': Spec(True, 'treat unknown (-1) cells as obstacles'),
@@ -91,6 +98,9 @@ def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
     for name, value in changes.items():
         if isinstance(value, float) and not math.isfinite(value):
             return f'{name} must be finite, got {value}'
+    if merged.get('seed_neighbours', 32) not in SEED_NEIGHBOURS:
+        return (f"seed_neighbours must be one of {', '.join(map(str, SEED_NEIGHBOURS))}, "
+                f"got {merged.get('seed_neighbours')}")
     ids = merged.get('planner_ids', ['GridBased'])
     if not ids or not all(ids) or len(set(ids)) != len(ids):
         return f'planner_ids must be distinct non-empty names, got {list(ids)}'
@@ -118,6 +128,8 @@ def plan_config(values: Mapping[str, Any], tolerance: float, cancel: Callable[[]
         iterations=values['iterations'], waypoints=values['waypoints'],
         objective=values['objective'], penalty=values['penalty'],
         seed=None if values['seed'] < 0 else values['seed'],
+        seed_neighbours=(values['seed_neighbours'],), seed_tighten=values['seed_tighten'],
+        stall_iterations=values['stall_iterations'],
         max_planning_time=values['max_planning_time'],
         path_resolution=values['path_resolution'],
         goal_tolerance=tolerance, cancel=cancel, progress=progress)
