@@ -174,7 +174,8 @@ def run_task(task: tuple[str, str, str], protocol: Protocol) -> list[Run]:
             config = PlanConfig(algorithm=algorithm, agents=protocol.agents,
                                 iterations=protocol.iterations, waypoints=protocol.waypoints,
                                 objective=objective_name, penalty=protocol.penalty, seed=seed,
-                                max_planning_time=0.0, init=init)
+                                max_planning_time=0.0, init=init,
+                                stall_iterations=0)  # the protocol's fixed iterations
             res = plan(grid, m.start, m.goal, config)
             history = np.asarray(res.history, dtype=float)
             out.append(Run(name, condition, algorithm, r, seed, bool(res.feasible),
