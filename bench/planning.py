@@ -190,6 +190,7 @@ def bench_paper(count: int) -> dict[str, Any]:
     optimum = [m.shortest()[0] for m in maps]
     configs = {
         'default (grid init, default objective)': {},
+        'default, all 200 iterations (stall_iterations=0)': {'stall_iterations': 0},
         'default, numpy collision test (reference)': {'_numpy': True},
         'paper-faithful (random init, eq. 11)': {'init': 'random', 'objective': 'paper'},
         'random init, default objective': {'init': 'random'},

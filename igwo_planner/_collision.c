@@ -68,6 +68,8 @@ typedef struct {
   Py_ssize_t block_cols;  // blocks.shape[1]
   double stride;
   double col_offset;
+  double width;  // the map in cells (set by each entry point)
+  double height;
 } Tables;
 
 // Whether a box of cells may hold a blocked cell (0: certainly none); see _box_blocked_py.
@@ -250,6 +252,141 @@ static inline int inside(double u, double v, double width, double height)
   return u >= 0.0 && u <= width && v >= 0.0 && v <= height;
 }
 
+// ---- batches shared over threads ---------------------------------------------------
+
+// One thread's share of a batch: items first, first + step, ... < count (interleaved, since
+// a population is ordered, seeded agents first).  Every batch struct starts with one.
+typedef struct {
+  Py_ssize_t first;
+  Py_ssize_t step;
+  Py_ssize_t count;
+} Share;
+
+// Run ``worker`` over a batch of ``count`` items (a struct of ``size`` bytes starting with a
+// Share), split over up to MAX_THREADS threads (the CPUs online) when the map is large
+// enough for an item to cost more than a thread's start (PARALLEL_MIN_CELLS: a 4000 x 4000
+// map's paths cost ~10 us each, the paper map's ~1 us).  Every item is computed alone, so
+// the split changes no result; a thread that cannot be started leaves its share to this
+// one.  Returns the shares (the caller frees them) so that their results can be read.
+static void * run_shared(void * (*worker)(void *), void * batch, size_t size,
+  Py_ssize_t count, const Tables * t, Py_ssize_t * shares)
+{
+  const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  Py_ssize_t threads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : cpus;
+  if (t->width * t->height < PARALLEL_MIN_CELLS || count < 2 * threads) {
+    threads = 1;
+  }
+  unsigned char * parts = malloc(size * (size_t)threads);
+  if (!parts) {  // no memory for the shares: run it all here
+    Share * whole = (Share *)batch;
+    whole->first = 0;
+    whole->step = 1;
+    whole->count = count;
+    worker(whole);
+    *shares = 0;
+    return NULL;
+  }
+  pthread_t ids[MAX_THREADS];
+  int started[MAX_THREADS] = {0};
+  for (Py_ssize_t k = 0; k < threads; ++k) {
+    memcpy(parts + size * (size_t)k, batch, size);
+    Share * share = (Share *)(parts + size * (size_t)k);
+    share->first = k;
+    share->step = threads;
+    share->count = count;
+    if (k > 0) {
+      started[k] = pthread_create(&ids[k], NULL, worker, share) == 0;
+    }
+  }
+  worker(parts);
+  for (Py_ssize_t k = 1; k < threads; ++k) {
+    if (started[k]) {
+      pthread_join(ids[k], NULL);
+    } else {
+      worker(parts + size * (size_t)k);
+    }
+  }
+  *shares = threads;
+  return parts;
+}
+
+typedef struct {
+  Share share;
+  const Tables * t;
+  const double * pts;  // (4, n)
+  double * lengths;  // NULL: not wanted
+  int64_t * counts;
+  Py_ssize_t n;
+  int any;
+  int bad;  // an end point off the map: the batch is refused
+} SegmentBatch;
+
+static void * segments_worker(void * arg)
+{
+  SegmentBatch * b = (SegmentBatch *)arg;
+  const double * p = b->pts;
+  const Py_ssize_t n = b->n;
+  for (Py_ssize_t s = b->share.first; s < b->share.count; s += b->share.step) {
+    const double u0 = p[s], v0 = p[n + s], u1 = p[2 * n + s], v1 = p[3 * n + s];
+    if (!inside(u0, v0, b->t->width, b->t->height) ||
+      !inside(u1, v1, b->t->width, b->t->height))
+    {
+      b->bad = 1;
+      return NULL;
+    }
+    if (b->lengths) {
+      b->lengths[s] = length_of(u1 - u0, v1 - v0);
+    }
+    b->counts[s] = segment(b->t, u0, v0, u1, v1, b->any);
+  }
+  return NULL;
+}
+
+typedef struct {
+  Share share;
+  const Tables * t;
+  const double * interior;  // (n, dim)
+  const double * start;
+  const double * goal;
+  double * lengths;
+  int64_t * counts;
+  Py_ssize_t dim;
+} PathBatch;
+
+static void * paths_worker(void * arg)
+{
+  const PathBatch * b = (const PathBatch *)arg;
+  const Py_ssize_t points = b->dim / 2;
+  const double width = b->t->width, height = b->t->height;
+  for (Py_ssize_t i = b->share.first; i < b->share.count; i += b->share.step) {
+    double pu = b->start[0], pv = b->start[1], length = 0.0;
+    int64_t total = 0;
+    int outside = 0;
+    for (Py_ssize_t j = 0; j <= points; ++j) {
+      double qu, qv;
+      if (j < points) {
+        qu = b->interior[i * b->dim + 2 * j];
+        qv = b->interior[i * b->dim + 2 * j + 1];
+        if (!inside(qu, qv, width, height)) {
+          outside = 1;
+          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), width);
+          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), height);
+        }
+      } else {
+        qu = b->goal[0];
+        qv = b->goal[1];
+      }
+      length += length_of(qu - pu, qv - pv);
+      total += segment(b->t, pu, pv, qu, qv, 0);
+      pu = qu;
+      pv = qv;
+    }
+    b->lengths[i] = length;
+    b->counts[i] = total + outside;
+  }
+  return NULL;
+}
+
 PyDoc_STRVAR(segment_counts_doc,
   "segment_counts(table, blocks, stride, col_offset, width, height, pts, lengths, out,"
   " any)\n\n"
@@ -297,23 +434,20 @@ static PyObject * segment_counts(PyObject * self, PyObject * args)
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
     goto release_lengths;
   }
-  const double * p = (const double *)pts.buf;
-  int64_t * counts = (int64_t *)out.buf;
-  double * len = want_lengths ? (double *)lengths.buf : NULL;
-  int bad = 0;
+  t.width = width;
+  t.height = height;
+  SegmentBatch batch = {{0, 1, n}, &t, (const double *)pts.buf,
+    want_lengths ? (double *)lengths.buf : NULL, (int64_t *)out.buf, n, any, 0};
+  Py_ssize_t shares = 0;
+  void * parts;
   Py_BEGIN_ALLOW_THREADS
-  for (Py_ssize_t s = 0; s < n; ++s) {
-    const double u0 = p[s], v0 = p[n + s], u1 = p[2 * n + s], v1 = p[3 * n + s];
-    if (!inside(u0, v0, width, height) || !inside(u1, v1, width, height)) {
-      bad = 1;
-      break;
-    }
-    if (len) {
-      len[s] = length_of(u1 - u0, v1 - v0);
-    }
-    counts[s] = segment(&t, u0, v0, u1, v1, any);
-  }
+  parts = run_shared(segments_worker, &batch, sizeof batch, n, &t, &shares);
   Py_END_ALLOW_THREADS
+  int bad = batch.bad;
+  for (Py_ssize_t k = 0; k < shares; ++k) {
+    bad |= ((SegmentBatch *)parts)[k].bad;
+  }
+  free(parts);
   if (bad) {
     PyErr_SetString(PyExc_ValueError, "segment end point outside the map (or not finite)");
   } else {
@@ -332,89 +466,6 @@ release_blocks:
 release_table:
   PyBuffer_Release(&table);
   return result;
-}
-
-// The paths first, first + step, ... < last of a path_counts batch (one thread's share:
-// interleaved, since the population is ordered, seeded agents first).
-typedef struct {
-  const Tables * t;
-  const double * interior;
-  const double * start;
-  const double * goal;
-  double * lengths;
-  int64_t * counts;
-  Py_ssize_t dim;
-  double width;
-  double height;
-  Py_ssize_t first;
-  Py_ssize_t last;
-  Py_ssize_t step;
-} PathBatch;
-
-static void * paths_worker(void * arg)
-{
-  const PathBatch * b = (const PathBatch *)arg;
-  const Py_ssize_t points = b->dim / 2;
-  for (Py_ssize_t i = b->first; i < b->last; i += b->step) {
-    double pu = b->start[0], pv = b->start[1], length = 0.0;
-    int64_t total = 0;
-    int outside = 0;
-    for (Py_ssize_t j = 0; j <= points; ++j) {
-      double qu, qv;
-      if (j < points) {
-        qu = b->interior[i * b->dim + 2 * j];
-        qv = b->interior[i * b->dim + 2 * j + 1];
-        if (!inside(qu, qv, b->width, b->height)) {
-          outside = 1;
-          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), b->width);
-          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), b->height);
-        }
-      } else {
-        qu = b->goal[0];
-        qv = b->goal[1];
-      }
-      length += length_of(qu - pu, qv - pv);
-      total += segment(b->t, pu, pv, qu, qv, 0);
-      pu = qu;
-      pv = qv;
-    }
-    b->lengths[i] = length;
-    b->counts[i] = total + outside;
-  }
-  return NULL;
-}
-
-// Run a batch of n paths, split over up to MAX_THREADS threads (the CPUs online) when the
-// map is large enough for a path to cost more than a thread's start (PARALLEL_MIN_CELLS:
-// a 4000 x 4000 map's paths cost ~10 us each, the paper map's ~1 us).  Every path is
-// counted alone, so the split changes no result; a thread that cannot be started leaves
-// its share to this one.
-static void run_paths(PathBatch * batch, Py_ssize_t n)
-{
-  long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-  Py_ssize_t threads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : cpus;
-  if (batch->width * batch->height < PARALLEL_MIN_CELLS || n < 2 * threads) {
-    threads = 1;
-  }
-  pthread_t ids[MAX_THREADS];
-  PathBatch parts[MAX_THREADS];
-  int started[MAX_THREADS] = {0};
-  for (Py_ssize_t k = 0; k < threads; ++k) {
-    parts[k] = *batch;
-    parts[k].first = k;
-    parts[k].step = threads;
-    if (k > 0) {
-      started[k] = pthread_create(&ids[k], NULL, paths_worker, &parts[k]) == 0;
-    }
-  }
-  paths_worker(&parts[0]);
-  for (Py_ssize_t k = 1; k < threads; ++k) {
-    if (started[k]) {
-      pthread_join(ids[k], NULL);
-    } else {
-      paths_worker(&parts[k]);
-    }
-  }
 }
 
 PyDoc_STRVAR(path_counts_doc,
@@ -479,14 +530,16 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   const double * g = (const double *)goal.buf;
   const double width = ((const double *)limits.buf)[0];
   const double height = ((const double *)limits.buf)[1];
+  t.width = width;
+  t.height = height;
   if (!inside(s[0], s[1], width, height) || !inside(g[0], g[1], width, height)) {
     PyErr_SetString(PyExc_ValueError, "start or goal outside the map (or not finite)");
     goto release_out;
   }
-  PathBatch batch = {&t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, dim, width,
-    height, 0, n, 1};
+  PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, dim};
+  Py_ssize_t shares = 0;
   Py_BEGIN_ALLOW_THREADS
-  run_paths(&batch, n);
+  free(run_shared(paths_worker, &batch, sizeof batch, n, &t, &shares));
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
 release_out:

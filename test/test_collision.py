@@ -118,9 +118,9 @@ def test_compiled_and_numpy_agree_bit_for_bit() -> None:
         assert np.array_equal(results[1], results[3]), 'paths'
 
 
-def test_paths_split_over_threads_on_a_large_map_match_numpy() -> None:
-    # Above _collision.c's PARALLEL_MIN_CELLS (1e6 cells) the path batch is shared out
-    # over threads, interleaved; each path must still get its own count and length.
+def test_batches_split_over_threads_on_a_large_map_match_numpy() -> None:
+    # Above _collision.c's PARALLEL_MIN_CELLS (1e6 cells) path and segment batches are
+    # shared out over threads, interleaved; each item must still get its own result.
     rng = np.random.default_rng(8)
     width, height = 1200, 1000
     blocked = rng.random((height, width)) < 0.002
@@ -138,6 +138,13 @@ def test_paths_split_over_threads_on_a_large_map_match_numpy() -> None:
     assert np.allclose(results[0][0], results[1][0], rtol=1e-12)
     alone = [collision.cell_path_counts(grid, row[None], start, goal)[1][0] for row in interior]
     assert results[0][1].tolist() == alone  # one path per call: never split
+    p0, p1 = _random_segments(rng, width, height, 500, 4)
+    counts = []
+    for backend in BACKENDS:
+        with _backend(backend):
+            counts.append(segment_obstacle_counts(grid, p0, p1))
+    assert np.array_equal(counts[0], counts[1])
+    assert np.array_equal(segments_collide(grid, p0, p1), counts[1] > 0)
 
 
 @settings(deadline=None, max_examples=15)
