@@ -315,8 +315,13 @@ def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
 
 #: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
 TIGHTEN_STEPS = 0.5 ** np.arange(10)
-#: :func:`tighten` stops early once no vertex moved (a round gained) this many cells.
+#: :func:`tighten` stops early once no vertex moved (a round gained) this many cells...
 TIGHTEN_SETTLED = 0.01
+#: ... or a round gained less than this fraction of the length: on a long path the last
+#: rounds gain hundredths of a cell each while costing the most (more vertices, longer
+#: string-pull batches; a 367 m path at 0.03 m: rounds 4-6 gained 0.03 m in 0.3 s), and
+#: IGWO refines what is left.  On the paper maps (1 m cells) TIGHTEN_SETTLED decides.
+TIGHTEN_RELATIVE = 1e-4
 #: At most this many rounds of split, band, string pull in :func:`tighten`.
 TIGHTEN_ROUNDS = 6
 
@@ -331,7 +336,8 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
     :data:`TIGHTEN_ROUNDS` rounds splits the segments in two (spare vertices, so that one
     vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
     redundant with :func:`string_pull`; the rounds stop once the length gains less than a
-    hundredth of a cell.  The length never grows and every segment stays collision-free.
+    hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The length never grows and
+    every segment stays collision-free.
     """
     pts = points
     length = _length(pts)
@@ -341,7 +347,7 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
         split[0::2], split[1::2] = pts, mids
         pts = string_pull(grid, _band(grid, split, passes))
         before, length = length, _length(pts)
-        if before - length < TIGHTEN_SETTLED * grid.resolution:
+        if before - length < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * length):
             break
     return pts
 
