@@ -17,8 +17,9 @@ Latency of the planner node: goal message published -> nav_msgs/Path received, o
 
 Also the Nav2 contract (issue 14): a ``compute_path_to_pose`` goal sent -> its result
 received (target: median <= 80 ms on the same map and settings), and, on a plan made long
-(100000 iterations, no time limit), cancel request sent -> goal canceled (target <= 100 ms:
-the optimizer stops at its next iteration, well under 1 ms here, plus messaging).
+(100000 iterations, no stall rule, no time limit), cancel request sent -> goal canceled
+(target <= 100 ms: the optimizer stops at its next iteration, well under 1 ms here, plus
+messaging).
 
 The issue's target is a median under 150 ms on the paper's 20 m x 20 m map with the
 paper's settings (40 agents, 200 iterations, m = 20), planning itself being the bulk. The
@@ -130,7 +131,8 @@ def measure_actions(client: Any, start: Point, goal: Point,
         else:
             failures += 1
         time.sleep(args.pause)
-    _set_parameters(client, {'iterations': 100000, 'max_planning_time': 0.0}, args.timeout)
+    _set_parameters(client, {'iterations': 100000, 'stall_iterations': 0,
+                             'max_planning_time': 0.0}, args.timeout)
     not_canceled = 0
     for _ in tqdm(range(args.cancel_trials), desc='cancels', file=sys.stderr):
         handle = send()
@@ -141,8 +143,8 @@ def measure_actions(client: Any, start: Point, goal: Point,
         response = client.wait_future(result, args.timeout, 'the canceled result')
         cancels.append(time.monotonic() - began)
         not_canceled += response.status != GoalStatus.STATUS_CANCELED
-    _set_parameters(client, {'iterations': args.iterations, 'max_planning_time': 5.0},
-                    args.timeout)
+    _set_parameters(client, {'iterations': args.iterations, 'stall_iterations': 40,
+                             'max_planning_time': 5.0}, args.timeout)
     action.destroy()
     latency, cancel = time_stats(latencies), time_stats(cancels)
     return {

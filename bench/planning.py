@@ -396,7 +396,8 @@ def bench_anytime(repeats: int) -> dict[str, Any]:
     # The first plan of a process pays any one-time set-up (first calls, caches) inside
     # its time limit; reported apart, the rows below are the steady state.
     first = plan(grid, paper_map.start, paper_map.goal,
-                 PlanConfig(seed=0, iterations=10 ** 6, max_planning_time=0.1))
+                 PlanConfig(seed=0, iterations=10 ** 6, max_planning_time=0.1,
+                            stall_iterations=0))
     rows: dict[str, Any] = {'first_plan_in_process': {
         'init': 'grid', 'limit_s': 0.1, 'overshoot_s': _stats([first.time_s - 0.1]),
         'reasons': [first.reason.value]}}
@@ -404,7 +405,8 @@ def bench_anytime(repeats: int) -> dict[str, Any]:
         for limit in (0.1, 0.3, 1.0):
             results = [plan(grid, paper_map.start, paper_map.goal,
                             PlanConfig(seed=k, iterations=10 ** 6, max_planning_time=limit,
-                                       init=init)) for k in range(repeats)]
+                                       stall_iterations=0, init=init))
+                       for k in range(repeats)]
             rows[f'{init} init, limit {limit:g} s'] = {
                 'init': init, 'limit_s': limit,
                 'overshoot_s': _stats([r.time_s - limit for r in results]),

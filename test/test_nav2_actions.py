@@ -60,7 +60,7 @@ TO_POSE = ComputePathToPose.Result
 THROUGH = ComputePathThroughPoses.Result
 # Long enough that a plan is still running when the test cancels or preempts it; the time
 # limit ends it (anytime: the best path so far) if nothing does.
-LONG = {'iterations': 100000, 'agents': 60, 'max_planning_time': 4.0}
+LONG = {'iterations': 100000, 'stall_iterations': 0, 'agents': 60, 'max_planning_time': 4.0}
 # What nav2_costmap_2d's Costmap2DPublisher offers on global_costmap/costmap.
 NEAR = (2.0, 5.0)  # in straight view of START: planned at once, whatever the iterations
 COSTMAP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,

@@ -435,8 +435,8 @@ def test_executor_stays_responsive_while_a_long_plan_runs_and_sigterm_ends_it(
     probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(make_map())
     plans = probe.collect(PathMsg, 'plan')
     # Without a time limit this plan would take many minutes.
-    process = planners.start(params={'iterations': 100000, 'agents': 100,
-                                     'max_planning_time': 0.0})
+    process = planners.start(params={'iterations': 100000, 'stall_iterations': 0,
+                                     'agents': 100, 'max_planning_time': 0.0})
     wait_for_planner(probe, planners)
     start_pub = probe.publisher(PoseStamped, 'start_pose')
     goal_pub = probe.publisher(PoseStamped, 'goal_pose')
