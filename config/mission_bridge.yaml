@@ -38,6 +38,7 @@
     origin_source: parameters   # parameters, gps_global_origin (EKF origin) or home_position (asked of the vehicle)
     fence_on_upload: false      # send the fence of the latest map before each mission
     fence_max_vertices: 64      # fence items the autopilot stores (PX4 64, ArduPilot 70)
+    fence_inclusion: free_space # inclusion polygon: free_space (around the plan's start) or extent
     fence_margin: 0.0           # m a fence polygon may grow beyond an obstacle; 0 = inflation / 2
     occupied_threshold: 65      # the planner's grid settings, repeated for the fence
     unknown_is_occupied: true

@@ -66,7 +66,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from igwo_planner.grid import Grid
+from igwo_planner.grid import Grid, inflate
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import csr_matrix
@@ -75,6 +75,11 @@ import shapely
 
 #: Fence items ArduPilot and PX4 both store (see the module docstring).
 DEFAULT_MAX_VERTICES = 64
+
+#: What the inclusion polygon follows: the free space that holds the start, or the map's
+#: extent (see the module docstring).
+INCLUSIONS = ('free_space', 'extent')
+DEFAULT_INCLUSION = 'free_space'
 
 #: Metres kept on both sides of the band for the rounding of vertices to 1e-7 degrees
 #: (at most 0.56 cm per axis, 0.79 cm diagonally, at any latitude).
@@ -115,6 +120,8 @@ class Fence:
     guard: float
     area_given_up: float
     free_area: float
+    kind: str = 'extent'
+    lower_bound: int = 4
 
     @property
     def vertex_count(self) -> int:
@@ -122,14 +129,14 @@ class Fence:
         return int(len(self.inclusion) + sum(len(p) for p in self.exclusions))
 
 
-def default_margin(grid: Grid) -> float:
+def default_margin(grid: Grid, guard: float = GUARD) -> float:
     """Return half the inflation radius, capped at the flyable bound (see module)."""
-    return max(0.0, min(0.5 * grid.inflation_radius, max_margin(grid)))
+    return max(0.0, min(0.5 * grid.inflation_radius, max_margin(grid, guard)))
 
 
-def max_margin(grid: Grid) -> float:
-    """Return the largest margin that cannot reach a planned path: R - sqrt(2) * res."""
-    return max(0.0, grid.inflation_radius - math.sqrt(2.0) * grid.resolution)
+def max_margin(grid: Grid, guard: float = GUARD) -> float:
+    """Return the largest margin that cannot reach a planned path: R - guard (see module)."""
+    return max(0.0, grid.inflation_radius - guard)
 
 
 # ---------------------------------------------------------------- exact outlines
@@ -235,21 +242,60 @@ def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
 
 
 # ---------------------------------------------------------------- simplification
-def _groups(grid: Grid, polygons: list[shapely.Polygon], margin: float) -> list[np.ndarray]:
-    """Return the indices of obstacle polygons close enough (2 margin) to share a polygon."""
-    if not polygons:
-        return []
+def _clusters(grid: Grid, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Label the obstacle components and the groups no fence within ``margin`` can split.
+
+    Returns (component label per occupied cell, 4-connected, 0 elsewhere; group label per
+    component 1..n, at index label - 1).  Two components whose squares are closer than
+    2 margin share a group: the cells whose square is closer than the margin to an occupied
+    one (:func:`igwo_planner.grid.inflate`) join them, 8-connected.  Components further apart
+    can only share a group when the cells in between do (a few cells over), so groups may be
+    merged more than needed, never less: a polygon within the margin of its obstacles never
+    spans two groups.
+    """
     occupied = np.asarray(grid.occupied)
-    labels, _ = ndimage.label(occupied, structure=FOUR_CONNECTED)
-    reach = math.ceil(margin / grid.resolution) + 1
-    near, _ = ndimage.label(ndimage.binary_dilation(
-        occupied, structure=np.ones((3, 3), dtype=bool), iterations=reach),
-        structure=np.ones((3, 3), dtype=bool))
+    labels, count = ndimage.label(occupied, structure=FOUR_CONNECTED)
+    near, _ = ndimage.label(inflate(occupied, margin / grid.resolution),
+                            structure=np.ones((3, 3), dtype=bool))
+    group = ndimage.labeled_comprehension(near, labels, np.arange(1, count + 1),
+                                          lambda v: v[0], np.int64, 0)
+    return labels, group
+
+
+def _groups(grid: Grid, margin: float) -> list[np.ndarray]:
+    """Return the indices of obstacle polygons close enough (2 margin) to share a polygon."""
+    _, group = _clusters(grid, margin)
     # obstacle_polygons() is sorted by component label 1..n: map each to its group.
-    first = ndimage.labeled_comprehension(
-        near, labels, np.arange(1, len(polygons) + 1), lambda v: v[0], np.int64, 0)
-    order = np.argsort(first, kind='stable')
-    return np.split(order, np.flatnonzero(np.diff(first[order])) + 1)
+    order = np.argsort(group, kind='stable')
+    return np.split(order, np.flatnonzero(np.diff(group[order])) + 1)
+
+
+def lower_bound(grid: Grid, margin: float, start: tuple[float, float] | None = None) -> int:
+    """
+    Return a number of vertices below which no fence within ``margin`` exists.
+
+    Any fence polygon is simple and stays within ``margin`` of an obstacle, so no exclusion
+    spans two groups of :func:`_clusters`.  The inclusion polygon must hold every free cell
+    the planner may reach (from ``start``, or anywhere when it is None), hence, being
+    simple, every bounded region those cells enclose: each group inside one needs an
+    exclusion of its own (>= 3 vertices), and the inclusion has >= 3.  Groups that touch
+    the unbounded outside (walls along the map's border) may be left outside it.
+    """
+    occupied = np.asarray(grid.occupied)
+    if not occupied.any():
+        return 3
+    free = ~np.asarray(grid.blocked)
+    if start is not None:
+        cell = grid.world_to_cell(np.asarray(start, dtype=float))
+        reached, _ = ndimage.label(free, structure=FOUR_CONNECTED)
+        free &= reached == reached[cell[1], cell[0]]  # nothing when its cell is blocked
+    outside, _ = ndimage.label(np.pad(~free, 1, constant_values=True),
+                               structure=np.ones((3, 3), dtype=bool))
+    enclosed = outside[1:-1, 1:-1] != outside[0, 0]
+    labels, group = _clusters(grid, margin)
+    inside = np.unique(labels[occupied & enclosed])
+    return 3 + 3 * int(np.unique(group[inside - 1]).size)
 
 
 def _without_holes(part: shapely.Polygon, outer: shapely.Geometry) -> list[shapely.Polygon]:
@@ -279,10 +325,10 @@ def _polygon_parts(geometry: shapely.Geometry) -> list[shapely.Polygon]:
             if isinstance(p, shapely.Polygon) and not p.is_empty and p.area > 0]
 
 
-def _fence_groups(obstacles: np.ndarray, margin: float, guard: float,
-                  clip: shapely.Polygon) -> list[shapely.Polygon]:
+def _outlines(obstacles: np.ndarray, margin: float, guard: float, clip: shapely.Polygon
+              ) -> tuple[np.ndarray, np.ndarray]:
     """
-    Return the hole-free exclusion polygons of every group (one obstacle geometry each).
+    Return each group's outline (holes kept) and its outer limit (the group grown by the band).
 
     All groups go through each shapely operation in one vectorized call; per group, the
     candidate with the fewest vertices that passes the band check is kept.
@@ -299,16 +345,73 @@ def _fence_groups(obstacles: np.ndarray, margin: float, guard: float,
         low, high = guard + 1.05 * tolerance, margin - guard - 1.05 * tolerance
         closed = shapely.buffer(shapely.buffer(obstacles, high, quad_segs=_QUAD_SEGS),
                                 low - high, quad_segs=_QUAD_SEGS)
-        candidate = shapely.intersection(
-            shapely.simplify(closed, tolerance, preserve_topology=True), clip)
-        count = _count_in_band(candidate, inner, outer)
-        better = count < best_count
-        best = np.where(better, candidate, best)
-        best_count = np.where(better, count, best_count)
+        simplified = shapely.simplify(closed, tolerance, preserve_topology=True)
+        # A convex obstacle's hull is a polygon of few vertices within the band.
+        for candidate in (simplified, shapely.simplify(shapely.convex_hull(simplified),
+                                                       tolerance)):
+            candidate = shapely.intersection(candidate, clip)
+            count = _count_in_band(candidate, inner, outer)
+            better = count < best_count
+            best = np.where(better, candidate, best)
+            best_count = np.where(better, count, best_count)
+    # A box (the commonest obstacle) fits its oriented bounding rectangle: 4 vertices (grown
+    # by a micrometre, mitred, as the rectangle through inner's own vertices may not cover
+    # them in floating point).
+    candidate = shapely.intersection(shapely.buffer(shapely.oriented_envelope(inner), 1e-6,
+                                                    join_style='mitre'), clip)
+    count = _count_in_band(candidate, inner, outer)
+    better = count < best_count
+    best = np.where(better, candidate, best)
+    best_count = np.where(better, count, best_count)
     if np.any(best_count == _OUT_OF_BAND):
         raise RuntimeError('fence: an offset outline left the band it was built in (a bug)')
-    return [q for geometry, keep in zip(best, outer, strict=True) for p in _polygon_parts(geometry)
-            for q in _without_holes(p, keep)]
+    return best, outer
+
+
+def _extent_fence(best: np.ndarray, outer: np.ndarray, clip: shapely.Polygon
+                  ) -> tuple[np.ndarray, list[shapely.Polygon]]:
+    """Return the map's extent (grown by the margin) and every outline, holes cut away."""
+    exclusions = [q for geometry, keep in zip(best, outer, strict=True)
+                  for p in _polygon_parts(geometry) for q in _without_holes(p, keep)]
+    return np.asarray(clip.exterior.coords)[:-1], exclusions
+
+
+def _free_space_fence(best: np.ndarray, outer: np.ndarray, obstacles: np.ndarray,
+                      guard: float, clip: shapely.Polygon, box: shapely.Polygon,
+                      start: tuple[float, float]) -> tuple[np.ndarray, list[shapely.Polygon]]:
+    """
+    Return the outline of the free space that holds ``start``, and the outlines inside it.
+
+    The free space is the grown extent minus every group's outline; the part that holds the
+    start is one polygon whose shell is the inclusion and whose holes are the exclusions
+    (hole-free by nature: a hole's ring is one simple ring, whatever it encloses).  Outlines
+    outside the shell are dropped: the shell already fences them off.  Both promises are
+    checked here on the result, independently of how it was built.
+    """
+    point = shapely.Point(start)
+    reach = shapely.union_all(outer)
+    if reach.covers(point):
+        raise FenceError(f'the start ({start[0]:g}, {start[1]:g}) is within fence_margin of '
+                         f'an obstacle: no planned path starts there')
+    if not box.covers(point):
+        raise FenceError(f'the start ({start[0]:g}, {start[1]:g}) is outside the map')
+    free = shapely.difference(clip, shapely.union_all(
+        [p for g in best for p in _polygon_parts(g)]))
+    part = next(p for p in _polygon_parts(free) if p.covers(point))
+    shell = shapely.Polygon(part.exterior)
+    exclusions = [shapely.Polygon(ring) for ring in part.interiors]
+    # Flyable: the points a path from the start can reach without coming within the band of
+    # an obstacle lie inside the shell and outside every hole.
+    usable = next(p for p in _polygon_parts(shapely.difference(box, reach)) if p.covers(point))
+    fenced = shapely.union_all(exclusions)
+    # Conservative: an obstacle grown by the guard is inside an exclusion or outside the shell.
+    naked = shapely.difference(shapely.union_all(shapely.buffer(obstacles, guard,
+                                                                quad_segs=_QUAD_SEGS)), fenced)
+    if not shell.covers(usable) or shapely.relate_pattern(fenced, usable, 'T********') or \
+            shapely.relate_pattern(naked, shell, 'T********'):
+        raise RuntimeError('fence: the free-space fence broke a promise it was built to keep '
+                           '(a bug)')
+    return np.asarray(part.exterior.coords)[:-1], exclusions
 
 
 def _count_in_band(candidate: np.ndarray, inner: np.ndarray, outer: np.ndarray) -> np.ndarray:
@@ -326,13 +429,17 @@ def _count(parts: list[shapely.Polygon]) -> int:
 
 
 def build_fence(grid: Grid, margin: float | None = None,
-                max_vertices: int = DEFAULT_MAX_VERTICES, guard: float = GUARD) -> Fence:
+                max_vertices: int = DEFAULT_MAX_VERTICES, guard: float = GUARD, *,
+                inclusion: str = DEFAULT_INCLUSION,
+                start: tuple[float, float] | None = None) -> Fence:
     """
     Build the fence of ``grid`` (see the module docstring for what it promises).
 
-    ``margin`` defaults to :func:`default_margin`.  Raises :class:`FenceError` when the
-    margin is outside ``(2 guard, max_margin]`` (when there are obstacles to fence) or when
-    the fence needs more than ``max_vertices`` items.
+    ``margin`` defaults to :func:`default_margin`.  ``inclusion`` is one of
+    :data:`INCLUSIONS`; 'free_space' needs ``start``, a point a planned path starts from
+    (or passes).  Raises :class:`FenceError` when the margin is outside
+    ``(2 guard, max_margin]`` (when there are obstacles to fence), when the start is not
+    free, or when the fence needs more than ``max_vertices`` items.
     """
     if not isinstance(grid, Grid):
         raise FenceError(f'grid must be an igwo_planner.grid.Grid, got {type(grid).__name__}')
@@ -340,41 +447,71 @@ def build_fence(grid: Grid, margin: float | None = None,
             or max_vertices < 4:
         raise FenceError(f'fence_max_vertices must be an integer >= 4 (the inclusion '
                          f'polygon alone has 4), got {max_vertices!r}')
-    margin = default_margin(grid) if margin is None else float(margin)
+    if inclusion not in INCLUSIONS:
+        raise FenceError(f'fence_inclusion must be one of {", ".join(INCLUSIONS)}, got '
+                         f'{inclusion!r}')
+    if inclusion == 'free_space':
+        start = _start_point(grid, start)
+    margin = default_margin(grid, guard) if margin is None else float(margin)
     if not math.isfinite(margin) or margin < 0.0:
         raise FenceError(f'fence_margin must be a finite number >= 0 m, got {margin}')
     occupied_area = float(np.count_nonzero(grid.occupied)) * grid.resolution ** 2
     xmin, xmax, ymin, ymax = grid.extent
-    free_area = (xmax - xmin) * (ymax - ymin) - occupied_area
+    box = shapely.box(xmin, ymin, xmax, ymax)
+    free_area = float(box.area) - occupied_area
     clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
-    inclusion = np.asarray(clip.exterior.coords)[:-1]
     polygons = obstacle_polygons(grid) if occupied_area > 0 else []
-    if polygons:
-        limit = max_margin(grid)
-        if margin > limit + 1e-12:
-            raise FenceError(
-                f'fence_margin {margin:g} m could reach planned paths: the planner keeps '
-                f'only {limit:g} m (inflation {grid.inflation_radius:g} m - sqrt(2) x '
-                f'resolution {grid.resolution:g} m) from obstacles')
-        if margin <= 2.0 * guard:
-            raise FenceError(
-                f'fence_margin {margin:g} m leaves no room to fence: it must exceed twice '
-                f'the {guard:g} m rounding guard (inflation {grid.inflation_radius:g} m '
-                f'gives at most {limit:g} m)')
-    groups = [polygons[m[0]] if len(m) == 1 else shapely.union_all([polygons[i] for i in m])
-              for m in _groups(grid, polygons, margin)]
-    exclusions = _fence_groups(np.array(groups, dtype=object), margin, guard, clip) \
-        if groups else []
-    needed = len(inclusion) + _count(exclusions)
-    if needed > max_vertices:
+    if not polygons:  # nothing to fence: the grown extent is the whole fence
+        return Fence(np.asarray(clip.exterior.coords)[:-1], (), margin, guard, 0.0, free_area,
+                     inclusion, 4)
+    limit = max_margin(grid, guard)
+    if margin > limit + 1e-12:
         raise FenceError(
-            f'the map needs {needed} fence vertices at fence_margin {margin:g} m, '
-            f'{needed - max_vertices} more than fence_max_vertices {max_vertices} '
-            f'({len(exclusions)} exclusion polygons); raise fence_max_vertices if the '
+            f'fence_margin {margin:g} m could reach planned paths: the planner keeps paths '
+            f'{grid.inflation_radius:g} m (the inflation radius) from obstacles, and rounding '
+            f'a path and the fence to 1e-7 degrees takes {guard:g} m, so at most {limit:g} m')
+    if margin <= 2.0 * guard:
+        raise FenceError(
+            f'fence_margin {margin:g} m leaves no room to fence: it must exceed twice '
+            f'the {guard:g} m rounding guard (inflation {grid.inflation_radius:g} m '
+            f'gives at most {limit:g} m)')
+    groups = np.array([polygons[m[0]] if len(m) == 1 else
+                       shapely.union_all([polygons[i] for i in m])
+                       for m in _groups(grid, margin)], dtype=object)
+    best, outer = _outlines(groups, margin, guard, clip)
+    if inclusion == 'extent':
+        shell, exclusions = _extent_fence(best, outer, clip)
+    else:
+        shell, exclusions = _free_space_fence(best, outer, groups, guard, clip, box, start)
+    needed = len(shell) + _count(exclusions)
+    if needed > max_vertices:
+        floor = lower_bound(grid, margin, start)
+        raise FenceError(
+            f'the map needs {needed} fence vertices at fence_margin {margin:g} m '
+            f'(inclusion {inclusion}: {len(shell)} + {len(exclusions)} exclusion polygons), '
+            f'{needed - max_vertices} more than fence_max_vertices {max_vertices}, and no '
+            f'fence within this margin has fewer than {floor} ({(floor - 3) // 3} obstacle '
+            f'groups the margin cannot join, 3 each, + 3); raise fence_max_vertices if the '
             f'autopilot stores more, or the inflation radius to allow a larger margin')
-    covered = shapely.union_all(exclusions).intersection(shapely.box(xmin, ymin, xmax, ymax))
+    allowed = shapely.difference(shapely.Polygon(shell), shapely.union_all(exclusions))
     return Fence(
-        inclusion=inclusion,
+        inclusion=shell,
         exclusions=tuple(np.asarray(p.exterior.coords)[:-1] for p in exclusions),
         margin=margin, guard=guard,
-        area_given_up=max(0.0, float(covered.area) - occupied_area), free_area=free_area)
+        area_given_up=max(0.0, free_area - float(shapely.intersection(allowed, box).area)),
+        free_area=free_area, kind=inclusion, lower_bound=lower_bound(grid, margin, start))
+
+
+def _start_point(grid: Grid, start: tuple[float, float] | None) -> tuple[float, float]:
+    """Return ``start`` as two floats, or raise FenceError: free_space needs a free point."""
+    if start is None:
+        raise FenceError("fence_inclusion 'free_space' needs the start of a planned path (the "
+                         "free space that holds it is fenced in); or use 'extent'")
+    try:
+        x, y = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise FenceError(f'the start must be two numbers (x, y in metres), got {start!r}') \
+            from None
+    if not (math.isfinite(x) and math.isfinite(y)) or not bool(grid.contains((x, y))):
+        raise FenceError(f'the start ({x:g}, {y:g}) is not a point of the map')
+    return x, y

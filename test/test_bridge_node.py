@@ -279,12 +279,14 @@ def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
             data.data, data.width, data.height, data.resolution, data.origin_x,
             data.origin_y))
         probe.diagnostic(lambda s: values(s).get('map_cells') == str(data.data.size), 10.0)
-        probe.send_plan(PATH)
-        probe.diagnostic(lambda s: values(s).get('plan_points') == str(len(PATH)), 10.0)
+        path = PATH + np.array([-2.0, -0.5])  # starts in tb3_sandbox's free space
+        probe.send_plan(path)
+        probe.diagnostic(lambda s: values(s).get('plan_points') == str(len(path)), 10.0)
         response = probe.call()
         assert response.success, response.message
         fence = build_fence(mapfile.load_grid(ROOT / 'maps' / 'tb3_sandbox.yaml',
-                                              inflation_radius=0.2), max_vertices=400)
+                                              inflation_radius=0.2), max_vertices=400,
+                            start=tuple(path[0]))
         expected = polygon_items(fence_to_polygons(fence, home))
         assert response.message.startswith(f'fence of {len(expected)} items accepted and '
                                            f'read back identical')
@@ -293,7 +295,7 @@ def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
             in response.message
         assert compare_missions(expected, vehicle.stored[1]) == []
         mission = vehicle.stored[0]
-        assert np.allclose(items_to_path(mission, home), PATH, atol=0.02)
+        assert np.allclose(items_to_path(mission, home), path, atol=0.02)
         status = probe.diagnostic(lambda s: values(s).get('fence_vertices') == str(
             fence.vertex_count))
         assert '(home_position, HOME_POSITION by MAV_CMD_REQUEST_MESSAGE)' in values(status)[

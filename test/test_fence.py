@@ -38,7 +38,8 @@ from pathlib import Path
 from hypothesis import assume, given, settings, strategies as st
 from igwo_planner import mapfile
 from igwo_planner.fence import (
-    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, obstacle_polygons)
+    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, INCLUSIONS, lower_bound,
+    obstacle_polygons)
 from igwo_planner.grid import Grid
 from igwo_planner.planning import plan, PlanConfig
 import numpy as np
@@ -126,26 +127,51 @@ def assert_conservative(grid: Grid, fence: Fence) -> None:
                           f'{samples[~covered][:3].tolist()}'
 
 
+def edge_samples(polygon: np.ndarray, per_edge: int = 8) -> np.ndarray:
+    """Return points along every edge of a polygon (its vertices included)."""
+    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)[:, None, None]
+    return (polygon[None] + t * (np.roll(polygon, -1, axis=0) - polygon)[None]).reshape(-1, 2)
+
+
 def assert_bounded(grid: Grid, fence: Fence) -> None:
-    """Check that sampled points inside exclusions lie within the margin of an obstacle."""
-    if not fence.exclusions:
-        return
+    """
+    Check that every fence edge lies within the margin of an obstacle (or on the extent).
+
+    For the 'extent' kind, sampled points inside exclusions are checked too: its exclusions
+    grow only into the band.  A 'free_space' hole may enclose free space no path from the
+    start reaches (it fills it), so only its outline is bounded.
+    """
     xmin, xmax, ymin, ymax = grid.extent
-    step = grid.resolution / 3.0
-    xs, ys = np.meshgrid(np.arange(xmin, xmax, step) + step / 2,
-                         np.arange(ymin, ymax, step) + step / 2)
-    points = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
-    fenced = points[inside_any(points, fence.exclusions)]
-    boundary = np.vstack(fence.exclusions)
-    reach = distance_to_occupied(grid, np.vstack([fenced, boundary]))
-    assert reach.max() <= fence.margin - fence.guard + 1e-9, reach.max()
+    m = fence.margin
+    edges = np.vstack([edge_samples(p) for p in (fence.inclusion, *fence.exclusions)])
+    on_extent = (np.isclose(edges[:, 0], xmin - m) | np.isclose(edges[:, 0], xmax + m)
+                 | np.isclose(edges[:, 1], ymin - m) | np.isclose(edges[:, 1], ymax + m))
+    points = edges[~on_extent]
+    if fence.kind == 'extent' and fence.exclusions:
+        step = grid.resolution / 3.0
+        xs, ys = np.meshgrid(np.arange(xmin, xmax, step) + step / 2,
+                             np.arange(ymin, ymax, step) + step / 2)
+        grid_points = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
+        points = np.vstack([points, grid_points[inside_any(grid_points, fence.exclusions)]])
+    if len(points):
+        reach = distance_to_occupied(grid, points)
+        assert reach.max() <= m - fence.guard + 1e-9, reach.max()
 
 
 def assert_flyable(grid: Grid, fence: Fence, path: np.ndarray) -> None:
-    assert inside(path, fence.inclusion).all()
+    assert inside(path[:1], fence.inclusion).all()
     assert not inside_any(path[:1], fence.exclusions).any()
-    for polygon in fence.exclusions:
-        assert not segments_meet(path, polygon), 'a planned path crosses an exclusion edge'
+    for polygon in (fence.inclusion, *fence.exclusions):
+        assert not segments_meet(path, polygon), 'a planned path crosses a fence edge'
+
+
+def free_start(grid: Grid, seed: int) -> np.ndarray | None:
+    """Return the centre of a random free (unblocked) cell, or None when there is none."""
+    rows, cols = np.nonzero(~grid.blocked)
+    if rows.size == 0:
+        return None
+    pick = np.random.default_rng(seed).integers(rows.size)
+    return grid.cell_to_world(np.array([cols[pick], rows[pick]]))
 
 
 # ---------------------------------------------------------------- random maps
@@ -163,25 +189,30 @@ def fenced_grids(draw: st.DrawFn) -> Grid:
                           inflation_radius=cells * resolution)
 
 
-@given(fenced_grids())
+@given(fenced_grids(), st.sampled_from(INCLUSIONS), st.integers(0, 2 ** 31))
 @settings(deadline=None, max_examples=60)
-def test_every_occupied_cell_is_fenced_and_growth_is_bounded(grid: Grid) -> None:
-    fence = build_fence(grid, max_vertices=UNLIMITED)
+def test_every_occupied_cell_is_fenced_and_growth_is_bounded(
+        grid: Grid, inclusion: str, seed: int) -> None:
+    start = free_start(grid, seed)
+    assume(start is not None)
+    fence = build_fence(grid, max_vertices=UNLIMITED, inclusion=inclusion, start=start)
+    assert fence.kind == inclusion
     assert_conservative(grid, fence)
     assert_bounded(grid, fence)
-    assert fence.vertex_count == 4 + sum(len(p) for p in fence.exclusions)
+    assert fence.vertex_count == len(fence.inclusion) + sum(len(p) for p in fence.exclusions)
+    assert 3 <= fence.lower_bound <= fence.vertex_count
     assert 0.0 <= fence.area_given_up <= fence.free_area
 
 
-@given(fenced_grids(), st.integers(0, 2 ** 31))
+@given(fenced_grids(), st.sampled_from(INCLUSIONS), st.integers(0, 2 ** 31))
 @settings(deadline=None, max_examples=40)
-def test_planned_paths_are_inside_the_fence(grid: Grid, seed: int) -> None:
-    fence = build_fence(grid, max_vertices=UNLIMITED)
+def test_planned_paths_are_inside_the_fence(grid: Grid, inclusion: str, seed: int) -> None:
     rows, cols = np.nonzero(~grid.blocked)
     assume(rows.size >= 2)
     rng = np.random.default_rng(seed)
     pick = rng.choice(rows.size, size=2, replace=False)
     ends = grid.cell_to_world(np.stack([cols[pick], rows[pick]], axis=1))
+    fence = build_fence(grid, max_vertices=UNLIMITED, inclusion=inclusion, start=ends[0])
     result = plan(grid, ends[0], ends[1], PlanConfig(seed=seed, agents=8, iterations=10,
                                                      max_planning_time=0))
     assume(result.feasible)
@@ -189,21 +220,22 @@ def test_planned_paths_are_inside_the_fence(grid: Grid, seed: int) -> None:
 
 
 # ---------------------------------------------------------------- the Nav2 maps
+@pytest.mark.parametrize('inclusion', INCLUSIONS)
 @pytest.mark.parametrize('name', ['depot.yaml', 'tb3_sandbox.yaml'])
-def test_nav2_maps_are_fenced_conservatively(name: str) -> None:
+def test_nav2_maps_are_fenced_conservatively(name: str, inclusion: str) -> None:
     grid = mapfile.load_grid(MAPS / name, inflation_radius=0.2)
-    fence = build_fence(grid, max_vertices=UNLIMITED)
-    assert math.isclose(fence.margin, 0.1)
-    assert_conservative(grid, fence)
-    # Planned paths between free cells far apart on the map stay inside the fence.
     rows, cols = np.nonzero(~grid.blocked)
     rng = np.random.default_rng(7)
+    start = grid.cell_to_world(np.array([cols[0], rows[0]]))
+    fence = build_fence(grid, max_vertices=UNLIMITED, inclusion=inclusion, start=start)
+    assert math.isclose(fence.margin, 0.1)
+    assert_conservative(grid, fence)
+    # Planned paths from the start to free cells far apart on the map stay inside the fence.
     for _ in range(4):
-        pick = rng.choice(rows.size, size=2, replace=False)
-        ends = grid.cell_to_world(np.stack([cols[pick], rows[pick]], axis=1))
-        result = plan(grid, ends[0], ends[1], PlanConfig(seed=3, iterations=20,
-                                                         max_planning_time=0,
-                                                         path_resolution=0.05))
+        goal = grid.cell_to_world(np.array([cols[p := rng.integers(rows.size)], rows[p]]))
+        result = plan(grid, start, goal, PlanConfig(seed=3, iterations=20,
+                                                    max_planning_time=0,
+                                                    path_resolution=0.05))
         if result.feasible:
             assert_flyable(grid, fence, result.path)
 
@@ -211,19 +243,23 @@ def test_nav2_maps_are_fenced_conservatively(name: str) -> None:
 def test_depot_misses_the_default_budget_with_one_clear_line() -> None:
     grid = mapfile.load_grid(MAPS / 'depot.yaml', inflation_radius=0.2)
     with pytest.raises(FenceError) as info:
-        build_fence(grid)
+        build_fence(grid, start=(2.0, 2.0))
     message = str(info.value)
     assert '\n' not in message
     assert f'more than fence_max_vertices {DEFAULT_MAX_VERTICES}' in message
     needed = int(message.split('needs ')[1].split(' ')[0])
     assert needed > DEFAULT_MAX_VERTICES
     assert f'{needed - DEFAULT_MAX_VERTICES} more' in message
+    floor = int(message.split('fewer than ')[1].split(' ')[0])
+    assert DEFAULT_MAX_VERTICES < floor <= needed  # no fence within 0.1 m fits 64
+    assert floor == lower_bound(grid, 0.1, (2.0, 2.0))
 
 
 # ---------------------------------------------------------------- edges and refusals
-def test_an_empty_map_is_the_inclusion_polygon_alone() -> None:
+@pytest.mark.parametrize('inclusion', INCLUSIONS)
+def test_an_empty_map_is_the_inclusion_polygon_alone(inclusion: str) -> None:
     grid = Grid.from_mask(np.zeros((10, 20), dtype=bool), 0.1, 1.0, 2.0, inflation_radius=0.3)
-    fence = build_fence(grid)
+    fence = build_fence(grid, inclusion=inclusion, start=(2.0, 2.5))
     assert fence.exclusions == ()
     assert fence.vertex_count == 4
     assert fence.area_given_up == 0.0
@@ -232,11 +268,15 @@ def test_an_empty_map_is_the_inclusion_polygon_alone() -> None:
         (1.0 - 0.15, 3.0 + 0.15, 2.0 - 0.15, 3.0 + 0.15))
 
 
-def test_a_ring_obstacle_keeps_its_free_inside_and_the_polygons_have_no_holes() -> None:
+def ring_grid() -> Grid:
     mask = np.zeros((40, 40), dtype=bool)
     mask[5:35, 5:7] = mask[5:35, 33:35] = mask[5:7, 5:35] = mask[33:35, 5:35] = True
-    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
-    fence = build_fence(grid, max_vertices=UNLIMITED)
+    return Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+
+
+def test_a_ring_obstacle_keeps_its_free_inside_and_the_polygons_have_no_holes() -> None:
+    grid = ring_grid()
+    fence = build_fence(grid, max_vertices=UNLIMITED, inclusion='extent')
     assert_conservative(grid, fence)
     assert len(fence.exclusions) >= 2  # cut through the hole: fence polygons have no holes
     centre = np.array([[1.0, 1.0]])
@@ -244,13 +284,50 @@ def test_a_ring_obstacle_keeps_its_free_inside_and_the_polygons_have_no_holes() 
     assert_flyable(grid, fence, np.array([[0.6, 0.6], [1.4, 1.4]]))
 
 
+def test_free_space_fences_in_the_start_s_side_of_a_ring() -> None:
+    grid = ring_grid()
+    # Inside the ring: the inclusion is the ring's inner outline, nothing else is fenced.
+    fence = build_fence(grid, start=(1.0, 1.0))
+    assert fence.kind == 'free_space' and fence.exclusions == ()
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    assert_flyable(grid, fence, np.array([[0.6, 0.6], [1.4, 1.4]]))
+    assert not inside(np.array([[0.1, 0.1]]), fence.inclusion).any()  # outside the ring
+    assert fence.lower_bound == 3  # the ring can be left outside the inclusion polygon
+    # Outside it: the ring is one exclusion (its unreachable inside filled), no cut needed.
+    fence = build_fence(grid, max_vertices=UNLIMITED, start=(0.02, 0.02))
+    assert len(fence.exclusions) == 1
+    assert inside(np.array([[1.0, 1.0]]), fence.exclusions[0]).all()
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    assert_flyable(grid, fence, np.array([[0.02, 0.02], [1.97, 0.02], [1.97, 1.97]]))
+    assert fence.lower_bound == 6
+    assert fence.vertex_count < build_fence(grid, max_vertices=UNLIMITED,
+                                            inclusion='extent').vertex_count
+
+
+def test_walls_on_the_border_become_the_inclusion_polygon() -> None:
+    mask = np.zeros((40, 60), dtype=bool)
+    mask[:2, :] = mask[-2:, :] = mask[:, :2] = mask[:, -2:] = True  # walls on the border
+    mask[18:22, 28:32] = True                                         # one box inside
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    fence = build_fence(grid, start=(0.5, 0.5))
+    assert len(fence.inclusion) == 4 and len(fence.exclusions) == 1
+    assert fence.vertex_count == 8 and fence.lower_bound == 6
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    extent = build_fence(grid, inclusion='extent', max_vertices=UNLIMITED)
+    assert extent.vertex_count > fence.vertex_count  # the walls' ring, cut in two
+
+
 def test_nearby_obstacles_merge_within_the_margin() -> None:
-    mask = np.zeros((20, 30), dtype=bool)
-    mask[8:12, 5:10] = mask[8:12, 12:17] = True  # 2 cells apart: within 2 x margin
-    mask[8:12, 25:28] = True                      # far away: its own polygon
+    mask = np.zeros((30, 40), dtype=bool)
+    mask[12:16, 10:15] = mask[12:16, 17:22] = True  # 2 cells apart: within 2 x margin
+    mask[12:16, 30:33] = True                        # 8 cells away: its own polygon
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.3)
-    fence = build_fence(grid)
+    fence = build_fence(grid, start=(0.02, 0.02))
     assert len(fence.exclusions) == 2
+    assert fence.lower_bound == 3 + 2 * 3
     assert_conservative(grid, fence)
 
 
@@ -258,17 +335,29 @@ def test_refusals_are_clear() -> None:
     mask = np.zeros((10, 10), dtype=bool)
     mask[4:6, 4:6] = True
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
-    with pytest.raises(FenceError, match='could reach planned paths'):
-        build_fence(grid, margin=0.15)
+    start = (0.05, 0.05)
+    assert build_fence(grid, margin=0.19, start=start).margin == 0.19  # R - guard
+    with pytest.raises(FenceError, match=r'could reach planned paths.*at most 0\.19 m'):
+        build_fence(grid, margin=0.195, start=start)
     with pytest.raises(FenceError, match='no room to fence'):
-        build_fence(Grid.from_mask(mask, 0.05))
+        build_fence(Grid.from_mask(mask, 0.05), start=start)
     with pytest.raises(FenceError, match='more than fence_max_vertices 5'):
-        build_fence(grid, max_vertices=5)
+        build_fence(grid, max_vertices=5, start=start)
     with pytest.raises(FenceError, match='integer >= 4'):
-        build_fence(grid, max_vertices=3)
+        build_fence(grid, max_vertices=3, start=start)
     with pytest.raises(FenceError, match='Grid'):
-        build_fence(mask)  # type: ignore[arg-type]
-    assert build_fence(grid).guard == GUARD
+        build_fence(mask, start=start)  # type: ignore[arg-type]
+    with pytest.raises(FenceError, match="'free_space' needs the start"):
+        build_fence(grid)
+    with pytest.raises(FenceError, match='within fence_margin of an obstacle'):
+        build_fence(grid, start=(0.25, 0.25))
+    with pytest.raises(FenceError, match='not a point of the map'):
+        build_fence(grid, start=(3.0, 0.2))
+    with pytest.raises(FenceError, match='two numbers'):
+        build_fence(grid, start='here')  # type: ignore[arg-type]
+    with pytest.raises(FenceError, match='fence_inclusion must be one of free_space, extent'):
+        build_fence(grid, inclusion='hull', start=start)
+    assert build_fence(grid, start=start).guard == GUARD
 
 
 @given(st.integers(1, 14), st.integers(1, 14), st.integers(0, 2 ** 31),

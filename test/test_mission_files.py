@@ -193,7 +193,8 @@ def test_igwo_mission_export_writes_what_an_upload_would_send(tmp_path: Path) ->
 def _fence_polygons() -> list[FencePolygon]:
     mask = np.zeros((60, 80), dtype=bool)
     mask[10:20, 10:30] = mask[40:55, 50:52] = True
-    fence = build_fence(Grid.from_mask(mask, 0.1, -3.0, -2.0, inflation_radius=0.4))
+    fence = build_fence(Grid.from_mask(mask, 0.1, -3.0, -2.0, inflation_radius=0.4),
+                        start=(-2.9, -1.9))
     return fence_to_polygons(fence, ORIGIN)
 
 

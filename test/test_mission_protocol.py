@@ -601,6 +601,7 @@ def test_mission_type_mismatch_is_a_clear_error() -> None:
 # --------------------------------------------------------------------------- map fences
 
 MAPS = Path(__file__).resolve().parents[1] / 'maps'
+TB3_START = ('-2', '-0.5')  # a free point of tb3_sandbox: its fence is the free space there
 
 
 def _map_fence() -> list[FencePolygon]:
@@ -638,7 +639,8 @@ def test_a_fence_too_big_for_the_vehicle_is_a_clear_failure() -> None:
             upload_fence(polygons, _link(vehicle.connection))
         assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
         done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5',
-                    '488', '--max-vertices', '400', '--connection', vehicle.connection,
+                    '488', '--start', *TB3_START, '--max-vertices', '400', '--connection',
+                    vehicle.connection,
                     '--quiet', '--heartbeat-timeout', '3')
     assert done.returncode == 1, done.stderr
     assert done.stderr.count('\n') == 1 and 'MAV_MISSION_NO_SPACE' in done.stderr
@@ -646,7 +648,7 @@ def test_a_fence_too_big_for_the_vehicle_is_a_clear_failure() -> None:
 
 def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     args = ('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin', '47.4', '8.5', '488',
-            '--max-vertices', '400')
+            '--start', *TB3_START, '--max-vertices', '400')
     with FenceVehicle() as vehicle:
         vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] = mission = _items(3)
         done = _cli(*args, '--connection', vehicle.connection, '--quiet')
@@ -664,7 +666,7 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     assert polygon_items(files.read_plan_fence(out)) == stored
     assert files.read_plan(out)[0] == []  # a fence file carries no mission items
     done = _cli('fence', '--map', str(MAPS / 'depot.yaml'), '--origin', '47.4', '8.5', '488',
-                '--out', str(out))
+                '--start', '2', '2', '--out', str(out))
     assert done.returncode == 2
     assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
 
@@ -689,8 +691,9 @@ def test_no_origin_from_the_vehicle_is_a_clear_error_never_a_default(tmp_path: P
         with pytest.raises(MissionTimeoutError, match='no GPS_GLOBAL_ORIGIN from system 1'):
             fetch_origin(_link(vehicle.connection), 'gps_global_origin')
         done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
-                    'gps_global_origin', '--max-vertices', '400', '--connection',
-                    vehicle.connection, '--quiet', '--timeout', '0.3', '--retries', '1')
+                    'gps_global_origin', '--inclusion', 'extent', '--max-vertices', '400',
+                    '--connection', vehicle.connection, '--quiet', '--timeout', '0.3',
+                    '--retries', '1')
         assert vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] == []
     assert done.returncode == 1 and 'no GPS_GLOBAL_ORIGIN' in done.stderr, done.stderr
     assert done.stderr.count('\n') == 1
@@ -702,8 +705,8 @@ def test_no_origin_from_the_vehicle_is_a_clear_error_never_a_default(tmp_path: P
 def test_cli_fence_with_the_vehicle_s_home_as_origin() -> None:
     with FenceVehicle(home=HOME, legacy_home=True) as vehicle:
         done = _cli('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--origin-from',
-                    'home_position', '--max-vertices', '400', '--connection',
-                    vehicle.connection, '--quiet')
+                    'home_position', '--start', *TB3_START, '--max-vertices', '400',
+                    '--connection', vehicle.connection, '--quiet')
         stored = vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]
     assert done.returncode == 0, done.stderr
     assert 'at origin lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position, ' \
@@ -714,4 +717,5 @@ def test_cli_fence_with_the_vehicle_s_home_as_origin() -> None:
 
 def _map_fence_at(origin: GeoOrigin) -> list[FencePolygon]:
     grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
-    return fence_to_polygons(build_fence(grid, max_vertices=400), origin)
+    start = (float(TB3_START[0]), float(TB3_START[1]))
+    return fence_to_polygons(build_fence(grid, max_vertices=400, start=start), origin)

@@ -22,9 +22,9 @@
     igwo-mission export --path plan.json --origin 47.3977 8.5456 488 --format wpl
         --out mission.waypoints
     igwo-mission fence --map maps/depot.yaml --origin 47.3977 8.5456 488 --inflation 0.2
-        --max-vertices 2000 (--connection udpout:127.0.0.1:14540 | --out fence.plan)
+        --start 2 2 --max-vertices 2000 (--connection udpout:127.0.0.1:14540 | --out f.plan)
     igwo-mission fence --map maps/tb3_sandbox.yaml --origin-from home_position
-        --max-vertices 200 --connection udpout:127.0.0.1:14540
+        --inclusion extent --max-vertices 200 --connection udpout:127.0.0.1:14540
 
 ``fence --origin-from gps_global_origin|home_position`` asks the vehicle for the map origin
 instead of ``--origin`` (no answer: exit 1, never a default).
@@ -50,7 +50,8 @@ from typing import Any
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive, run_command)
-from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError
+from igwo_planner.fence import (
+    build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
 from igwo_planner.grid import InvalidMapError
 from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
 from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
@@ -211,7 +212,13 @@ def _add_fence_parser(sub: Any) -> None:
                             'into that band only')
     fence.add_argument('--margin', type=non_negative, default=None, metavar='M',
                        help='how far the fence may grow beyond an obstacle (default half '
-                            'the inflation, at most inflation - sqrt(2) x resolution)')
+                            'the inflation, at most the inflation - 0.01 m)')
+    fence.add_argument('--inclusion', choices=INCLUSIONS, default=DEFAULT_INCLUSION,
+                       help='the inclusion polygon: the outline of the free space that holds '
+                            f'--start, or the map\'s extent (default {DEFAULT_INCLUSION})')
+    fence.add_argument('--start', nargs=2, type=finite, metavar=('X', 'Y'),
+                       help='a point the planned paths start from, in map metres (needed by '
+                            '--inclusion free_space)')
     fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
                        metavar='N', help='fence items the autopilot stores (default '
                        f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
@@ -308,7 +315,8 @@ def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
         grid = mapfile.load_grid(args.map, occupied_threshold=args.occupied_threshold,
                                  unknown_is_occupied=not args.unknown_is_free,
                                  inflation_radius=args.inflation)
-        fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices)
+        fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices,
+                            inclusion=args.inclusion, start=args.start)
         placed = fence_to_polygons(fence, origin)
     except (mapfile.MapFileError, InvalidMapError, FenceError) as exc:
         raise BadInputError(str(exc)) from None
@@ -316,9 +324,10 @@ def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
 
 
 def _fence_summary(fence: Fence, seconds: float) -> str:
-    return (f'fence of {fence.vertex_count} vertices (1 inclusion + {len(fence.exclusions)} '
-            f'exclusion polygons, margin {fence.margin:g} m, {fence.area_given_up:.2f} of '
-            f'{fence.free_area:.2f} m2 free area given up, built in {seconds:.2f} s)')
+    return (f'fence of {fence.vertex_count} vertices (1 {fence.kind} inclusion + '
+            f'{len(fence.exclusions)} exclusion polygons, margin {fence.margin:g} m, '
+            f'{fence.area_given_up:.2f} of {fence.free_area:.2f} m2 free area given up, '
+            f'built in {seconds:.2f} s)')
 
 
 def run_fence(args: argparse.Namespace) -> int:

@@ -200,20 +200,28 @@ class MissionBridgeNode(Node):
         fetched = fetch_origin(bridge_parameters.link_config(values), source)
         return fetched.origin, fetched.describe()
 
-    def _upload_fence(self, values: dict[str, Any], origin: GeoOrigin,
-                      link: LinkConfig) -> str:
-        """Build the fence of the latest map and upload it; return the outcome's line."""
+    def _upload_fence(self, values: dict[str, Any], origin: GeoOrigin, link: LinkConfig,
+                      plan: np.ndarray | None) -> str:
+        """
+        Build the fence of the latest map and upload it; return the outcome's line.
+
+        ``plan`` is the mission's path, or the latest plan for a fence alone: the
+        'free_space' inclusion fences in the free space that holds its start.
+        """
         msg = self._map
         if msg is None:
             raise ValueError("no map received yet on 'map' to build the fence from")
         grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(msg),
                                         **bridge_parameters.grid_options(values))
         fence = build_fence(grid, margin=values['fence_margin'] or None,
-                            max_vertices=values['fence_max_vertices'])
+                            max_vertices=values['fence_max_vertices'],
+                            inclusion=values['fence_inclusion'],
+                            start=None if plan is None else tuple(plan[0, :2]))
         result = upload_fence(fence_to_polygons(fence, origin), link, verify=values['verify'],
                               cancel=lambda: self._jobs.stopping)
         self._status.fence_uploaded(fence.vertex_count)
-        return (f'{result.message} (1 inclusion + {len(fence.exclusions)} exclusion polygons, '
+        return (f'{result.message} (1 {fence.kind} inclusion + {len(fence.exclusions)} '
+                f'exclusion polygons, '
                 f'{fence.area_given_up:.2f} m2 of free area given up)')
 
     def _run(self, job: Job) -> None:
@@ -227,7 +235,8 @@ class MissionBridgeNode(Node):
             origin, where = self._origin(values)
             mission, link = bridge_parameters.configs(values, origin)
             if fence_only or values['fence_on_upload']:
-                lines.append(self._upload_fence(values, origin, link))
+                lines.append(self._upload_fence(
+                    values, origin, link, self._plan if fence_only else job.goal))
             if not fence_only:
                 result = upload_path(job.goal, mission, link, verify=values['verify'],
                                      cancel=lambda: self._jobs.stopping)

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 import math
 from typing import Any
 
-from igwo_planner.fence import DEFAULT_MAX_VERTICES
+from igwo_planner.fence import DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, INCLUSIONS
 from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.origin import ORIGIN_SOURCES
@@ -81,6 +81,9 @@ PARAMETERS: dict[str, Spec] = {
     'fence_on_upload': Spec(False, 'upload the fence of the latest map before each mission'),
     'fence_max_vertices': Spec(DEFAULT_MAX_VERTICES, 'fence items the autopilot stores (PX4 '
                                '64, ArduPilot 70)', (4, 100000)),
+    'fence_inclusion': Spec(DEFAULT_INCLUSION, "the fence's inclusion polygon: 'free_space' "
+                            "(the outline of the free space that holds the plan's start) or "
+                            "'extent' (the map's)"),
     'fence_margin': Spec(0.0, 'how far a fence polygon may grow beyond an obstacle, m; 0 = '
                          'half the inflation radius', (0.0, 100.0)),
     'occupied_threshold': Spec(65, "the planner's occupied threshold, for the fence",
@@ -108,6 +111,8 @@ def _problem(name: str, value: Any) -> str:
         return 'origin_lon must be within [-180, 180]'
     if name == 'origin_alt' and not math.isfinite(value):
         return 'origin_alt must be finite'
+    if name == 'fence_inclusion' and value not in INCLUSIONS:
+        return f'fence_inclusion must be one of {", ".join(INCLUSIONS)}'
     if name == 'origin_source' and value not in ORIGIN_SOURCES:
         return f'origin_source must be one of {", ".join(ORIGIN_SOURCES)}'
     if name in ('connection', 'map_frame') and not value:
