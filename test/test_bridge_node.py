@@ -107,8 +107,8 @@ class Harness:
         self.autopilots: list[Any] = []
         self.bridges: list[Any] = []
 
-    def autopilot(self) -> Any:
-        autopilot = AutopilotProcess(log_path=self.log_dir / 'autopilot.log')
+    def autopilot(self, home: tuple[float, float, float] | None = None) -> Any:
+        autopilot = AutopilotProcess(log_path=self.log_dir / 'autopilot.log', home=home)
         self.autopilots.append(autopilot)
         return autopilot.start()
 
@@ -172,6 +172,27 @@ def test_plan_uploads_on_service_call_and_wrong_frames_are_refused(
     ok = probe.diagnostic(lambda s: values(s)['uploads_ok'] == '1')
     assert ok.level == DiagnosticStatus.OK and ok.hardware_id == autopilot.connection
     assert bridge.stop(signal.SIGTERM) == 0
+
+
+def test_the_origin_from_the_mavsdk_autopilot_s_home(probe: Probe, harness: Harness) -> None:
+    # MAVSDK's TelemetryServer answers MAV_CMD_REQUEST_MESSAGE for HOME_POSITION; it sends
+    # the altitude in the wrong unit (489 m arrives as 0 mm, see testing.autopilot).
+    autopilot = harness.autopilot(home=(47.398, 8.546, 489.0))
+    bridge = harness.bridge(connection=autopilot.connection, origin_source='home_position')
+    probe.wait_up(bridge)
+    probe.send_plan(PATH)
+    probe.diagnostic(lambda s: values(s)['plan_points'] == str(len(PATH)))
+    response = probe.call()
+    assert response.success, response.message
+    where = ('lat 47.3980000 lon 8.5460000 alt 0.00 m (home_position, HOME_POSITION by '
+             'MAV_CMD_REQUEST_MESSAGE)')
+    assert f'(origin {where})' in response.message
+    items = [MissionItem.from_dict(item) for item in autopilot.wait_for_mission(10.0)]
+    back = items_to_path(items, GeoOrigin(47.398, 8.546, 0.0), 'px4')
+    assert np.abs(back - PATH).max() < 0.01  # placed at the vehicle's home, not ORIGIN
+    status = probe.diagnostic(lambda s: values(s).get('uploads_ok') == '1')
+    assert where in values(status)['origin']
+    assert 'upload_mission: ' in bridge.log() and where in bridge.log()
 
 
 def test_auto_upload_and_mission_options(probe: Probe, harness: Harness) -> None:

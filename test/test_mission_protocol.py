@@ -715,6 +715,25 @@ def test_cli_fence_with_the_vehicle_s_home_as_origin() -> None:
     assert mission_items.compare_missions(polygon_items(_map_fence_at(origin)), stored) == []
 
 
+def test_cli_origin_from_the_mavsdk_autopilot(tmp_path: Path) -> None:
+    # MAVSDK answers the request for HOME_POSITION (altitude in the wrong unit: 489 m
+    # arrives as 0 mm, see testing.autopilot) and never sends GPS_GLOBAL_ORIGIN.
+    out = tmp_path / 'fence.plan'
+    args = ('fence', '--map', str(MAPS / 'tb3_sandbox.yaml'), '--start', *TB3_START,
+            '--max-vertices', '400', '--out', str(out), '--timeout', '0.3', '--retries', '1')
+    with AutopilotProcess(home=(47.398, 8.546, 489.0)) as autopilot:
+        done = _cli(*args, '--origin-from', 'home_position', '--connection',
+                    autopilot.connection)
+        refused = _cli(*args, '--origin-from', 'gps_global_origin', '--connection',
+                       autopilot.connection)
+    assert done.returncode == 0, done.stderr
+    assert 'at origin lat 47.3980000 lon 8.5460000 alt 0.00 m (home_position, ' \
+           'HOME_POSITION by MAV_CMD_REQUEST_MESSAGE' in done.stdout
+    expected = polygon_items(_map_fence_at(GeoOrigin(47.398, 8.546, 0.0)))
+    assert polygon_items(files.read_plan_fence(out)) == expected
+    assert refused.returncode == 1 and 'no GPS_GLOBAL_ORIGIN' in refused.stderr
+
+
 def _map_fence_at(origin: GeoOrigin) -> list[FencePolygon]:
     grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
     start = (float(TB3_START[0]), float(TB3_START[1]))

@@ -27,6 +27,11 @@ downloads and MISSION_CLEAR_ALL, and reports each event as one JSON line on stdo
     {"event": "current", "seq": 2}
 
 Item fields are MAVSDK's MissionItem (MISSION_ITEM_INT) fields; NaN is written as null.
+With ``--home LAT LON ALT`` a ``TelemetryServer`` publishes that home position: MAVSDK then
+answers ``MAV_CMD_REQUEST_MESSAGE`` for ``HOME_POSITION`` (242), with latitude and longitude
+exact but the altitude field in the wrong unit (MAVSDK 4.1.0 sends ``ALT`` x 1e-3 where the
+message wants millimetres: 489 m arrives as 0 mm; measured). It sends no
+``GPS_GLOBAL_ORIGIN``. It stores no fence either (no fence server).
 MAVSDK checks neither target_component nor signatures and does not treat seq 0 as home;
 those cases are tested with the pymavlink vehicle of :mod:`igwo_planner.testing.vehicle`.
 
@@ -84,11 +89,13 @@ def _item_dict(item: Any) -> dict:
 
 
 def serve(port: int, host: str, out: TextIO, transfer_timeout: float | None,
-          verbose: bool, stop: threading.Event) -> int:
+          verbose: bool, stop: threading.Event,
+          home: tuple[float, float, float] | None = None) -> int:
     """Run the MAVSDK autopilot until ``stop`` is set; return an exit code."""
     import mavsdk
     from mavsdk.cmavsdk_loader import _cmavsdk_lib
     from mavsdk.plugins.mission_raw_server import MissionRawServer
+    from mavsdk.plugins.telemetry_server import Position, TelemetryServer
 
     lock = threading.Lock()
 
@@ -126,6 +133,9 @@ def serve(port: int, host: str, out: TextIO, transfer_timeout: float | None,
             sys.stderr.write(f'autopilot: cannot listen on udp {host}:{port}\n')
             return 2
         server = MissionRawServer(instance.server_component())
+        if home is not None:  # kept by MAVSDK and sent on request
+            telemetry = TelemetryServer(instance.server_component())
+            telemetry.publish_home(Position(home[0], home[1], home[2], 0.0))
 
         def on_mission(result: Any, plan: Any, user_data: Any) -> None:
             items = [_item_dict(item) for item in plan.mission_items]
@@ -158,6 +168,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--transfer-timeout', type=float, default=None,
                         help="MAVSDK's mission transfer timeout in seconds (MAVSDK default "
                              '0.5; the MAVLink spec recommends 0.25 for items)')
+    parser.add_argument('--home', type=float, nargs=3, default=None,
+                        metavar=('LAT', 'LON', 'ALT'),
+                        help='publish this home position (degrees, degrees, metres AMSL)')
     parser.add_argument('--verbose', action='store_true', help="print all of MAVSDK's log")
     args = parser.parse_args(argv)
     stop = threading.Event()
@@ -165,9 +178,10 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signum, lambda *_: stop.set())
     if args.out is None:
         return serve(args.port, args.host, sys.stdout, args.transfer_timeout, args.verbose,
-                     stop)
+                     stop, args.home)
     with open(args.out, 'a', encoding='utf-8') as out:
-        return serve(args.port, args.host, out, args.transfer_timeout, args.verbose, stop)
+        return serve(args.port, args.host, out, args.transfer_timeout, args.verbose, stop,
+                     args.home)
 
 
 class AutopilotProcess:
@@ -182,9 +196,11 @@ class AutopilotProcess:
     """
 
     def __init__(self, transfer_timeout: float | None = None, port: int = 0,
-                 log_path: str | Path | None = None, env: dict | None = None) -> None:
+                 log_path: str | Path | None = None, env: dict | None = None,
+                 home: tuple[float, float, float] | None = None) -> None:
         """Remember the options; :meth:`start` launches the process."""
         self.transfer_timeout = transfer_timeout
+        self.home = home
         self.requested_port = port
         self.log_path = Path(log_path) if log_path else None
         self.env = env
@@ -208,6 +224,8 @@ class AutopilotProcess:
                '--port', str(self.requested_port)]
         if self.transfer_timeout is not None:
             cmd += ['--transfer-timeout', str(self.transfer_timeout)]
+        if self.home is not None:
+            cmd += ['--home', *(repr(float(v)) for v in self.home)]
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             self._stderr = open(self.log_path, 'a', encoding='utf-8')  # noqa: SIM115
