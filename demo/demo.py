@@ -22,9 +22,13 @@ goal pose, waits for the `plan` topic, prints a short summary and draws map + pa
 
 Each step is a function or a harness part (load_demo_map; the planner as a harness
 NodeProcess; PlannerClient.plan; summarize; draw; upload_mission), so that further steps can
-be appended. The map's geofence (:mod:`igwo_planner.fence`) is drawn on the PNG and written
-with the plan as one QGroundControl ``demo.plan`` (mission + geoFence); the MAVSDK autopilot
-the mission goes to does not store fences.
+be appended. The map's geofence (:mod:`igwo_planner.fence`, the free space that holds the
+start) is drawn on the PNG and written with the plan as one QGroundControl ``demo.plan``
+(mission + geoFence). The mission goes through ``mission_bridge`` to the MAVSDK autopilot;
+then fence + mission go in ONE ``upload_mission`` call (``fence_on_upload``) to the
+harness's pymavlink FenceVehicle, since the MAVSDK autopilot stores no fences and no PyPI
+package ships a real PX4 or ArduPilot SITL (dronekit-sitl downloads its binaries at run
+time); both are read back.
 """
 
 from __future__ import annotations
@@ -39,11 +43,11 @@ from igwo_planner import collision, mapfile
 from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence
 from igwo_planner.grid import Grid
 from igwo_planner.mission import files
-from igwo_planner.mission.fence_items import fence_to_polygons
+from igwo_planner.mission.fence_items import fence_items, fence_to_polygons
 from igwo_planner.mission.items import GeoOrigin, MissionConfig, path_to_items
 from igwo_planner.ros import convert
 from igwo_planner.testing.messages import load_map_msg
-from igwo_planner.testing.mission_demo import run_mission_demo
+from igwo_planner.testing.mission_demo import run_fence_demo, run_mission_demo
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.planner_client import PlannerClient, PlanReceived
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -122,11 +126,11 @@ def summarize(received: PlanReceived, map_msg: Any, inflation_radius: float) -> 
     }
 
 
-def fence_of(map_msg: Any, inflation_radius: float) -> Fence:
+def fence_of(map_msg: Any, inflation_radius: float, start: tuple[float, float]) -> Fence:
     """Return the geofence of the map at the planner's inflation (budget: what it needs)."""
     grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(map_msg),
                                     inflation_radius=inflation_radius)
-    return build_fence(grid, max_vertices=10 ** 6)
+    return build_fence(grid, max_vertices=10 ** 6, start=start)
 
 
 def write_plan_file(path: np.ndarray, fence: Fence, out: Path) -> Path:
@@ -190,14 +194,17 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         client.close()
     summary = summarize(received, map_msg, args.inflation_radius)
     summary['planner_exit_code'] = code
-    fence = fence_of(map_msg, args.inflation_radius)
+    fence = fence_of(map_msg, args.inflation_radius, tuple(received.path[0]))
     summary['fence'] = {'vertices': fence.vertex_count, 'exclusions': len(fence.exclusions),
+                        'inclusion': fence.kind, 'lower_bound': fence.lower_bound,
                         'area_given_up_m2': round(fence.area_given_up, 3),
                         'plan_file': str(write_plan_file(received.path, fence, out))}
     summary['png'] = str(draw(map_msg, received.path, tuple(args.start), tuple(args.goal),
                               summary, out / 'demo_path.png', fence))
     if args.mission:
         summary['mission'] = upload_mission(received.path, out, args.timeout)
+        summary['fence_mission'] = upload_fence_and_mission(
+            received.path, map_msg, fence, args.inflation_radius, out, args.timeout)
     return summary
 
 
@@ -213,6 +220,25 @@ def upload_mission(path: np.ndarray, out: Path, timeout: float) -> dict[str, Any
     outcome = run_mission_demo(path, log_dir=out, timeout=timeout)
     if not outcome['success']:
         raise DemoError(f"mission upload failed: {outcome['message']}")
+    return outcome
+
+
+def upload_fence_and_mission(path: np.ndarray, map_msg: Any, fence: Fence,
+                             inflation_radius: float, out: Path, timeout: float
+                             ) -> dict[str, Any]:
+    """
+    Fence + mission in one ``upload_mission`` call of the bridge, to a vehicle that stores both.
+
+    The bridge builds the fence from the map it receives (same thresholds and inflation as
+    the planner) and the plan's start; the vehicle must then hold exactly ``fence``'s items
+    (compared here, besides the bridge's own read-back) and the mission.
+    """
+    outcome = run_fence_demo(path, map_msg, fence_items(fence, DEMO_ORIGIN), DEMO_ORIGIN,
+                             log_dir=out, timeout=timeout,
+                             params={'inflation_radius': float(inflation_radius)})
+    if not outcome['success'] or not outcome['fence_identical']:
+        raise DemoError(f"fence + mission upload failed: {outcome['message']} (fence stored "
+                        f"identical: {outcome['fence_identical']})")
     return outcome
 
 
@@ -273,13 +299,23 @@ def main(argv: list[str] | None = None) -> int:
     fence = summary['fence']
     budget = 'within' if fence['vertices'] <= DEFAULT_MAX_VERTICES else 'over'
     print(f"fence: {fence['vertices']} vertices ({budget} the default budget of "
-          f"{DEFAULT_MAX_VERTICES}), {fence['exclusions']} exclusion polygons, "
-          f"{fence['area_given_up_m2']:.2f} m2 of free area given up; mission + geoFence in "
-          f"{fence['plan_file']}")
+          f"{DEFAULT_MAX_VERTICES}; no fence within the margin has fewer than "
+          f"{fence['lower_bound']}), {fence['inclusion']} inclusion + {fence['exclusions']} "
+          f"exclusion polygons, {fence['area_given_up_m2']:.2f} m2 of free area given up; "
+          f"mission + geoFence in {fence['plan_file']}")
     if 'mission' in summary:
         mission = summary['mission']
-        print(f"mission: {mission['message']}; {len(mission['waypoints'])} waypoints back "
-              f"in map metres, largest error {mission['max_error_m'] * 100:.2f} cm")
+        print(f"mission (MAVSDK autopilot): {mission['message']}; "
+              f"{len(mission['waypoints'])} waypoints back in map metres, largest error "
+              f"{mission['max_error_m'] * 100:.2f} cm")
+        both = summary['fence_mission']
+        print(f"fence + mission in one upload_mission call (pymavlink FenceVehicle of the "
+              f"harness, room for {both['capacity']} fence items; the MAVSDK autopilot "
+              f"stores no fences): {both['message']}; the vehicle stores "
+              f"{len(both['fence_stored'])} fence items (identical to the map's fence: "
+              f"{'yes' if both['fence_identical'] else 'NO'}) and "
+              f"{len(both['received'])} mission items, largest error "
+              f"{both['max_error_m'] * 100:.2f} cm")
     return 0 if summary['collision_free'] else 1
 
 

@@ -13,11 +13,13 @@
 # limitations under the License.
 
 """
-The demo's last step: a map-frame path through ``mission_bridge`` to a MAVSDK autopilot.
+The demo's last steps: a map-frame path through ``mission_bridge`` to a vehicle.
 
-What a ground station does with a plan, end to end over real processes: the harness's MAVSDK
-autopilot, the installed ``mission_bridge`` node pointed at it, and a probe node that
-publishes the path on ``plan`` and calls ``upload_mission``.
+What a ground station does with a plan, end to end over real processes: a vehicle, the
+installed ``mission_bridge`` node pointed at it, and a probe node that publishes the path on
+``plan`` (and the map on ``map``) and calls ``upload_mission``. The mission alone goes to the
+harness's MAVSDK autopilot (:func:`run_mission_demo`); fence + mission in one call go to the
+pymavlink FenceVehicle, the vehicle here that stores fences (:func:`run_fence_demo`).
 """
 
 from __future__ import annotations
@@ -27,14 +29,18 @@ from pathlib import Path
 import time
 from typing import Any
 
-from igwo_planner.mission.items import GeoOrigin, items_to_path, MissionItem
+from igwo_planner.mission.items import (
+    compare_missions, GeoOrigin, items_to_path, MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION, MissionItem)
 from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import PLAN_QOS
+from igwo_planner.ros.qos import MAP_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.missions import ORIGIN
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.probe import ProbeNode
-from nav_msgs.msg import Path as PathMsg
+from igwo_planner.testing.vehicle import FenceVehicle
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from std_srvs.srv import Trigger
 
@@ -46,11 +52,9 @@ def run_mission_demo(path_xy: Any, origin: GeoOrigin = ORIGIN, altitude: float =
     """
     Send a map-frame path through ``mission_bridge`` to a MAVSDK autopilot; report the outcome.
 
-    Starts the autopilot and the installed ``mission_bridge`` node pointed at it, publishes
-    the path as nav_msgs/Path on ``plan`` (reliable, volatile, depth 1, as the planner
-    does), calls ``upload_mission`` and converts what the autopilot received back to map
-    metres. Both processes are stopped before returning, whatever happened. The ROS side is
-    a probe node in a private rclpy context, so a caller's context is left alone.
+    Starts the autopilot and the installed ``mission_bridge`` node pointed at it (see
+    :func:`_bridge_upload`), and converts what the autopilot received back to map metres.
+    Both processes are stopped before returning, whatever happened.
 
     Returns a dict: ``success`` and ``message`` (the service's answer, e.g. "mission of 12
     items accepted and read back identical ..."), ``received`` (the autopilot's items),
@@ -62,19 +66,97 @@ def run_mission_demo(path_xy: Any, origin: GeoOrigin = ORIGIN, altitude: float =
     deadline = time.monotonic() + timeout
     autopilot = AutopilotProcess(log_path=log_dir / 'autopilot.log' if log_dir else None,
                                  env=env)
-    bridge = None
-    probe = ProbeNode('mission_demo_client')
     outcome: dict = {'success': False, 'message': '', 'received': [], 'bridge_exit': None,
                      'waypoints': np.zeros((0, 2)), 'max_error_m': math.inf}
     try:
         autopilot.start()
-        bridge = NodeProcess(
-            'mission_bridge',
-            {'connection': autopilot.connection, 'origin_lat': float(origin.lat),
-             'origin_lon': float(origin.lon), 'origin_alt': float(origin.alt),
-             'altitude': float(altitude), 'map_frame': frame_id, **(params or {})},
-            env=env, log_path=log_dir / 'mission_bridge.log' if log_dir else None)
+        _bridge_upload(outcome, autopilot.connection, points, origin, deadline, env, log_dir,
+                       {'altitude': float(altitude), 'map_frame': frame_id, **(params or {})})
+        if outcome['success']:
+            received = autopilot.wait_for_mission(max(0.1, deadline - time.monotonic()))
+            outcome['received'] = received
+            items = [MissionItem.from_dict(item) for item in received]
+            _waypoints(outcome, items, points, origin, (params or {}).get('autopilot', 'px4'))
+    except (RuntimeError, TimeoutError) as exc:
+        outcome['message'] = outcome['message'] or str(exc)
+        outcome['success'] = False
+    finally:
+        autopilot.stop()
+    return outcome
+
+
+def run_fence_demo(path_xy: Any, map_msg: Any, fence_items: list[MissionItem],
+                   origin: GeoOrigin = ORIGIN, env: dict | None = None,
+                   log_dir: str | Path | None = None, timeout: float = 30.0,
+                   params: dict[str, Any] | None = None) -> dict:
+    """
+    Send the map's fence and the path in ONE ``upload_mission`` call (``fence_on_upload``).
+
+    The vehicle is the harness's pymavlink :class:`~igwo_planner.testing.vehicle.FenceVehicle`
+    (the MAVSDK autopilot stores no fences, and no PyPI package ships a real PX4 or
+    ArduPilot SITL), with room for exactly ``len(fence_items)`` fence items. The map is
+    published on ``map`` (transient local, as map_server) for the bridge to fence.  Returns
+    :func:`run_mission_demo`'s dict plus ``fence_stored`` (the fence items the vehicle
+    holds), ``fence_identical`` (they equal ``fence_items``), ``capacity``.
+    """
+    points = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+    log_dir = Path(log_dir) if log_dir else None
+    deadline = time.monotonic() + timeout
+    outcome: dict = {'success': False, 'message': '', 'received': [], 'bridge_exit': None,
+                     'waypoints': np.zeros((0, 2)), 'max_error_m': math.inf,
+                     'fence_stored': [], 'fence_identical': False,
+                     'capacity': len(fence_items)}
+    try:
+        with FenceVehicle(capacity=len(fence_items)) as vehicle:
+            _bridge_upload(outcome, vehicle.connection, points, origin, deadline, env,
+                           log_dir, {'fence_on_upload': True,
+                                     'fence_max_vertices': len(fence_items), **(params or {})},
+                           map_msg)
+            stored = vehicle.stored
+            outcome['received'] = list(stored[MAV_MISSION_TYPE_MISSION])
+            outcome['fence_stored'] = list(stored[MAV_MISSION_TYPE_FENCE])
+        outcome['fence_identical'] = compare_missions(fence_items,
+                                                      outcome['fence_stored']) == []
+        _waypoints(outcome, outcome['received'], points, origin,
+                   (params or {}).get('autopilot', 'px4'))
+    except (RuntimeError, TimeoutError) as exc:
+        outcome['message'] = outcome['message'] or str(exc)
+        outcome['success'] = False
+    return outcome
+
+
+def _waypoints(outcome: dict, items: list[MissionItem], points: np.ndarray,
+               origin: GeoOrigin, autopilot_kind: str) -> None:
+    """Convert received items back to map metres and measure them against the path."""
+    waypoints = items_to_path(items, origin, autopilot_kind)
+    outcome['waypoints'] = waypoints
+    if len(waypoints):
+        dist = np.linalg.norm(waypoints[:, None, :] - points[None], axis=2)
+        outcome['max_error_m'] = float(dist.min(axis=1).max())
+
+
+def _bridge_upload(outcome: dict, connection: str, points: np.ndarray, origin: GeoOrigin,
+                   deadline: float, env: dict | None, log_dir: Path | None,
+                   params: dict[str, Any], map_msg: Any = None) -> None:
+    """
+    Run ``mission_bridge`` on ``connection``, publish the path (and map), call upload_mission.
+
+    The path goes out as nav_msgs/Path on ``plan`` (reliable, volatile, depth 1, as the
+    planner publishes it), again until the bridge has it. The ROS side is a probe node in a
+    private rclpy context, so a caller's context is left alone. Fills ``success``,
+    ``message`` and ``bridge_exit`` of ``outcome``; the bridge is stopped before returning.
+    """
+    frame_id = params.get('map_frame', 'map')
+    bridge = NodeProcess(
+        'mission_bridge',
+        {'connection': connection, 'origin_lat': float(origin.lat),
+         'origin_lon': float(origin.lon), 'origin_alt': float(origin.alt), **params},
+        env=env, log_path=log_dir / 'mission_bridge.log' if log_dir else None)
+    probe = ProbeNode('mission_demo_client')
+    try:
         publisher = probe.node.create_publisher(PathMsg, 'plan', PLAN_QOS)
+        if map_msg is not None:
+            probe.node.create_publisher(OccupancyGrid, 'map', MAP_QOS).publish(map_msg)
         client = probe.node.create_client(Trigger, 'upload_mission')
         msg = convert.path_msg(points, frame_id, probe.node.get_clock().now().to_msg())
         while not (publisher.get_subscription_count() and client.service_is_ready()):
@@ -87,28 +169,13 @@ def run_mission_demo(path_xy: Any, origin: GeoOrigin = ORIGIN, altitude: float =
             publisher.publish(msg)
             response = probe.call_service(client, Trigger.Request(),
                                           max(0.1, deadline - time.monotonic()))
-            if response is None or 'no plan received yet' not in response.message:
+            if response is None or not any(wait in response.message for wait in (
+                    'no plan received yet', 'no map received yet')):
                 break
-            time.sleep(0.1)  # the plan is still on its way: publish again
+            time.sleep(0.1)  # the plan (or map) is still on its way: publish again
         if response is None:
             raise RuntimeError('upload_mission did not answer')
         outcome['success'], outcome['message'] = bool(response.success), response.message
-        if response.success:
-            received = autopilot.wait_for_mission(max(0.1, deadline - time.monotonic()))
-            outcome['received'] = received
-            items = [MissionItem.from_dict(item) for item in received]
-            autopilot_kind = (params or {}).get('autopilot', 'px4')
-            waypoints = items_to_path(items, origin, autopilot_kind)
-            outcome['waypoints'] = waypoints
-            if len(waypoints):
-                dist = np.linalg.norm(waypoints[:, None, :] - points[None], axis=2)
-                outcome['max_error_m'] = float(dist.min(axis=1).max())
-    except (RuntimeError, TimeoutError) as exc:
-        outcome['message'] = outcome['message'] or str(exc)
-        outcome['success'] = False
     finally:
         probe.close()
-        if bridge is not None:
-            outcome['bridge_exit'] = bridge.stop()
-        autopilot.stop()
-    return outcome
+        outcome['bridge_exit'] = bridge.stop()
