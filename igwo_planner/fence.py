@@ -18,44 +18,75 @@ A geofence from the planner's own map: one inclusion polygon, exclusions around 
 What is fenced.  The obstacles are the grid's *occupied* cells: the same
 ``occupied_threshold`` and unknown policy the planner uses (unknown space counts as an
 obstacle by default).  The inflated band around them is not fenced as such; it is the room
-the fence is allowed to grow into.  The inclusion polygon is the map's extent grown by the
-margin (4 vertices; the planner never leaves the map, and the exterior of the map is not an
-obstacle, so the inclusion polygon only has to contain every path).
+the fence is allowed to grow into.  The inclusion polygon is one of (:data:`INCLUSIONS`):
+
+- ``free_space`` (the default): the outline of the free space that holds ``start`` (a point
+  the planned paths start from: the bridge takes its plan's, the CLI ``--start``).  Walls
+  along the map's border become the inclusion polygon's edges instead of an exclusion ring
+  (which, having a hole, had to be cut in two), and obstacles outside the start's free
+  space are not fenced at all: depot needs 726 vertices instead of 1612 at the default
+  margin.  It fences in only the paths from that start's side of the map (and fills free
+  pockets no such path can reach, which counts as free area given up).
+- ``extent``: the map's extent grown by the margin (4 vertices; the planner never leaves
+  the map, and the map's exterior is not an obstacle), every obstacle an exclusion.
 
 The two promises, both checked on the result before it is returned (an exact polygon test
 with shapely/GEOS, not a sampled one):
 
-- **Conservative.**  Every occupied cell (a closed square) lies inside the union of the
-  exclusion polygons, with ``guard`` metres to spare all round, so that rounding the
-  vertices to MAVLink's 1e-7 degrees (1.1 cm of latitude at most) cannot uncover an
-  obstacle.  The construction only ever offsets outward from the exact cell squares.
-- **Flyable.**  No exclusion polygon reaches farther than ``margin - guard`` from an
-  occupied cell.  The planner keeps every path strictly outside the closed blocked
-  (inflated) cells, and a point within ``R - sqrt(2) * resolution`` of an occupied cell is
-  always in a blocked cell (R = inflation radius; see :mod:`igwo_planner.grid`), so with
-  ``margin <= R - sqrt(2) * resolution`` every path :func:`igwo_planner.planning.plan`
-  returns on that grid stays outside every exclusion polygon.  A larger margin is refused.
-  The default margin is half the inflation radius, capped at that bound.
+- **Conservative.**  Every occupied cell (a closed square) lies inside an exclusion polygon
+  or outside the inclusion polygon, with ``guard`` metres to spare all round, so that
+  rounding the vertices to MAVLink's 1e-7 degrees (at most 0.56 cm per axis, 0.79 cm
+  diagonally) cannot uncover an obstacle.  The construction only ever offsets outward from
+  the exact cell squares.
+- **Flyable.**  No fence edge lies farther than ``margin - guard`` from an occupied cell
+  (except the inclusion's edges on the grown extent), and (``extent``) no exclusion reaches
+  farther.  The planner keeps every point of every path at least R (the inflation radius,
+  to 1e-12 relative) from every occupied square: a cell is blocked when its closed square
+  is closer than R to an occupied square, and a path only touches the closed squares of
+  free cells (see :mod:`igwo_planner.grid`).  Both the path's waypoints and the fence's
+  vertices are rounded to 1e-7 degrees on the way to the autopilot, each by at most
+  0.79 cm < ``guard``; so with ``margin <= R - guard`` a fence edge (rounded) stays within
+  ``R - 2 guard + 0.79 cm`` of an obstacle and a path (rounded) at least ``R - 0.79 cm``
+  from it: at least 0.4 cm apart.  A path starts in the start's free region and never
+  meets a fence edge, so it stays inside the inclusion and outside every exclusion, for
+  every path :func:`igwo_planner.planning.plan` returns on that grid.  A larger margin is
+  refused.  The default margin is half the inflation radius, capped at that bound.
 
 Construction.  The occupied cells' exact outlines are traced on the cell-corner lattice
 (rectilinear rings, vectorized: every corner vertex finds its successor with one sorted
 search per direction, and rings are ordered by pointer doubling), one polygon with holes per
-4-connected component.  Components within reach of each other (``2 * margin``) are grouped;
+4-connected component.  Components closer than 2 margin are grouped (:func:`_clusters`);
 each group is offset outward, closed (offset out then back in, which merges obstacles and
 fills notches narrower than the margin allows) and simplified with Douglas-Peucker at a
-tolerance inside the band ``[guard, margin - guard]``.  A few (closing, tolerance) settings
-are tried and the one with the fewest vertices kept; a group whose simplified outline leaves
-the band falls back to the unsimplified closing, which lies in it by construction.  MAVLink
-fence polygons have no holes: a hole that lies within the band is filled, any other one is
-removed by cutting the polygon in two along a vertical line through the hole.
+tolerance inside the band ``[guard, margin - guard]``; its convex hull and its oriented
+bounding rectangle (4 vertices: a box) are candidates too.  The candidate with the fewest
+vertices that lies in the band is kept; the last resort, an offset to the middle of the
+band, lies in it by construction.  MAVLink fence polygons have no holes.  ``extent``: a
+hole that lies within the band is filled, any other one is removed by cutting the polygon
+in two along a vertical line through the hole.  ``free_space``: the grown extent minus the
+group outlines, the part that holds the start; its shell is the inclusion and its holes
+(simple rings by nature) the exclusions.
 
-Vertex budget.  Autopilots store few fence points: ArduPilot "polygon fences with up to 70
-points" (ardupilot.org/plane/docs/common-polygon_fence.html, from the fence area of its
-StorageManager, ArduPilot/ardupilot_wiki#2197) and PX4 64 vertices (``GEOFENCE_MAX_VERTICES``
-behind dataman's ``DM_KEY_FENCE_POINTS_MAX``; PX4/PX4-Autopilot#18870 proposed doubling it
-and was closed).  :data:`DEFAULT_MAX_VERTICES` is therefore 64 items, every polygon's
-vertices counted, the inclusion polygon included.  When the map cannot be fenced within
-budget and margin, :class:`FenceError` says so in one line, with the count it needs.
+Lower bound.  :func:`lower_bound` counts the vertices below which no fence within the
+margin exists, whatever its construction: an exclusion stays within the margin of its
+obstacles so it cannot span two groups, and the (simple) inclusion polygon must hold every
+free cell a path may reach, hence every region those cells enclose, so each group in such a
+region needs an exclusion of >= 3 vertices; the inclusion has >= 3.  :class:`FenceError`
+gives it beside the count the map needs, so a miss says whether a better simplification
+could fit the budget or no fence can (depot at 0.2 m: 726 needed, at least 108).
+
+Vertex budget.  Autopilots store few fence points.  ArduPilot: "polygon fences with up to
+70 points" (ardupilot.org/plane/docs/common-polygon_fence.html) in the fence area of its
+StorageManager; AC_PolyFence_loader stores 8 bytes per vertex and a polygon's vertex count
+in one byte (at most 255 per polygon), and with ``BRD_SD_FENCE`` > 0 it attaches a file of
+that many kB on the microSD card (``APM/fence.stg``, AC_PolyFence_loader::init) instead,
+about 127 vertices per kB.  PX4: dataman's ``DM_KEY_FENCE_POINTS_MAX`` is
+``GEOFENCE_MAX_VERTICES`` = 64 (16 under ``MEMORY_CONSTRAINED_SYSTEM`` in older dataman.h);
+PX4/PX4-Autopilot#18870 proposed 128 and was closed.  :data:`DEFAULT_MAX_VERTICES` is
+therefore 64 items, the common floor, every polygon's vertices counted, the inclusion
+polygon included; raise it for an ArduPilot with ``BRD_SD_FENCE``.  When the map cannot be
+fenced within budget and margin, :class:`FenceError` says so in one line, with the count it
+needs and the lower bound.
 
 Limits: 2-D only (altitude is not fenced), and an exclusion polygon is a promise about the
 map as received: obstacles that appear later are not in it.
@@ -108,10 +139,12 @@ class Fence:
     """
     A geofence in the map frame (metres): polygons as (k, 2) vertex arrays, not closed.
 
-    ``area_given_up`` is the area (m^2) of the map that lies inside an exclusion polygon
-    but in no occupied cell: the free space the fence gives up.  It is all in the inflated
-    band, which the planner does not use either, so no path is lost.  ``free_area`` is the
-    map's area outside occupied cells, for scale.
+    ``area_given_up`` is the area (m^2) of the map outside occupied cells that the fence
+    forbids (inside an exclusion or outside the inclusion): the free space it gives up.
+    Along obstacles it is in the inflated band, which the planner does not use either;
+    ``free_space`` also gives up what no path from its start reaches.  ``free_area`` is the
+    map's area outside occupied cells, for scale.  ``kind`` is the inclusion's
+    (:data:`INCLUSIONS`), ``lower_bound`` :func:`lower_bound` at this margin and start.
     """
 
     inclusion: np.ndarray
