@@ -299,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     fence = summary['fence']
     budget = 'within' if fence['vertices'] <= DEFAULT_MAX_VERTICES else 'over'
     print(f"fence: {fence['vertices']} vertices ({budget} the default budget of "
-          f"{DEFAULT_MAX_VERTICES}; no fence within the margin has fewer than "
+          f'{DEFAULT_MAX_VERTICES}; no fence within the margin has fewer than '
           f"{fence['lower_bound']}), {fence['inclusion']} inclusion + {fence['exclusions']} "
           f"exclusion polygons, {fence['area_given_up_m2']:.2f} m2 of free area given up; "
           f"mission + geoFence in {fence['plan_file']}")
@@ -309,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{len(mission['waypoints'])} waypoints back in map metres, largest error "
               f"{mission['max_error_m'] * 100:.2f} cm")
         both = summary['fence_mission']
-        print(f"fence + mission in one upload_mission call (pymavlink FenceVehicle of the "
+        print(f'fence + mission in one upload_mission call (pymavlink FenceVehicle of the '
               f"harness, room for {both['capacity']} fence items; the MAVSDK autopilot "
               f"stores no fences): {both['message']}; the vehicle stores "
               f"{len(both['fence_stored'])} fence items (identical to the map's fence: "

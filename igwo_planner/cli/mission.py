@@ -215,7 +215,7 @@ def _add_fence_parser(sub: Any) -> None:
                             'the inflation, at most the inflation - 0.01 m)')
     fence.add_argument('--inclusion', choices=INCLUSIONS, default=DEFAULT_INCLUSION,
                        help='the inclusion polygon: the outline of the free space that holds '
-                            f'--start, or the map\'s extent (default {DEFAULT_INCLUSION})')
+                            f"--start, or the map's extent (default {DEFAULT_INCLUSION})")
     fence.add_argument('--start', nargs=2, type=finite, metavar=('X', 'Y'),
                        help='a point the planned paths start from, in map metres (needed by '
                             '--inclusion free_space)')
