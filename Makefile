@@ -14,7 +14,7 @@ NAV2_MSGS_STAMP := $(VENV)/.stamp-nav2_msgs
 NAV2_MSGS_BUILD := build/nav2_msgs
 NAV2_MSGS_LOG := $(VENV)/build-nav2_msgs.log
 RESULTS ?= results
-C_SOURCES := $(wildcard igwo_planner/*.c igwo_planner/*/*.c)
+C_SOURCES := $(wildcard igwo_planner/*.c igwo_planner/*/*.c igwo_planner/*.h)
 
 # ROS isolation: localhost discovery, logs inside the build tree, a fresh DDS domain per run
 # (tests pick a fresh one per test on top of this).

@@ -21,6 +21,7 @@ package_name = 'igwo_planner'
 # numpy headers).  No FP contraction: the collision counts must stay bit-identical to the
 # numpy reference (no fused multiply-add changing a rounding).
 C_FLAGS = ['-O3', '-ffp-contract=off', '-fno-math-errno', '-std=c11']
+C_HEADER = 'igwo_planner/_buffers.h'  # the argument check both extensions share
 
 setup(
     name=package_name,
@@ -28,9 +29,11 @@ setup(
     packages=find_packages(exclude=['test', 'bench']),
     ext_modules=[
         Extension('igwo_planner._collision', ['igwo_planner/_collision.c'],
+                  depends=[C_HEADER], include_dirs=['igwo_planner'],
                   extra_compile_args=[*C_FLAGS, '-pthread'], extra_link_args=['-pthread']),
         Extension('igwo_planner.planning._grid_search',
-                  ['igwo_planner/planning/_grid_search.c'], extra_compile_args=C_FLAGS),
+                  ['igwo_planner/planning/_grid_search.c'], depends=[C_HEADER],
+                  include_dirs=['igwo_planner'], extra_compile_args=C_FLAGS),
     ],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),

@@ -29,6 +29,7 @@
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include "_buffers.h"
 #include <math.h>
 #include <stdint.h>
 #include <pthread.h>
@@ -195,38 +196,6 @@ static inline int64_t segment(
 }
 
 // ---- argument handling -------------------------------------------------------------
-
-// Get a C-contiguous buffer of the given struct format ("h", "i", "d", or "q" for int64,
-// which numpy spells "l" on LP64) and dimension count; set a Python error and return 0 on
-// a mismatch.
-static int get_buffer(PyObject * obj, Py_buffer * view, const char * name, char kind,
-  int ndim, int writable)
-{
-  int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-  if (PyObject_GetBuffer(obj, view, flags) < 0) {
-    PyErr_Format(PyExc_TypeError, "%s: a C-contiguous%s array is required", name,
-      writable ? " writable" : "");
-    return 0;
-  }
-  const char * format = view->format ? view->format : "B";
-  if (*format == '<' || *format == '=' || *format == '@') {
-    ++format;
-  }
-  Py_ssize_t itemsize = kind == 'h' ? 2 : kind == 'i' ? 4 : 8;
-  int ok = view->itemsize == itemsize && view->ndim == ndim;
-  if (kind == 'q') {
-    ok = ok && (format[0] == 'q' || format[0] == 'l') && format[1] == '\0';
-  } else {
-    ok = ok && format[0] == kind && format[1] == '\0';
-  }
-  if (!ok) {
-    PyErr_Format(PyExc_TypeError, "%s: expected a %d-d array of format '%c', got %d-d '%s'",
-      name, ndim, kind, view->ndim, format);
-    PyBuffer_Release(view);
-    return 0;
-  }
-  return 1;
-}
 
 // Fill a Tables from the (table, blocks) buffers; 0 with a Python error on a bad layout.
 static int tables_from(Tables * t, Py_buffer * table, Py_buffer * blocks, double stride,
@@ -410,19 +379,19 @@ static PyObject * segment_counts(PyObject * self, PyObject * args)
   Py_buffer table, blocks, pts, lengths, out;
   int want_lengths = lengths_obj != Py_None;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", 'h', 1, 0)) {
+  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
     return NULL;
   }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", 'i', 2, 0)) {
+  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
     goto release_table;
   }
-  if (!get_buffer(pts_obj, &pts, "pts", 'd', 2, 0)) {
+  if (!get_buffer(pts_obj, &pts, "pts", "d", 8, 2, 0)) {
     goto release_blocks;
   }
-  if (!get_buffer(out_obj, &out, "out", 'q', 1, 1)) {
+  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
     goto release_pts;
   }
-  if (want_lengths && !get_buffer(lengths_obj, &lengths, "lengths", 'd', 1, 1)) {
+  if (want_lengths && !get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 1)) {
     goto release_out;
   }
   Tables t;
@@ -489,28 +458,28 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   }
   Py_buffer table, blocks, interior, start, goal, limits, lengths, out;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", 'h', 1, 0)) {
+  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
     return NULL;
   }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", 'i', 2, 0)) {
+  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
     goto release_table;
   }
-  if (!get_buffer(interior_obj, &interior, "interior", 'd', 2, 0)) {
+  if (!get_buffer(interior_obj, &interior, "interior", "d", 8, 2, 0)) {
     goto release_blocks;
   }
-  if (!get_buffer(start_obj, &start, "start", 'd', 1, 0)) {
+  if (!get_buffer(start_obj, &start, "start", "d", 8, 1, 0)) {
     goto release_interior;
   }
-  if (!get_buffer(goal_obj, &goal, "goal", 'd', 1, 0)) {
+  if (!get_buffer(goal_obj, &goal, "goal", "d", 8, 1, 0)) {
     goto release_start;
   }
-  if (!get_buffer(limits_obj, &limits, "limits", 'd', 1, 0)) {
+  if (!get_buffer(limits_obj, &limits, "limits", "d", 8, 1, 0)) {
     goto release_goal;
   }
-  if (!get_buffer(lengths_obj, &lengths, "lengths", 'd', 1, 1)) {
+  if (!get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 1)) {
     goto release_limits;
   }
-  if (!get_buffer(out_obj, &out, "out", 'q', 1, 1)) {
+  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
     goto release_lengths;
   }
   Tables t;

@@ -27,6 +27,7 @@
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include "_buffers.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -100,32 +101,6 @@ static Entry heap_pop(Heap * h)
   return top;
 }
 
-static int get_buffer(PyObject * obj, Py_buffer * view, const char * name, char kind,
-  int ndim, int writable)
-{
-  int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-  if (PyObject_GetBuffer(obj, view, flags) < 0) {
-    PyErr_Format(PyExc_TypeError, "%s: a C-contiguous%s array is required", name,
-      writable ? " writable" : "");
-    return 0;
-  }
-  const char * format = view->format ? view->format : "B";
-  if (*format == '<' || *format == '=' || *format == '@' || *format == '|') {
-    ++format;
-  }
-  // 'B' is numpy's uint8, also bool's '?' is accepted for the masks
-  int ok = view->ndim == ndim && format[1] == '\0' &&
-    (kind == 'B' ? (format[0] == 'B' || format[0] == '?') && view->itemsize == 1 :
-    format[0] == kind && view->itemsize == 4);
-  if (!ok) {
-    PyErr_Format(PyExc_TypeError, "%s: expected a %d-d array of format '%c', got %d-d '%s'",
-      name, ndim, kind, view->ndim, format);
-    PyBuffer_Release(view);
-    return 0;
-  }
-  return 1;
-}
-
 PyDoc_STRVAR(shortest_doc,
   "shortest(masks, moves, width, height, source, target, targets)\n\n"
   "Shortest path over the grid's moves, as bytes of int64 node ids (row * width + col)\n"
@@ -153,14 +128,14 @@ static PyObject * shortest(PyObject * self, PyObject * args)
   }
   Py_buffer masks, moves, targets;
   int with_targets = targets_obj != Py_None;
-  if (!get_buffer(masks_obj, &masks, "masks", 'B', 2, 0)) {
+  if (!get_buffer(masks_obj, &masks, "masks", "B?", 1, 2, 0)) {
     return NULL;
   }
-  if (!get_buffer(moves_obj, &moves, "moves", 'i', 2, 0)) {
+  if (!get_buffer(moves_obj, &moves, "moves", "i", 4, 2, 0)) {
     PyBuffer_Release(&masks);
     return NULL;
   }
-  if (with_targets && !get_buffer(targets_obj, &targets, "targets", 'B', 1, 0)) {
+  if (with_targets && !get_buffer(targets_obj, &targets, "targets", "B?", 1, 1, 0)) {
     PyBuffer_Release(&moves);
     PyBuffer_Release(&masks);
     return NULL;
@@ -290,10 +265,10 @@ static PyObject * label4(PyObject * self, PyObject * args)
     return NULL;
   }
   Py_buffer free_view, labels_view;
-  if (!get_buffer(free_obj, &free_view, "free", 'B', 2, 0)) {
+  if (!get_buffer(free_obj, &free_view, "free", "B?", 1, 2, 0)) {
     return NULL;
   }
-  if (!get_buffer(labels_obj, &labels_view, "labels", 'i', 2, 1)) {
+  if (!get_buffer(labels_obj, &labels_view, "labels", "i", 4, 2, 1)) {
     PyBuffer_Release(&free_view);
     return NULL;
   }
