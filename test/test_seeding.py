@@ -101,6 +101,20 @@ def test_components_are_scipys_four_connected_labels(seed: int) -> None:
     assert np.array_equal(labels, expected)
 
 
+def test_the_compiled_search_refuses_bad_arguments_with_a_clear_error() -> None:
+    graph = seeding.SearchGraph(np.ones((4, 5), dtype=bool))
+    native = seeding._grid_search
+    with pytest.raises(ValueError, match='source'):
+        native.shortest(graph.masks, graph.moves, 5, 4, 20, 0, None)
+    with pytest.raises(TypeError, match='moves'):
+        native.shortest(graph.masks, graph.moves.astype(np.int64), 5, 4, 0, 3, None)
+    with pytest.raises(ValueError, match='masks'):
+        native.shortest(np.ascontiguousarray(graph.masks[:, :-1]), graph.moves, 5, 4, 0, 3, None)
+    with pytest.raises(TypeError, match='labels'):
+        native.label4(np.ones((4, 5), dtype=bool), np.zeros((4, 5), dtype=np.int64))
+    assert graph.shortest(np.array([0, 0]), np.array([4, 3])).tolist()[-1] == [4, 3]
+
+
 def test_more_directions_give_more_moves_on_a_free_map() -> None:
     grid = Grid.from_mask(np.zeros((10, 10), dtype=bool), 1.0)
     counts = [len(_edges(seeding.grid_index(grid).graph_of(n))[0]) for n in (8, 16, 32)]
