@@ -434,7 +434,6 @@ def _print_large(large: dict[str, Any] | None, target: str) -> None:
 
 
 def _print(results: dict[str, Any]) -> None:
-    print(f"collision test backend: {results['collision_backend']}")
     grid = results.get('grid')
     if grid:
         print(f"grid 4000x4000: convert {grid['convert_int8_s'] * 1e3:.1f} ms (int8), "

@@ -33,6 +33,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <pthread.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -437,6 +438,121 @@ release_table:
   return result;
 }
 
+PyDoc_STRVAR(world_segment_counts_doc,
+  "world_segment_counts(table, blocks, stride, col_offset, width, height, frame, p0, p1,"
+  " out, any)\n\n"
+  "segment_counts for world-coordinate end points ``p0``, ``p1`` ((S, 2) float64, metres):\n"
+  "``frame`` is (origin_x, origin_y, resolution, xmin, xmax, ymin, ymax).  As\n"
+  "collision.segment_obstacle_counts does it in numpy: cell units u = (x - origin_x) /\n"
+  "resolution, an end point off the map (or not finite) clipped onto it, and a segment with\n"
+  "an end point outside the closed world extent counted one extra contact.");
+
+// Cell-unit coordinate of a world one, clipped onto [0, size] when off the map (NaN -> 0),
+// as collision._to_cells computes it; *off is set when it was off.
+static inline double to_cell(double x, double origin, double resolution, double size,
+  int * off)
+{
+  const double u = (x - origin) / resolution;
+  if (u >= 0.0 && u <= size) {
+    return u;
+  }
+  *off = 1;
+  return isnan(u) ? 0.0 : min_of(max_of(u, 0.0), size);
+}
+
+static PyObject * world_segment_counts(PyObject * self, PyObject * args)
+{
+  (void)self;
+  PyObject *table_obj, *blocks_obj, *frame_obj, *p0_obj, *p1_obj, *out_obj;
+  double stride, col_offset, width, height;
+  int any;
+  if (!PyArg_ParseTuple(args, "OOddddOOOOp", &table_obj, &blocks_obj, &stride, &col_offset,
+    &width, &height, &frame_obj, &p0_obj, &p1_obj, &out_obj, &any))
+  {
+    return NULL;
+  }
+  Py_buffer table, blocks, frame, p0, p1, out;
+  PyObject * result = NULL;
+  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+    return NULL;
+  }
+  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
+    goto release_table;
+  }
+  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
+    goto release_blocks;
+  }
+  if (!get_buffer(p0_obj, &p0, "p0", "d", 8, 2, 0)) {
+    goto release_frame;
+  }
+  if (!get_buffer(p1_obj, &p1, "p1", "d", 8, 2, 0)) {
+    goto release_p0;
+  }
+  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
+    goto release_p1;
+  }
+  Tables t;
+  const Py_ssize_t n = p0.shape[0];
+  if (frame.shape[0] != 7 || p0.shape[1] != 2 || p1.shape[0] != n || p1.shape[1] != 2 ||
+    out.shape[0] != n)
+  {
+    PyErr_SetString(PyExc_ValueError, "frame must be (7,), p0 and p1 (S, 2), out (S,)");
+    goto release_out;
+  }
+  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
+    goto release_out;
+  }
+  t.width = width;
+  t.height = height;
+  const double * f = (const double *)frame.buf;
+  const double * a = (const double *)p0.buf;
+  const double * b = (const double *)p1.buf;
+  int64_t * counts = (int64_t *)out.buf;
+  double * pts = malloc((size_t)(4 * (n ? n : 1)) * sizeof(double));
+  uint8_t * outside = malloc((size_t)(n ? n : 1));
+  if (!pts || !outside) {
+    free(pts);
+    free(outside);
+    PyErr_NoMemory();
+    goto release_out;
+  }
+  Py_BEGIN_ALLOW_THREADS
+  for (Py_ssize_t s = 0; s < n; ++s) {
+    int off = 0;  // off the map in cell units: clipped (the count walks the clipped segment)
+    pts[s] = to_cell(a[2 * s], f[0], f[2], width, &off);
+    pts[n + s] = to_cell(a[2 * s + 1], f[1], f[2], height, &off);
+    pts[2 * n + s] = to_cell(b[2 * s], f[0], f[2], width, &off);
+    pts[3 * n + s] = to_cell(b[2 * s + 1], f[1], f[2], height, &off);
+    // the extra contact: an end point outside the closed world extent (grid.contains)
+    outside[s] = !(a[2 * s] >= f[3] && a[2 * s] <= f[4] && a[2 * s + 1] >= f[5] &&
+      a[2 * s + 1] <= f[6] && b[2 * s] >= f[3] && b[2 * s] <= f[4] && b[2 * s + 1] >= f[5] &&
+      b[2 * s + 1] <= f[6]);
+  }
+  SegmentBatch batch = {{0, 1, n}, &t, pts, NULL, counts, n, any, 0};
+  Py_ssize_t shares = 0;
+  free(run_shared(segments_worker, &batch, sizeof batch, n, &t, &shares));
+  for (Py_ssize_t s = 0; s < n; ++s) {
+    counts[s] += outside[s];
+  }
+  Py_END_ALLOW_THREADS
+  free(outside);
+  free(pts);
+  result = Py_NewRef(Py_None);
+release_out:
+  PyBuffer_Release(&out);
+release_p1:
+  PyBuffer_Release(&p1);
+release_p0:
+  PyBuffer_Release(&p0);
+release_frame:
+  PyBuffer_Release(&frame);
+release_blocks:
+  PyBuffer_Release(&blocks);
+release_table:
+  PyBuffer_Release(&table);
+  return result;
+}
+
 PyDoc_STRVAR(path_counts_doc,
   "path_counts(table, blocks, stride, col_offset, interior, start, goal, limits, lengths,"
   " out)\n\n"
@@ -533,6 +649,7 @@ release_table:
 static PyMethodDef methods[] = {
   {"segment_counts", segment_counts, METH_VARARGS, segment_counts_doc},
   {"path_counts", path_counts, METH_VARARGS, path_counts_doc},
+  {"world_segment_counts", world_segment_counts, METH_VARARGS, world_segment_counts_doc},
   {NULL, NULL, 0, NULL},
 };
 

@@ -120,6 +120,9 @@ class _Tables:
         self.col_offset = rows.size
         self.width = width
         self.height = height
+        # world -> cell transform and closed extent, for the compiled world-coordinate entry
+        self.frame = np.array([grid.origin_x, grid.origin_y, grid.resolution, *grid.extent],
+                              dtype=float)
 
 
 #: Columns per strip of the column table's build (see :class:`_Tables`).
@@ -191,9 +194,17 @@ def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any, *,
     shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
     a = np.broadcast_to(a, (*shape, 2)).reshape(-1, 2)
     b = np.broadcast_to(b, (*shape, 2)).reshape(-1, 2)
+    tables = _tables(grid)
+    if _compiled(tables):  # the conversion too in one compiled call (no numpy overhead)
+        out = np.empty(a.shape[0], dtype=np.int64)
+        _collision.world_segment_counts(
+            tables.flat, tables.blocks, float(tables.stride), float(tables.col_offset),
+            float(tables.width), float(tables.height), tables.frame,
+            np.ascontiguousarray(a), np.ascontiguousarray(b), out, any_hit)
+        return out.reshape(shape)
     u0, v0 = _to_cells(grid, a)
     u1, v1 = _to_cells(grid, b)
-    counts = _band_counts(_tables(grid), np.stack([u0, v0, u1, v1]), any_hit=any_hit)
+    counts = _band_counts_numpy(tables, np.stack([u0, v0, u1, v1]))
     outside = ~(grid.contains(a) & grid.contains(b))
     return (counts + outside).reshape(shape)
 

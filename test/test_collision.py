@@ -118,6 +118,31 @@ def test_compiled_and_numpy_agree_bit_for_bit() -> None:
         assert np.array_equal(results[1], results[3]), 'paths'
 
 
+def test_world_coordinates_off_the_map_count_alike_compiled_and_numpy() -> None:
+    # The compiled entry converts world -> cell units, clips points off the map (NaN, inf,
+    # beyond the border) and adds the extra contact itself: it must match the numpy path
+    # point for point, on a map whose origin and resolution are not round numbers.
+    rng = np.random.default_rng(12)
+    grid = Grid.from_mask(rng.random((37, 53)) < 0.1, 0.05, origin_x=-1.3, origin_y=2.7)
+    xmin, xmax, ymin, ymax = grid.extent
+    n = 400
+    p0 = np.column_stack([rng.uniform(xmin - 0.5, xmax + 0.5, n),
+                          rng.uniform(ymin - 0.5, ymax + 0.5, n)])
+    p1 = np.column_stack([rng.uniform(xmin - 0.5, xmax + 0.5, n),
+                          rng.uniform(ymin - 0.5, ymax + 0.5, n)])
+    p0[::9] = [xmax, ymin]  # on the border (inside, closed extent)
+    p1[::11, 0] = np.nan
+    p1[::13, 1] = np.inf
+    p0[::17, 0] = -np.inf
+    counts = []
+    for backend in BACKENDS:
+        with _backend(backend):
+            counts.append(segment_obstacle_counts(grid, p0, p1))
+    assert np.array_equal(counts[0], counts[1])
+    outside = ~(grid.contains(p0) & grid.contains(p1))
+    assert outside.sum() > 100 and np.all(counts[0][outside] >= 1)
+
+
 def test_the_compiled_loops_refuse_bad_arguments_with_a_clear_error() -> None:
     # The C extension reads raw buffers: a wrong dtype, shape or an end point off the map
     # must be an exception naming the problem, never an out-of-bounds read.
