@@ -85,6 +85,7 @@ IGWO_VARIANTS: dict[str, dict[str, Any]] = {
     'IGWO 200 it': {'stall_iterations': 0},
     'IGWO 8+32': {'seed_neighbours': (8, 32)},
     'IGWO stall 20': {'stall_iterations': 20},
+    'IGWO whole-map bounds': {'search_region': 'map'},
 }
 
 

@@ -294,6 +294,10 @@ def bench_large(queries: int, repeats: int, width: int = 1000,
                      'waypoints': result.waypoints, 'iterations': result.iterations})
     times = [r['time_s'] for r in rows]
     out['plan_time_s'] = _stats(times)
+    # what the informed region buys here: the same queries with the whole map as bounds
+    out['plan_time_whole_map_bounds_s'] = _stats([
+        plan(grid, starts[k], goals[k], PlanConfig(seed=k, search_region='map')).time_s
+        for k in range(queries)])
     out['plan_cpu_s'] = _stats([r['cpu_s'] for r in rows])
     out['success_rate'] = float(np.mean([r['feasible'] for r in rows]))
     out['load_average_1min'] = os.getloadavg()[0]  # a shared machine: how loaded it was
@@ -427,6 +431,9 @@ def _print_large(large: dict[str, Any] | None, target: str) -> None:
     print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
           f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
           f"{large['success_rate']:.0%}, load {large['load_average_1min']:.1f}  {target}")
+    w = large['plan_time_whole_map_bounds_s']
+    print(f"  same queries, whole map as bounds (search_region='map'): median "
+          f"{w['median']:.3f} s, p90 {w['p90']:.3f} s, max {w['max']:.3f} s")
     if 'time_vs_length' in large:
         fit = large['time_vs_length']
         print(f"  time ~ {fit['intercept_s']:.3f} s + {fit['seconds_per_1000_cells']:.3f}"

@@ -70,12 +70,15 @@ class PathObjective:
 
     ``objective(x)`` maps an ``(n, 2 (m - 2))`` array of agents to ``(n,)`` values in one
     batched collision test (no loop over agents or segments).  :meth:`evaluate` returns the
-    two ingredients, length and nO, for reporting.
+    two ingredients, length and nO, for reporting.  ``region`` (world xmin, xmax, ymin,
+    ymax) narrows the agents' bounds from the map's extent to a box inside it (the
+    planner's informed region, see :class:`igwo_planner.planning.PlanConfig`); paths are
+    still evaluated on the whole map.
     """
 
     def __init__(self, grid: Grid, start: Any, goal: Any, waypoints: int,
                  name: str = 'default', penalty: float = 10.0,
-                 reference: Any = None) -> None:
+                 reference: Any = None, region: Any = None) -> None:
         if name not in OBJECTIVES:
             raise ValueError(f'unknown objective {name!r}; choose from {OBJECTIVES}')
         if isinstance(waypoints, bool) or int(waypoints) != waypoints or waypoints < 2:
@@ -101,12 +104,14 @@ class PathObjective:
                 raise ValueError(f'reference must be a finite ({self.waypoints}, 2) path, '
                                  f'got shape {origin.shape}')
             origin = origin[1:-1]
-        # Agent coordinate = world coordinate - origin; bounds are the map's extent.
+        # Agent coordinate = world coordinate - origin; bounds are the search region's, the
+        # map's extent unless ``region`` (xmin, xmax, ymin, ymax, inside it) narrows them.
         self.origin = np.ascontiguousarray(origin).reshape(-1)
-        corner = np.tile(self.corner, self.waypoints - 2)
-        size = np.tile(self.size, self.waypoints - 2)
-        self.bounds = np.stack([corner - self.origin, corner + size - self.origin], axis=1)
-        self._origin_local = self.origin - corner
+        rxmin, rxmax, rymin, rymax = grid.extent if region is None else region
+        low = np.tile([max(rxmin, xmin), max(rymin, ymin)], self.waypoints - 2)
+        high = np.tile([min(rxmax, xmax), min(rymax, ymax)], self.waypoints - 2)
+        self.bounds = np.stack([low - self.origin, high - self.origin], axis=1)
+        self._origin_local = self.origin - np.tile(self.corner, self.waypoints - 2)
         self.infeasible_offset = (self.waypoints - 1) * float(np.hypot(*self.size)) + 1.0
         res = grid.resolution
         self._limits = np.array([grid.width, grid.height], dtype=float)

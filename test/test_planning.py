@@ -72,6 +72,43 @@ def test_none_on_the_paper_setting() -> None:
     assert result.length >= math.dist(START, GOAL)
 
 
+def test_informed_region_holds_every_path_no_longer_than_the_seed() -> None:
+    from igwo_planner.planning.pipeline import informed_region
+
+    grid = Grid.from_mask(np.zeros((400, 500), dtype=bool), 0.1)  # 50 m x 40 m
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        start, goal = rng.uniform([5, 5], [45, 35], (2, 2))
+        length = math.dist(start, goal) * rng.uniform(1.0, 1.6) + 1e-9
+        xmin, xmax, ymin, ymax = informed_region(grid, start, goal, length)
+        # points p with |p - start| + |p - goal| = length: the ellipse's rim
+        t = np.linspace(0.0, 2.0 * math.pi, 721)
+        a, c = length / 2, math.dist(start, goal) / 2
+        b = math.sqrt(max(a * a - c * c, 0.0))
+        angle = math.atan2(*(goal - start)[::-1])
+        rim = np.column_stack([a * np.cos(t), b * np.sin(t)]) @ np.array(
+            [[math.cos(angle), math.sin(angle)], [-math.sin(angle), math.cos(angle)]])
+        rim += (start + goal) / 2
+        assert np.allclose(np.hypot(*(rim - start).T) + np.hypot(*(rim - goal).T), length)
+        inside = rim.clip([0, 0], [50, 40])
+        assert np.all(inside[:, 0] >= xmin - 1e-9) and np.all(inside[:, 0] <= xmax + 1e-9)
+        assert np.all(inside[:, 1] >= ymin - 1e-9) and np.all(inside[:, 1] <= ymax + 1e-9)
+        # and not much more: the rim reaches within two cells of every side
+        assert max(inside[:, 0].min() - xmin, xmax - inside[:, 0].max(),
+                   inside[:, 1].min() - ymin, ymax - inside[:, 1].max()) <= 0.2 + 1e-3
+
+
+def test_the_informed_region_narrows_the_agents_bounds_only_with_a_seed() -> None:
+    grid = _blocks()
+    informed = plan(grid, START, GOAL, PlanConfig(seed=3))
+    whole = plan(grid, START, GOAL, PlanConfig(seed=3, search_region='map'))
+    for result in (informed, whole):
+        _check_feasible(grid, result, START, GOAL)
+        assert result.length <= result.initial_length + 1e-9
+    with pytest.raises(ValueError, match='search_region'):
+        PlanConfig(search_region='box')
+
+
 def test_stall_rule_stops_a_converged_run_and_only_then() -> None:
     grid = _blocks()
     full = plan(grid, START, GOAL, PlanConfig(seed=2, stall_iterations=0))
@@ -361,6 +398,6 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
     result = plan(grid, start, goal, PlanConfig(seed=0, iterations=10))
     _check_feasible(grid, result, start, goal)
     assert found == ([] if used is None else [used])
-    assert result.initial_length >= result.length
+    assert result.length <= result.initial_length + 1e-9  # the seed, or better
     via = (door[0] + door[1] / 2) * 0.1, 6.1
     assert result.length < 1.2 * (math.dist(start, via) + math.dist(via, goal))

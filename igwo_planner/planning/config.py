@@ -35,6 +35,8 @@ import numpy as np
 INIT_MODES = ('grid', 'random')
 #: The connectivities of the seed's grid search (see PlanConfig.seed_neighbours).
 SEED_NEIGHBOURS = (8, 16, 32)
+#: Values of :attr:`PlanConfig.search_region`.
+SEARCH_REGIONS = ('informed', 'map')
 
 
 @dataclass
@@ -95,6 +97,17 @@ class PlanConfig:
         iterations (median, p90 and worst within 1e-4) in 0.35-0.40 x the time; 20 was
         faster still but left a few paper-map queries 5e-4 longer (bench/planners.py rows).
         Set ``stall_iterations=0`` for the paper's fixed 200 iterations.
+    search_region
+        Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
+        the bounding box, clipped to the map and grown by two cells, of the ellipse with
+        foci start and goal whose major axis is the seed's length.  Why: every point of a
+        path no longer than the seed lies in that ellipse (triangle inequality), and the
+        plan returns the best path seen, never longer than the seed, so the box loses no
+        path that could be returned; on a large map it keeps the randomly initialised
+        agents from spending their evaluations on segments across the whole map (a
+        quarter of a short query's time at 4000 x 4000, issue 12 part 4).  On the
+        paper's 20 m maps the box is about the whole map.  'map': the map's extent (the
+        paper's bounds; always so with ``init='random'``, which has no seed).
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).
@@ -121,6 +134,7 @@ class PlanConfig:
     seed_tighten: int = 20
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
+    search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -132,6 +146,9 @@ class PlanConfig:
             raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
+        if self.search_region not in SEARCH_REGIONS:
+            raise ValueError(f'unknown search_region {self.search_region!r}; choose from '
+                             f'{SEARCH_REGIONS}')
         for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
                           ('seed_tighten', 0), ('stall_iterations', 0)):
             value = getattr(self, name)

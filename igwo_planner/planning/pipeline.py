@@ -212,8 +212,10 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         return _finish(grid, np.stack([start, goal]), config, started, Reason.NONE,
                        'waypoints = 2: the straight segment', waypoints=2, **common)
     reference = resample(vertices, m) if config.init == 'grid' else None
+    region = informed_region(grid, start, goal, initial_length) \
+        if reference is not None and config.search_region == 'informed' else None
     objective = PathObjective(grid, start, goal, m, config.objective, config.penalty,
-                              reference)
+                              reference, region)
     if reference is not None:
         initial = _seed_population(objective, reference, config, seed)
 
@@ -287,6 +289,31 @@ def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np
         if best is None or path_length(vertices) < path_length(best):
             best = vertices
     return best
+
+
+def informed_region(grid: Grid, start: np.ndarray, goal: np.ndarray,
+                    length: float) -> tuple[float, float, float, float]:
+    """
+    Return the box (xmin, xmax, ymin, ymax) holding every path start -> goal of ``length``.
+
+    The ellipse {p : |p - start| + |p - goal| <= length} holds every point of such a path;
+    this is its axis-aligned bounding box (semi-axes a = length / 2 and
+    b = sqrt(a^2 - c^2), c half the start-goal distance, rotated by the start-goal angle)
+    grown by two cells so that a seed on its rim keeps room for jitter, and clipped to the
+    map.  See ``PlanConfig.search_region``.
+    """
+    centre = 0.5 * (start + goal)
+    dx, dy = goal - start
+    a = 0.5 * length
+    c = 0.5 * math.hypot(dx, dy)
+    b = math.sqrt(max(a * a - c * c, 0.0))
+    cos, sin = (dx / (2.0 * c), dy / (2.0 * c)) if c > 0 else (1.0, 0.0)
+    half = np.array([math.hypot(a * cos, b * sin), math.hypot(a * sin, b * cos)]) \
+        + 2.0 * grid.resolution
+    xmin, xmax, ymin, ymax = grid.extent
+    low = np.maximum(centre - half, [xmin, ymin])
+    high = np.minimum(centre + half, [xmax, ymax])
+    return float(low[0]), float(high[0]), float(low[1]), float(high[1])
 
 
 def _stall_rule(config: PlanConfig,
