@@ -279,22 +279,25 @@ def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndar
     return np.vstack([start, middle, goal])
 
 
-def string_pull(grid: Grid, points: np.ndarray) -> np.ndarray:
+def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.ndarray:
     """
     Shortcut a feasible polyline greedily (string pulling with the exact test).
 
-    From each kept vertex, jump to the farthest later vertex in view.  Candidates are
-    tested in one batch per vertex (offsets growing by about 1.5x, then every index between
-    the farthest visible candidate and the next one), so the loop runs once per *output*
-    vertex.
+    From each kept vertex, jump to the farthest later vertex in view (no more than
+    ``reach`` vertices on, when given).  Candidates are tested in one batch per vertex
+    (offsets growing by about 1.5x, then every index between the farthest visible candidate
+    and the next one), so the loop runs once per *output* vertex.
     """
     count = points.shape[0]
     keep = [0]
     i = 0
     growth = np.unique(np.round(1.5 ** np.arange(60)).astype(np.int64))
+    if reach is not None:
+        growth = growth[growth <= reach]
     while i < count - 1:
+        last = count - 1 if reach is None else min(count - 1, i + reach)
         cand = i + growth
-        cand = np.unique(np.append(cand[cand < count - 1], count - 1))
+        cand = np.unique(np.append(cand[cand < last], last))
         visible = ~segments_collide(grid, np.broadcast_to(points[i], (cand.size, 2)),
                                     points[cand])
         best_pos = int(np.flatnonzero(visible).max()) if visible.any() else -1
@@ -322,6 +325,11 @@ TIGHTEN_SETTLED = 0.01
 #: string-pull batches; a 367 m path at 0.03 m: rounds 4-6 gained 0.03 m in 0.3 s), and
 #: IGWO refines what is left.  On the paper maps (1 m cells) TIGHTEN_SETTLED decides.
 TIGHTEN_RELATIVE = 1e-4
+#: :func:`tighten` re-pulls each banded polyline looking this many vertices ahead at most:
+#: it was string-pulled before the round, and a band step moves vertices by less than a
+#: cell, so a new shortcut spans a few vertices; testing every vertex up to the goal
+#: (long segments across the map) made the re-pulls half of a long query's seed time.
+TIGHTEN_REACH = 16
 #: At most this many rounds of split, band, string pull in :func:`tighten`.
 TIGHTEN_ROUNDS = 6
 
@@ -345,7 +353,7 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
         mids = 0.5 * (pts[:-1] + pts[1:])
         split = np.empty((2 * pts.shape[0] - 1, 2))
         split[0::2], split[1::2] = pts, mids
-        pts = string_pull(grid, _band(grid, split, passes))
+        pts = string_pull(grid, _band(grid, split, passes), TIGHTEN_REACH)
         before, length = length, _length(pts)
         if before - length < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * length):
             break
