@@ -163,8 +163,12 @@ def test_action_and_service_round_trip(ros_env: dict[str, str]) -> None:
     finally:
         probe.close()
         server.terminate()
-        output = server.communicate(timeout=10)[0]
-    assert server.returncode in (0, -15), output
+        try:
+            output = server.communicate(timeout=10)[0]
+        except subprocess.TimeoutExpired:  # the echo helper's DDS teardown, not the subject
+            server.kill()  # of this test, can stall for seconds on a loaded machine
+            output = server.communicate()[0]
+    assert server.returncode in (0, -15, -9), output
 
 
 def _serve() -> None:
