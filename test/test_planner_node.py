@@ -163,8 +163,19 @@ def wait_for_planner(probe: Probe, planners: Planners, namespace: str = '') -> N
 
 
 def first_plan(probe: Probe) -> list[np.ndarray] | None:
-    """Return [path] of make_plan START -> GOAL, or None while the map has not arrived."""
-    path = probe.make_plan(pose(*START), pose(*GOAL))
+    """
+    Return [path] of make_plan START -> GOAL, or None while the map has not arrived.
+
+    A short wait per call, and no answer counts as "not yet": a request that reaches a
+    node just started can have its reply dropped by the middleware ("failed to send
+    response (timeout)": the reply writer had not matched this client yet), and the next
+    request is answered.
+    """
+    client = probe.client(GetPlan, '/make_plan')
+    assert client.wait_for_service(timeout_sec=STARTUP_S), '/make_plan not available'
+    response = probe.call_service(client, GetPlan.Request(start=pose(*START),
+                                                          goal=pose(*GOAL)), 5.0)
+    path = convert.path_to_array(response.plan) if response is not None else []
     return [path] if len(path) else None
 
 
