@@ -51,7 +51,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from test_planner_node import (
-    assert_good_path, GOAL, grid_of, PLAN_S, Planners, Probe, START, STARTUP_S,
+    assert_good_path, first_plan, GOAL, grid_of, PLAN_S, Planners, Probe, START, STARTUP_S,
     wait_for_planner)
 
 pytestmark = pytest.mark.ros
@@ -155,8 +155,7 @@ def up(probe: Probe, planners: Planners, map_msg: OccupancyGrid | None = None,
     process = planners.start(params=params)
     wait_for_planner(probe, planners)
     if map_msg is not None:  # latched, but it may arrive after the services are up
-        probe.wait_for(lambda: len(probe.make_plan(pose(*START), pose(*NEAR))), PLAN_S,
-                       'the map to arrive')
+        probe.wait_for(lambda: first_plan(probe, START, NEAR), PLAN_S, 'the map to arrive')
     return process
 
 
@@ -425,8 +424,8 @@ def test_a_nav2_global_costmap_is_read_through_a_remap_of_map(
                              remap={'map': 'global_costmap/costmap'})
     wait_for_planner(probe, planners)
     west, east = (2.0, 10.0), (18.0, 10.0)
-    path = probe.wait_for(lambda: [p] if len(p := probe.make_plan(pose(*west), pose(*east)))
-                          else None, PLAN_S, 'a plan on the costmap')[0]
+    path = probe.wait_for(lambda: first_plan(probe, west, east), PLAN_S,
+                          'a plan on the costmap')[0]
     # Threshold 99: lethal and inscribed cells are obstacles, graded cost (80) is not, so
     # the straight route through the band is the shortest.
     assert np.hypot(*np.diff(path, axis=0).T).sum() == pytest.approx(16.0, abs=1e-6)

@@ -85,15 +85,22 @@ class Probe(ProbeNode):
             self.diagnostics.extend(s for s in msg.status if s.name.endswith(': planner'))
             self._cond.notify_all()
 
-    def make_plan(self, start: PoseStamped, goal: PoseStamped,
-                  timeout: float = ANSWER_S) -> np.ndarray:
+    def make_plan(self, start: PoseStamped, goal: PoseStamped, timeout: float = ANSWER_S,
+                  required: bool = True) -> np.ndarray:
+        """
+        Return make_plan's path; with ``required`` False no answer is an empty path.
+
+        Polls pass ``required=False`` with a short timeout: a node just started can have
+        a reply dropped by the middleware before its reply writer matched this client.
+        """
         client = self.node.create_client(GetPlan, 'make_plan')
         try:
             assert client.wait_for_service(timeout_sec=STARTUP_S), 'make_plan not available'
             response = self.call_service(client, GetPlan.Request(start=start, goal=goal),
                                          timeout)
-            assert response is not None, f'make_plan did not answer within {timeout:g} s'
-            return convert.path_to_array(response.plan)
+            assert response is not None or not required, \
+                f'make_plan did not answer within {timeout:g} s'
+            return convert.path_to_array(response.plan) if response else np.zeros((0, 2))
         finally:
             self.node.destroy_client(client)
 
@@ -153,8 +160,9 @@ def wait_until_up(probe: Probe, planner: NodeProcess) -> None:
 
 def planned(probe: Probe, grid: Grid) -> np.ndarray:
     """Return a make_plan START -> GOAL path once the node has its map (asserted good)."""
-    path = probe.wait_for(lambda: [p] if len(p := probe.make_plan(pose(*START), pose(*GOAL)))
-                          else None, ANSWER_S, 'make_plan to answer with a path')[0]
+    path = probe.wait_for(lambda: [p] if len(p := probe.make_plan(
+        pose(*START), pose(*GOAL), 5.0, required=False)) else None, ANSWER_S,
+        'make_plan to answer with a path')[0]
     assert_good_path(path, START, GOAL, grid)
     return path
 

@@ -162,9 +162,10 @@ def wait_for_planner(probe: Probe, planners: Planners, namespace: str = '') -> N
     probe.node.destroy_publisher(goal)
 
 
-def first_plan(probe: Probe) -> list[np.ndarray] | None:
+def first_plan(probe: Probe, start: tuple[float, float] = START,
+               goal: tuple[float, float] = GOAL) -> list[np.ndarray] | None:
     """
-    Return [path] of make_plan START -> GOAL, or None while the map has not arrived.
+    Return [path] of make_plan start -> goal, or None while the map has not arrived.
 
     A short wait per call, and no answer counts as "not yet": a request that reaches a
     node just started can have its reply dropped by the middleware ("failed to send
@@ -173,8 +174,8 @@ def first_plan(probe: Probe) -> list[np.ndarray] | None:
     """
     client = probe.client(GetPlan, '/make_plan')
     assert client.wait_for_service(timeout_sec=STARTUP_S), '/make_plan not available'
-    response = probe.call_service(client, GetPlan.Request(start=pose(*START),
-                                                          goal=pose(*GOAL)), 5.0)
+    response = probe.call_service(client, GetPlan.Request(start=pose(*start),
+                                                          goal=pose(*goal)), 5.0)
     path = convert.path_to_array(response.plan) if response is not None else []
     return [path] if len(path) else None
 
