@@ -237,24 +237,23 @@ typedef struct {
 // enough for an item to cost more than a thread's start (PARALLEL_MIN_CELLS: a 4000 x 4000
 // map's paths cost ~10 us each, the paper map's ~1 us).  Every item is computed alone, so
 // the split changes no result; a thread that cannot be started leaves its share to this
-// one.  Returns the shares (the caller frees them) so that their results can be read.
-static void * run_shared(void * (*worker)(void *), void * batch, size_t size,
-  Py_ssize_t count, const Tables * t, Py_ssize_t * shares)
+// one.
+static void run_shared(void * (*worker)(void *), void * batch, size_t size,
+  Py_ssize_t count, const Tables * t)
 {
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   Py_ssize_t threads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : cpus;
   if (t->width * t->height < PARALLEL_MIN_CELLS || count < 2 * threads) {
     threads = 1;
   }
-  unsigned char * parts = malloc(size * (size_t)threads);
-  if (!parts) {  // no memory for the shares: run it all here
+  unsigned char * parts = threads > 1 ? malloc(size * (size_t)threads) : NULL;
+  if (!parts) {  // one thread, or no memory for the shares: run it all here
     Share * whole = (Share *)batch;
     whole->first = 0;
     whole->step = 1;
     whole->count = count;
     worker(whole);
-    *shares = 0;
-    return NULL;
+    return;
   }
   pthread_t ids[MAX_THREADS];
   int started[MAX_THREADS] = {0};
@@ -276,38 +275,46 @@ static void * run_shared(void * (*worker)(void *), void * batch, size_t size,
       worker(parts + size * (size_t)k);
     }
   }
-  *shares = threads;
-  return parts;
+  free(parts);
+}
+
+// Cell-unit coordinate of a world one, clipped onto [0, size] when off the map (NaN -> 0),
+// as collision._to_cells computes it.
+static inline double to_cell(double x, double origin, double resolution, double size)
+{
+  const double u = (x - origin) / resolution;
+  if (u >= 0.0 && u <= size) {
+    return u;
+  }
+  return isnan(u) ? 0.0 : min_of(max_of(u, 0.0), size);
 }
 
 typedef struct {
   Share share;
   const Tables * t;
-  const double * pts;  // (4, n)
-  double * lengths;  // NULL: not wanted
+  const double * frame;  // origin_x, origin_y, resolution, xmin, xmax, ymin, ymax
+  const double * p0;  // (n, 2) world metres
+  const double * p1;
   int64_t * counts;
-  Py_ssize_t n;
   int any;
-  int bad;  // an end point off the map: the batch is refused
 } SegmentBatch;
 
+// Each segment as collision.segment_obstacle_counts does it in numpy: end points to cell
+// units, clipped onto the map, the walk, and one extra contact for an end point outside the
+// closed world extent (Grid.contains).
 static void * segments_worker(void * arg)
 {
-  SegmentBatch * b = (SegmentBatch *)arg;
-  const double * p = b->pts;
-  const Py_ssize_t n = b->n;
+  const SegmentBatch * b = (const SegmentBatch *)arg;
+  const double * f = b->frame;
+  const double width = b->t->width, height = b->t->height;
   for (Py_ssize_t s = b->share.first; s < b->share.count; s += b->share.step) {
-    const double u0 = p[s], v0 = p[n + s], u1 = p[2 * n + s], v1 = p[3 * n + s];
-    if (!inside(u0, v0, b->t->width, b->t->height) ||
-      !inside(u1, v1, b->t->width, b->t->height))
-    {
-      b->bad = 1;
-      return NULL;
-    }
-    if (b->lengths) {
-      b->lengths[s] = length_of(u1 - u0, v1 - v0);
-    }
-    b->counts[s] = segment(b->t, u0, v0, u1, v1, b->any);
+    const double x0 = b->p0[2 * s], y0 = b->p0[2 * s + 1];
+    const double x1 = b->p1[2 * s], y1 = b->p1[2 * s + 1];
+    const int outside = !(x0 >= f[3] && x0 <= f[4] && y0 >= f[5] && y0 <= f[6] &&
+      x1 >= f[3] && x1 <= f[4] && y1 >= f[5] && y1 <= f[6]);
+    b->counts[s] = segment(b->t, to_cell(x0, f[0], f[2], width),
+      to_cell(y0, f[1], f[2], height), to_cell(x1, f[0], f[2], width),
+      to_cell(y1, f[1], f[2], height), b->any) + outside;
   }
   return NULL;
 }
@@ -357,108 +364,16 @@ static void * paths_worker(void * arg)
   return NULL;
 }
 
-PyDoc_STRVAR(segment_counts_doc,
-  "segment_counts(table, blocks, stride, col_offset, width, height, pts, lengths, out,"
-  " any)\n\n"
-  "Write the blocked-cell count of each segment of the (4, S) cell-unit batch ``pts``\n"
-  "into ``out`` (int64, S) and, unless ``lengths`` is None, the segment lengths into it.\n"
-  "With ``any`` true a segment's walk stops at its first blocked cell: out > 0 exactly\n"
-  "when it collides, but the count itself is a lower bound.\n"
-  "Every end point must lie inside [0, width] x [0, height] (ValueError otherwise).");
-
-static PyObject * segment_counts(PyObject * self, PyObject * args)
-{
-  (void)self;
-  PyObject *table_obj, *blocks_obj, *pts_obj, *lengths_obj, *out_obj;
-  double stride, col_offset, width, height;
-  int any;
-  if (!PyArg_ParseTuple(args, "OOddddOOOp", &table_obj, &blocks_obj, &stride, &col_offset,
-    &width, &height, &pts_obj, &lengths_obj, &out_obj, &any))
-  {
-    return NULL;
-  }
-  Py_buffer table, blocks, pts, lengths, out;
-  int want_lengths = lengths_obj != Py_None;
-  PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
-    return NULL;
-  }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
-    goto release_table;
-  }
-  if (!get_buffer(pts_obj, &pts, "pts", "d", 8, 2, 0)) {
-    goto release_blocks;
-  }
-  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
-    goto release_pts;
-  }
-  if (want_lengths && !get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 1)) {
-    goto release_out;
-  }
-  Tables t;
-  const Py_ssize_t n = pts.shape[0] == 4 ? pts.shape[1] : -1;
-  if (n < 0 || out.shape[0] != n || (want_lengths && lengths.shape[0] != n)) {
-    PyErr_SetString(PyExc_ValueError, "pts must be (4, S), out and lengths (S,)");
-    goto release_lengths;
-  }
-  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_lengths;
-  }
-  t.width = width;
-  t.height = height;
-  SegmentBatch batch = {{0, 1, n}, &t, (const double *)pts.buf,
-    want_lengths ? (double *)lengths.buf : NULL, (int64_t *)out.buf, n, any, 0};
-  Py_ssize_t shares = 0;
-  void * parts;
-  Py_BEGIN_ALLOW_THREADS
-  parts = run_shared(segments_worker, &batch, sizeof batch, n, &t, &shares);
-  Py_END_ALLOW_THREADS
-  int bad = batch.bad;
-  for (Py_ssize_t k = 0; k < shares; ++k) {
-    bad |= ((SegmentBatch *)parts)[k].bad;
-  }
-  free(parts);
-  if (bad) {
-    PyErr_SetString(PyExc_ValueError, "segment end point outside the map (or not finite)");
-  } else {
-    result = Py_NewRef(Py_None);
-  }
-release_lengths:
-  if (want_lengths) {
-    PyBuffer_Release(&lengths);
-  }
-release_out:
-  PyBuffer_Release(&out);
-release_pts:
-  PyBuffer_Release(&pts);
-release_blocks:
-  PyBuffer_Release(&blocks);
-release_table:
-  PyBuffer_Release(&table);
-  return result;
-}
-
 PyDoc_STRVAR(world_segment_counts_doc,
   "world_segment_counts(table, blocks, stride, col_offset, width, height, frame, p0, p1,"
   " out, any)\n\n"
-  "segment_counts for world-coordinate end points ``p0``, ``p1`` ((S, 2) float64, metres):\n"
-  "``frame`` is (origin_x, origin_y, resolution, xmin, xmax, ymin, ymax).  As\n"
+  "Write the blocked-cell count (nO) of each segment ``p0[s] -> p1[s]`` ((S, 2) float64,\n"
+  "world metres) into ``out`` (int64, S); with ``any`` true a walk stops at its first\n"
+  "blocked cell (out > 0 exactly when it collides, the count a lower bound).  ``frame`` is\n"
+  "(origin_x, origin_y, resolution, xmin, xmax, ymin, ymax).  As\n"
   "collision.segment_obstacle_counts does it in numpy: cell units u = (x - origin_x) /\n"
   "resolution, an end point off the map (or not finite) clipped onto it, and a segment with\n"
   "an end point outside the closed world extent counted one extra contact.");
-
-// Cell-unit coordinate of a world one, clipped onto [0, size] when off the map (NaN -> 0),
-// as collision._to_cells computes it; *off is set when it was off.
-static inline double to_cell(double x, double origin, double resolution, double size,
-  int * off)
-{
-  const double u = (x - origin) / resolution;
-  if (u >= 0.0 && u <= size) {
-    return u;
-  }
-  *off = 1;
-  return isnan(u) ? 0.0 : min_of(max_of(u, 0.0), size);
-}
 
 static PyObject * world_segment_counts(PyObject * self, PyObject * args)
 {
@@ -504,39 +419,11 @@ static PyObject * world_segment_counts(PyObject * self, PyObject * args)
   }
   t.width = width;
   t.height = height;
-  const double * f = (const double *)frame.buf;
-  const double * a = (const double *)p0.buf;
-  const double * b = (const double *)p1.buf;
-  int64_t * counts = (int64_t *)out.buf;
-  double * pts = malloc((size_t)(4 * (n ? n : 1)) * sizeof(double));
-  uint8_t * outside = malloc((size_t)(n ? n : 1));
-  if (!pts || !outside) {
-    free(pts);
-    free(outside);
-    PyErr_NoMemory();
-    goto release_out;
-  }
+  SegmentBatch batch = {{0, 1, n}, &t, (const double *)frame.buf, (const double *)p0.buf,
+    (const double *)p1.buf, (int64_t *)out.buf, any};
   Py_BEGIN_ALLOW_THREADS
-  for (Py_ssize_t s = 0; s < n; ++s) {
-    int off = 0;  // off the map in cell units: clipped (the count walks the clipped segment)
-    pts[s] = to_cell(a[2 * s], f[0], f[2], width, &off);
-    pts[n + s] = to_cell(a[2 * s + 1], f[1], f[2], height, &off);
-    pts[2 * n + s] = to_cell(b[2 * s], f[0], f[2], width, &off);
-    pts[3 * n + s] = to_cell(b[2 * s + 1], f[1], f[2], height, &off);
-    // the extra contact: an end point outside the closed world extent (grid.contains)
-    outside[s] = !(a[2 * s] >= f[3] && a[2 * s] <= f[4] && a[2 * s + 1] >= f[5] &&
-      a[2 * s + 1] <= f[6] && b[2 * s] >= f[3] && b[2 * s] <= f[4] && b[2 * s + 1] >= f[5] &&
-      b[2 * s + 1] <= f[6]);
-  }
-  SegmentBatch batch = {{0, 1, n}, &t, pts, NULL, counts, n, any, 0};
-  Py_ssize_t shares = 0;
-  free(run_shared(segments_worker, &batch, sizeof batch, n, &t, &shares));
-  for (Py_ssize_t s = 0; s < n; ++s) {
-    counts[s] += outside[s];
-  }
+  run_shared(segments_worker, &batch, sizeof batch, n, &t);
   Py_END_ALLOW_THREADS
-  free(outside);
-  free(pts);
   result = Py_NewRef(Py_None);
 release_out:
   PyBuffer_Release(&out);
@@ -622,9 +509,8 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
     goto release_out;
   }
   PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, dim};
-  Py_ssize_t shares = 0;
   Py_BEGIN_ALLOW_THREADS
-  free(run_shared(paths_worker, &batch, sizeof batch, n, &t, &shares));
+  run_shared(paths_worker, &batch, sizeof batch, n, &t);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
 release_out:
@@ -647,7 +533,6 @@ release_table:
 }
 
 static PyMethodDef methods[] = {
-  {"segment_counts", segment_counts, METH_VARARGS, segment_counts_doc},
   {"path_counts", path_counts, METH_VARARGS, path_counts_doc},
   {"world_segment_counts", world_segment_counts, METH_VARARGS, world_segment_counts_doc},
   {NULL, NULL, 0, NULL},

@@ -209,19 +209,6 @@ def segment_obstacle_counts(grid: Grid, p0: Any, p1: Any, *,
     return (counts + outside).reshape(shape)
 
 
-def _band_counts(tables: _Tables, pts: np.ndarray, lengths: np.ndarray | None = None,
-                 any_hit: bool = False) -> np.ndarray:
-    """Count blocked cells per segment: the compiled loop when it applies, else numpy."""
-    if not _compiled(tables):
-        return _band_counts_numpy(tables, pts, lengths)
-    out = np.empty(pts.shape[1], dtype=np.int64)
-    _collision.segment_counts(tables.flat, tables.blocks, float(tables.stride),
-                              float(tables.col_offset), float(tables.width),
-                              float(tables.height), np.ascontiguousarray(pts, dtype=float),
-                              lengths, out, any_hit)
-    return out
-
-
 def _compiled(tables: _Tables) -> bool:
     """Whether the compiled loops take this grid (int16 tables: up to 32 000 cells a side)."""
     return COMPILED and tables.flat.dtype == np.int16
@@ -322,19 +309,6 @@ def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
     # junk (its lookups land in the table's zero tail at worst): drop it.
     counts[ends[:-1] - 1] = 0
     return np.add.reduceat(counts, starts, dtype=np.int64)
-
-
-def cell_segment_counts(grid: Grid, pts: np.ndarray,
-                        lengths: np.ndarray | None = None) -> np.ndarray:
-    """
-    Return nO per segment for a (4, S) float array of *cell-unit* coordinates.
-
-    The objective's entry point: rows are u0, v0, u1, v1 with ``u = (x - xmin) /
-    resolution`` (``v`` likewise), already inside ``[0, width] x [0, height]`` (the caller
-    clips and accounts for points off the map); no copy or conversion is made.  With
-    ``lengths`` (an (S,) float array) the segment lengths in cells are written into it.
-    """
-    return _band_counts(_tables(grid), pts, lengths)
 
 
 def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,

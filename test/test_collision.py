@@ -144,26 +144,29 @@ def test_world_coordinates_off_the_map_count_alike_compiled_and_numpy() -> None:
 
 
 def test_the_compiled_loops_refuse_bad_arguments_with_a_clear_error() -> None:
-    # The C extension reads raw buffers: a wrong dtype, shape or an end point off the map
-    # must be an exception naming the problem, never an out-of-bounds read.
+    # The C extension reads raw buffers: a wrong dtype or shape, or a start or goal off the
+    # map, must be an exception naming the problem, never an out-of-bounds read.
     grid = Grid.from_mask(np.zeros((5, 6), dtype=bool), 1.0)
     tables = collision._tables(grid)
     args = (tables.flat, tables.blocks, float(tables.stride), float(tables.col_offset), 6.0, 5.0)
-    pts, out = np.zeros((4, 2)), np.zeros(2, dtype=np.int64)
+    ends, out = np.zeros((2, 2)), np.zeros(2, dtype=np.int64)
     native = collision._collision
     with pytest.raises(TypeError, match='table'):
-        native.segment_counts(tables.flat.astype(np.int32), *args[1:], pts, None, out, False)
+        native.world_segment_counts(tables.flat.astype(np.int32), *args[1:], tables.frame,
+                                    ends, ends, out, False)
     with pytest.raises(TypeError, match='out'):
-        native.segment_counts(*args, pts, None, np.zeros(2), False)
-    with pytest.raises(ValueError, match='pts'):
-        native.segment_counts(*args, np.zeros((3, 2)), None, out, False)
-    with pytest.raises(ValueError, match='outside the map'):
-        native.segment_counts(*args, np.full((4, 2), 7.0), None, out, False)
+        native.world_segment_counts(*args, tables.frame, ends, ends, np.zeros(2), False)
+    with pytest.raises(ValueError, match='p0'):
+        native.world_segment_counts(*args, tables.frame, np.zeros((2, 3)), ends, out, False)
+    with pytest.raises(ValueError, match='frame'):
+        native.world_segment_counts(*args, tables.frame[:6].copy(), ends, ends, out, False)
     with pytest.raises(ValueError, match='outside the map'):
         native.path_counts(*args[:4], np.zeros((2, 4)), np.array([9.0, 1.0]), np.zeros(2),
                            np.array([6.0, 5.0]), np.zeros(2), out)
-    native.segment_counts(*args, pts, None, out, False)  # and the good call works
-    assert out.tolist() == [0, 0]
+    # the good calls work; an end point off the map is clipped and counts one contact
+    far = np.array([[1.0, 1.0], [7.0, 9.0]])
+    native.world_segment_counts(*args, tables.frame, ends, far, out, False)
+    assert out.tolist() == [0, 1]
 
 
 def test_batches_split_over_threads_on_a_large_map_match_numpy() -> None:
