@@ -80,15 +80,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--iterations', type=positive_int, default=200, metavar='T',
                    help='optimizer iterations at most (default 200, as in the paper; the '
                         'run stops earlier once it stalls, see --stall-iterations)')
-    p.add_argument('--stall-iterations', type=non_negative_int, default=40, metavar='K',
+    library = PlanConfig()  # the library's defaults are the CLI's
+    p.add_argument('--stall-iterations', type=non_negative_int,
+                   default=library.stall_iterations, metavar='K',
                    help='stop once K iterations in a row gained less than 1e-3 cell of '
-                        'length; 0 runs all --iterations, as the paper does (default 40)')
-    p.add_argument('--seed-neighbours', type=int, choices=SEED_NEIGHBOURS, default=32,
+                        'length; 0 runs all --iterations, as the paper does (default '
+                        f'{library.stall_iterations})')
+    p.add_argument('--seed-neighbours', type=int, choices=SEED_NEIGHBOURS,
+                   default=library.seed_neighbours[0],
                    help="directions of the seed's grid search: 8, 16 or 32; more keep the "
-                        'seed on the shorter side of an obstacle (default 32)')
-    p.add_argument('--seed-tighten', type=non_negative_int, default=20, metavar='PASSES',
+                        f'seed on the shorter side of an obstacle (default '
+                        f'{library.seed_neighbours[0]})')
+    p.add_argument('--seed-tighten', type=non_negative_int, default=library.seed_tighten,
+                   metavar='PASSES',
                    help='elastic-band passes that pull the seed onto the obstacle corners; '
-                        '0 = off (default 20)')
+                        f'0 = off (default {library.seed_tighten})')
     p.add_argument('--objective', choices=OBJECTIVES, default='default',
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
