@@ -18,7 +18,7 @@ from igwo_planner import visibility
 from igwo_planner.collision import path_collides, segments_collide
 from igwo_planner.experiments import paper_maps
 from igwo_planner.grid import Grid
-from igwo_planner.planning import plan, PlanConfig, seeding
+from igwo_planner.planning import plan, PlanConfig, prepare, seeding
 from igwo_planner.planning.polyline import path_length
 import numpy as np
 import pytest
@@ -175,3 +175,14 @@ def test_more_directions_find_the_shorter_side_of_an_obstacle() -> None:
     assert both.length / exact < 1.01 and default.length / exact < 1.01
     assert both.initial_length == pytest.approx(path_length(seeds[32]))
     assert default.initial_length == pytest.approx(path_length(seeds[32]))
+
+
+def test_prepare_builds_the_graphs_the_plan_seeds_from() -> None:
+    # prepare() runs when a map arrives (the node does it off the planning path): it must
+    # build the search graphs of the config's seed_neighbours, so the plan builds none.
+    grid = _random_grid(7)
+    index = seeding.grid_index(grid)
+    prepare(grid)
+    assert set(index._graphs) == set(PlanConfig().seed_neighbours)
+    prepare(grid, PlanConfig(seed_neighbours=(8, 16)))
+    assert set(index._graphs) == {8, 16, *PlanConfig().seed_neighbours}

@@ -66,17 +66,22 @@ from igwo_planner.planning.result import PlanResult, Reason
 import numpy as np
 
 
-def prepare(grid: Grid) -> None:
+def prepare(grid: Grid, config: PlanConfig | None = None) -> None:
     """
     Do the per-map preprocessing now instead of in the first :func:`plan` on it.
 
     Builds (and caches, for as long as the grid lives) the free-space components, the
-    search graph plan() seeds from (the coarse one on a large map) and the collision
-    test's prefix sums.  Call it when a new map arrives, off the planning path; plan()
-    calls it too and reports its time as ``setup_s``.
+    search graphs a plan with ``config`` (default: the default one) seeds from (the coarse
+    one on a large map) and the collision test's prefix sums.  Call it when a new map
+    arrives, off the planning path; plan() calls it too and reports its time as
+    ``setup_s``.
     """
     index = seeding.grid_index(grid)
-    _ = index.coarse(index.factor) if index.factor > 1 else index.graph
+    if index.factor > 1:
+        index.coarse(index.factor)
+    else:
+        for neighbours in (config or PlanConfig()).seed_neighbours:
+            index.graph_of(neighbours)
     segments_collide(grid, np.zeros(2), np.zeros(2))
 
 
@@ -124,10 +129,7 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
     entered = time.perf_counter()
     config = PlanConfig() if config is None else config
     if isinstance(grid, Grid):
-        prepare(grid)  # one-time set-up, a few microseconds once done: see setup_s
-        index = seeding.grid_index(grid)
-        for neighbours in config.seed_neighbours if index.factor == 1 else ():
-            index.graph_of(neighbours)  # set-up too: the graphs of seed_neighbours
+        prepare(grid, config)  # one-time set-up, a few microseconds once done: setup_s
     started = time.perf_counter()
     try:
         result = _plan(grid, start, goal, config, started)

@@ -77,11 +77,6 @@ class GridIndex:
         self._graphs: dict[int, SearchGraph] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
-    @property
-    def graph(self) -> SearchGraph:
-        """Return the 8-connected search graph of the free cells."""
-        return self.graph_of(8)
-
     def graph_of(self, neighbours: int) -> SearchGraph:
         """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
         if neighbours not in self._graphs:
