@@ -15,9 +15,17 @@
 """
 The MAVLink link to one vehicle, ground-station side, over pymavlink (MAVLink 2, no rclpy).
 
-What every request/response exchange with the vehicle needs, whatever it exchanges: the
-connection, signing, heartbeats both ways, the receive loop and its filtering, and the
-resend timers. :mod:`igwo_planner.mission.protocol` builds the mission transactions on it.
+One :class:`VehicleLink` owns the one connection to a vehicle for as long as it is open:
+on a companion computer the autopilot is a serial device that can be opened only once, so
+telemetry, mission transactions and commands must share it. The link's reader thread is
+the only reader of the connection: it sends our HEARTBEAT (and a PING) every
+``heartbeat_interval``, filters and checks what arrives, and hands every accepted message
+to each subscriber (:meth:`VehicleLink.subscribe`: telemetry, say) and to the one running
+:class:`Exchange` (a request/response transaction: a mission upload, a command). Exchanges
+run one at a time (a second one waits for the first); subscribers see every message,
+whatever the exchange takes. Sends from any thread are serialised. The mission
+transactions of :mod:`igwo_planner.mission.protocol` are built on a link, not on a
+subclass of it.
 
 Timeouts and retries. The mission spec (https://mavlink.io/en/services/mission.html)
 recommends 1500 ms (default), 250 ms (mission items) and at most 5 retries. With
@@ -29,12 +37,15 @@ request/response pairs never resent, Karn's rule, and PING replies; at least
 the spec timeout, and the operation fails after the same (retries + 1) x timeout without
 progress as with fixed timeouts. A lost datagram on loopback then costs tens of
 milliseconds instead of 250 ms, while a slow vehicle is given exactly as long as the spec
-gives it.
+gives it. :class:`ResendTimer` is the one place that schedules resends and takes
+round-trip samples.
 
 Filtering. Only messages from (``target_system``, ``target_component``) addressed to this
 component (or broadcast) are considered; anything else, e.g. another vehicle on the same
 link, is ignored. A vehicle that sends nothing, HEARTBEAT included, for
 ``heartbeat_timeout`` is lost (:class:`MissionLinkLostError`), never waited for forever.
+Messages that arrive while no exchange runs are not kept for the next one: a stale
+MISSION_ACK of an abandoned transfer cannot answer a later one.
 
 Signing. With ``signing_key`` (32 bytes as 64 hex digits) every outgoing message is signed
 and incoming unsigned or wrongly signed ones are dropped unless ``accept_unsigned`` (then,
@@ -43,12 +54,15 @@ before checking the signature, so one forged packet with a future timestamp woul
 genuine stream look like a replay; the check here verifies the signature first.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 import contextlib
 from dataclasses import dataclass
 import hashlib
+import logging
 import math
 import os
+import queue
+import threading
 import time
 from typing import Any
 
@@ -63,6 +77,9 @@ if float(mavutil.mavlink.WIRE_PROTOCOL_VERSION) < 2.0:  # loaded earlier as MAVL
 MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
+LOG = logging.getLogger('igwo_planner.mission')
+#: The longest a waiting thread sleeps between checks of cancel and link loss, s.
+CHECK_PERIOD = 0.05
 
 
 class MissionError(RuntimeError):
@@ -174,10 +191,12 @@ class _Rtt:
 
 class ResendTimer:
     """
-    Resend schedule and give-up deadline of one wait (see the module docstring).
+    Resend schedule, give-up deadline and round-trip sample of one wait.
 
     ``start`` is the last progress; ``resends`` counts resends since the last send, at most
-    ``max_resends`` (None: unlimited until the give-up deadline).
+    ``max_resends`` (None: unlimited until the give-up deadline). A send made with
+    ``sample`` is timed until :meth:`answered`; a resend voids the sample (Karn's rule: an
+    answer after a resend cannot be matched to its request).
     """
 
     def __init__(self, link: 'VehicleLink', base: float, give_up: float,
@@ -191,9 +210,16 @@ class ResendTimer:
     def progress(self, now: float) -> None:
         self.start = now
 
-    def sent(self, now: float) -> None:
+    def sent(self, now: float, sample: bool = True) -> None:
         self.resends = 0
+        self.sent_at = now if sample else None
         self._schedule(now)
+
+    def answered(self, now: float) -> None:
+        """Take the round trip of the last send as a sample, unless it was resent."""
+        if self.sent_at is not None:
+            self.link._rtt.add(now - self.sent_at)
+            self.sent_at = None
 
     def _interval(self) -> float:
         if not self.link.config.adaptive_timeouts:
@@ -216,44 +242,132 @@ class ResendTimer:
     def expired(self, now: float) -> bool:
         return now - self.start >= self.give_up - 1e-6
 
-    def fired(self, now: float) -> None:
-        self.resends += 1
-        self._schedule(now)
+    def quiet(self, now: float, resend: Callable[[], None]) -> bool:
+        """
+        After a wait without an answer: True once given up, else resend if it is time.
+
+        A resend is counted on the link and voids the round-trip sample.
+        """
+        if self.expired(now):
+            return True
+        if now >= self.next_at:
+            resend()
+            self.link.resends += 1
+            self.sent_at = None
+            self.resends += 1
+            self._schedule(now)
+        return False
+
+
+class Exchange:
+    """
+    The one running request/response transaction on a link: its inbox and its waits.
+
+    Made by :meth:`VehicleLink.exchange`. ``accept`` narrows what reaches the inbox (e.g.
+    one mission type); ``cancel`` is polled while waiting and True aborts the exchange
+    (:class:`MissionCancelledError`) after calling ``abort``, which a transaction sets to
+    tell the vehicle.
+    """
+
+    def __init__(self, link: 'VehicleLink', cancel: Callable[[], bool] | None,
+                 accept: Callable[[Any], bool] | None) -> None:
+        self.link = link
+        self._cancel, self._accept = cancel, accept
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self.abort: Callable[[], None] | None = None
+
+    def deliver(self, msg: Any) -> None:
+        """Take one message from the reader thread (those ``accept`` refuses are counted)."""
+        if self._accept is not None and not self._accept(msg):
+            self.link.ignored += 1
+            return
+        self._inbox.put(msg)
+
+    def poll(self, until: float) -> Any:
+        """Return the next message, or None once ``until`` (monotonic) has passed."""
+        link = self.link
+        while True:
+            if self._cancel is not None and self._cancel():
+                if self.abort is not None:
+                    # Tell the vehicle, so that it returns to idle at once, not on a timeout.
+                    self.abort()
+                raise MissionCancelledError('operation cancelled')
+            link.check()
+            now = time.monotonic()
+            try:
+                return self._inbox.get(timeout=max(0.0, min(until - now, CHECK_PERIOD)))
+            except queue.Empty:
+                if time.monotonic() >= until:
+                    return None
+
+    def request(self, send: Callable[[], None], answer: Callable[[Any], Any], timeout: float,
+                waiting_for: str, *, progressed: bool = False, measure_rtt: bool = False
+                ) -> Any:
+        """
+        Send, and resend on ``timeout`` (with backoff), until ``answer`` takes a message.
+
+        ``answer(msg)`` returns None for a message that is not the answer (it may raise, e.g.
+        on a NACK); the first other value is returned. After (retries + 1) timeouts without
+        an answer: MissionTimeoutError '``waiting_for`` within N s (k resends)'. With
+        ``measure_rtt`` the round trip is sampled when the first send was answered.
+        """
+        link = self.link
+        send()
+        timer = ResendTimer(link, timeout, timeout * (link.config.retries + 1))
+        while True:
+            msg = self.poll(timer.next_at)
+            now = time.monotonic()
+            if msg is None:
+                if timer.quiet(now, send):
+                    raise MissionTimeoutError(
+                        f'{waiting_for} within {timer.give_up:g} s ({timer.resends} resends)'
+                        f'{link.rejected_note()}', progressed)
+                continue
+            result = answer(msg)
+            if result is not None:
+                if measure_rtt:
+                    timer.answered(now)
+                return result
 
 
 class VehicleLink:
     """
-    A ground-station endpoint on one pymavlink connection to one vehicle.
+    The long-lived ground-station endpoint on the one connection to one vehicle.
 
     Use as a context manager: ``with VehicleLink(LinkConfig('udpout:127.0.0.1:14540')) as
-    link: link.wait_heartbeat()``. Not thread-safe; one exchange at a time. ``cancel`` is
-    polled while waiting; True aborts the exchange (:class:`MissionCancelledError`), after
-    calling the abort hook a transaction has set in ``_abort`` to tell the vehicle.
+    link: link.wait_heartbeat()``; :meth:`connect` starts the reader thread, :meth:`close`
+    stops it. Thread-safe: any thread may send, subscribe or run an exchange.
     """
 
-    def __init__(self, config: LinkConfig, cancel: Callable[[], bool] | None = None) -> None:
+    def __init__(self, config: LinkConfig) -> None:
         """Validate the options; the connection opens on :meth:`connect` / ``with``."""
         config.validate()
         self.config = config
-        self._cancel = cancel
         self._conn: Any = None
         self._rtt = _Rtt()
+        self._key = parse_signing_key(config.signing_key)
+        self._send_lock = threading.Lock()
+        self._exchange_lock = threading.Lock()
+        self._state = threading.Condition()  # guards the fields up to _exchange
         self._last_heartbeat: float | None = None
         self._last_heard = 0.0
-        self._next_heartbeat = 0.0
-        self._key = parse_signing_key(config.signing_key)
+        self._heartbeat: Any = None
+        self._error: MissionError | None = None
+        self._subscribers: list[Callable[[Any], None]] = []
+        self._exchange: Exchange | None = None
+        self._stop = threading.Event()
+        self._reader: threading.Thread | None = None
         self.vehicle_autopilot: int | None = None
         self.resends = 0
         self.rejected = 0
         self.ignored = 0
-        self._abort: Callable[[], None] | None = None
         self._ping_seq = 0
         self._pings: dict[int, float] = {}
 
     # -- connection ---------------------------------------------------------------------
 
     def connect(self) -> 'VehicleLink':
-        """Open the pymavlink connection (``udpin:``, ``udpout:``, ``tcp:``, serial)."""
+        """Open the connection (``udpin:``, ``udpout:``, ``tcp:``, serial), start reading."""
         cfg = self.config
         try:
             self._conn = mavutil.mavlink_connection(
@@ -269,10 +383,22 @@ class VehicleLink:
                 allow_unsigned_callback=(lambda mav, msg_id: True) if cfg.accept_unsigned
                 else None)
             self._conn.mav.check_signature = self._check_signature
+        self._stop.clear()
+        self._reader = threading.Thread(target=self._read, name='mavlink-reader', daemon=True)
+        self._reader.start()
         return self
 
+    @property
+    def is_open(self) -> bool:
+        """Whether the connection is open and its reader runs."""
+        return self._conn is not None and self._error is None
+
     def close(self) -> None:
-        """Close the connection (idempotent)."""
+        """Stop the reader and close the connection (idempotent)."""
+        self._stop.set()
+        reader, self._reader = self._reader, None
+        if reader is not None and reader is not threading.current_thread():
+            reader.join(timeout=2.0)
         if self._conn is not None:
             with contextlib.suppress(Exception):  # closing must not mask the real error
                 self._conn.close()
@@ -301,7 +427,8 @@ class VehicleLink:
         if last is None and timestamp + 6000 * 1000 < signing.timestamp:
             return False  # a new stream more than a minute in the past: a replay
         signing.stream_timestamps[stream] = timestamp
-        signing.timestamp = max(signing.timestamp, timestamp)
+        with self._send_lock:  # signing.timestamp is also advanced by every send
+            signing.timestamp = max(signing.timestamp, timestamp)
         return True
 
     @property
@@ -309,11 +436,29 @@ class VehicleLink:
         """Return the smoothed round-trip time measured so far, in milliseconds."""
         return None if self._rtt.srtt is None else self._rtt.srtt * 1000.0
 
-    # -- receive loop -------------------------------------------------------------------
+    # -- sending ------------------------------------------------------------------------
+
+    def send(self, message: str, *fields: Any) -> None:
+        """Send one message by its pymavlink name ('mission_count': mav.mission_count_send)."""
+        with self._send_lock:
+            conn = self._conn
+            if conn is None:
+                raise MissionConnectionError('connection is not open')
+            try:
+                getattr(conn.mav, f'{message}_send')(*fields)
+            except OSError as exc:
+                raise MissionConnectionError(
+                    f'link error on {self.config.connection}: {exc}') from None
+
+    def command_long(self, command: int, *params: float, confirmation: int = 0) -> None:
+        """Send COMMAND_LONG ``command`` to the target with up to seven params (rest 0)."""
+        cfg = self.config
+        values = [float(p) for p in params] + [0.0] * (7 - len(params))
+        self.send('command_long', cfg.target_system, cfg.target_component, command,
+                  min(confirmation, 255), *values)
 
     def _send_heartbeat(self) -> None:
-        self._conn.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0,
-                                      MAV_STATE_ACTIVE)
+        self.send('heartbeat', MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, MAV_STATE_ACTIVE)
         if self.config.adaptive_timeouts:
             # A PING with our heartbeat gives a round-trip sample before the first
             # operation (PX4, ArduPilot and MAVSDK answer it), so that even a lost first
@@ -322,17 +467,125 @@ class VehicleLink:
             self._pings[self._ping_seq] = time.monotonic()
             if len(self._pings) > 8:
                 self._pings.pop(next(iter(self._pings)))
-            self._conn.mav.ping_send(int(time.time() * 1e6), self._ping_seq, 0, 0)
+            self.send('ping', int(time.time() * 1e6), self._ping_seq, 0, 0)
 
-    def _tick(self, now: float) -> None:
-        if now >= self._next_heartbeat:
-            self._send_heartbeat()
-            self._next_heartbeat = now + self.config.heartbeat_interval
-        if self._cancel is not None and self._cancel():
-            if self._abort is not None:
-                # Tell the vehicle, so that it returns to idle at once instead of timing out.
-                self._abort()
-            raise MissionCancelledError('operation cancelled')
+    # -- subscribers and exchanges ------------------------------------------------------
+
+    def subscribe(self, callback: Callable[[Any], None]) -> Callable[[], None]:
+        """
+        Call ``callback(msg)`` on the reader thread for every accepted message.
+
+        Returns the function that unsubscribes it. The callback must be quick (it holds
+        up the reader); an exception it raises is logged, and it stays subscribed.
+        """
+        with self._state:
+            self._subscribers = [*self._subscribers, callback]
+
+        def unsubscribe() -> None:
+            with self._state:
+                self._subscribers = [s for s in self._subscribers if s is not callback]
+        return unsubscribe
+
+    @contextlib.contextmanager
+    def exchange(self, cancel: Callable[[], bool] | None = None,
+                 accept: Callable[[Any], bool] | None = None) -> Iterator[Exchange]:
+        """Run one transaction: wait for the running one to end, then own the inbox."""
+        with self._exchange_lock:
+            exchange = Exchange(self, cancel, accept)
+            with self._state:
+                self._exchange = exchange
+            try:
+                yield exchange
+            finally:
+                with self._state:
+                    self._exchange = None
+
+    def check(self) -> None:
+        """Raise if the connection failed, is closed, or the vehicle was lost."""
+        if self._error is not None:
+            raise self._error
+        if self._conn is None:
+            raise MissionConnectionError('connection is not open')
+        last_heartbeat, last_heard = self._last_heartbeat, self._last_heard
+        if last_heartbeat is not None and (
+                time.monotonic() - last_heard > self.config.heartbeat_timeout):
+            raise MissionLinkLostError(
+                f'lost the vehicle: no HEARTBEAT or other message from {self.who()} '
+                f'for {self.config.heartbeat_timeout:g} s')
+
+    def heard_for(self) -> float | None:
+        """Seconds since the vehicle was last heard, None if its HEARTBEAT never came."""
+        if self._last_heartbeat is None:
+            return None
+        return time.monotonic() - self._last_heard
+
+    def wait_heartbeat(self, timeout: float | None = None,
+                       cancel: Callable[[], bool] | None = None) -> Any:
+        """
+        Return the vehicle's latest HEARTBEAT once it is there (heard within the timeout).
+
+        On a fresh link that is its first HEARTBEAT (ours go out at ``heartbeat_interval``
+        so that udpout peers learn us); on a link that hears it, at once. Raises
+        MissionTimeoutError after ``timeout`` (default ``heartbeat_timeout``), and
+        MissionCancelledError once ``cancel`` returns True.
+        """
+        timeout = self.config.heartbeat_timeout if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        with self._state:
+            while True:
+                if self._error is not None:
+                    raise self._error
+                if cancel is not None and cancel():
+                    raise MissionCancelledError('operation cancelled')
+                heard = self.heard_for()
+                if heard is not None and heard <= self.config.heartbeat_timeout:
+                    return self._heartbeat
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise MissionTimeoutError(
+                        f'no HEARTBEAT from {self.who()} on {self.config.connection} within '
+                        f'{timeout:g} s{self.rejected_note()}')
+                self._state.wait(min(remaining, CHECK_PERIOD))
+
+    # -- reader thread --------------------------------------------------------------------
+
+    def _read(self) -> None:
+        """Read, filter and hand out messages; send our heartbeat on time; until closed."""
+        conn = self._conn
+        next_heartbeat = 0.0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            try:
+                if now >= next_heartbeat:
+                    self._send_heartbeat()
+                    next_heartbeat = now + self.config.heartbeat_interval
+                msg = self._recv()
+                if msg is None:
+                    conn.select(max(0.0, min(next_heartbeat - now, CHECK_PERIOD)))
+                    continue
+            except (OSError, MissionConnectionError) as exc:
+                if self._stop.is_set():
+                    return
+                with self._state:
+                    self._error = MissionConnectionError(
+                        f'link error on {self.config.connection}: {exc}')
+                    self._state.notify_all()
+                return
+            if self._accept(msg, time.monotonic()):
+                self._dispatch(msg)
+
+    def _dispatch(self, msg: Any) -> None:
+        with self._state:
+            subscribers, exchange = self._subscribers, self._exchange
+            if msg.get_type() == 'HEARTBEAT':
+                self._state.notify_all()
+        for callback in subscribers:
+            try:
+                callback(msg)
+            except Exception:  # a subscriber's bug must not stop the link
+                LOG.exception('link subscriber failed on %s', msg.get_type())
+        if exchange is not None:
+            exchange.deliver(msg)
 
     def _accept(self, msg: Any, now: float) -> bool:
         mtype = msg.get_type()
@@ -351,6 +604,7 @@ class VehicleLink:
         if mtype == 'HEARTBEAT':
             if msg.type != MAV_TYPE_GCS:
                 self._last_heartbeat = now
+                self._heartbeat = msg
                 self.vehicle_autopilot = msg.autopilot
             return True
         if mtype == 'PING':
@@ -369,33 +623,6 @@ class VehicleLink:
             self.ignored += 1
             return False
         return True
-
-    def _poll(self, until: float) -> Any:
-        """Return the next accepted message, or None once ``until`` (monotonic) has passed."""
-        conn = self._conn
-        if conn is None:
-            raise MissionConnectionError('connection is not open')
-        while True:
-            now = time.monotonic()
-            self._tick(now)
-            if self._last_heartbeat is not None and (
-                    now - self._last_heard > self.config.heartbeat_timeout):
-                raise MissionLinkLostError(
-                    f'lost the vehicle: no HEARTBEAT or other message from {self._who()} '
-                    f'for {self.config.heartbeat_timeout:g} s')
-            try:
-                msg = self._recv()
-            except OSError as exc:
-                raise MissionConnectionError(
-                    f'link error on {self.config.connection}: {exc}') from None
-            if msg is None:
-                remaining = until - now
-                if remaining <= 0:
-                    return None
-                conn.select(max(0.0, min(remaining, self._next_heartbeat - now, 0.1)))
-                continue
-            if self._accept(msg, now):
-                return msg
 
     def _recv(self) -> Any:
         """
@@ -430,67 +657,31 @@ class VehicleLink:
             conn.post_message(msg)
         return msg
 
-    def _who(self) -> str:
+    def who(self) -> str:
+        """Name the target for messages: 'system 1 component 1'."""
         return f'system {self.config.target_system} component {self.config.target_component}'
 
-    def _rejected_note(self) -> str:
+    def rejected_note(self) -> str:
+        """Say how many messages were dropped for their signatures ('' if none)."""
         if self.rejected:
             return f' ({self.rejected} messages dropped for missing or bad signatures)'
         return ''
 
-    def wait_heartbeat(self, timeout: float | None = None) -> Any:
-        """
-        Wait for the target's HEARTBEAT (sending ours at 1 Hz so that udpout peers learn us).
 
-        Raises MissionTimeoutError after ``timeout`` (default ``heartbeat_timeout``).
-        """
-        timeout = self.config.heartbeat_timeout if timeout is None else timeout
-        deadline = time.monotonic() + timeout
-        self._next_heartbeat = 0.0
-        # Waiting for the vehicle is not losing it: a client whose vehicle went away must be
-        # able to take it back after a restart, so link-loss detection restarts from here.
-        self._last_heartbeat = None
-        while True:
-            msg = self._poll(deadline)
-            if msg is None:
-                raise MissionTimeoutError(
-                    f'no HEARTBEAT from {self._who()} on {self.config.connection} within '
-                    f'{timeout:g} s{self._rejected_note()}')
-            if msg.get_type() == 'HEARTBEAT' and msg.type != MAV_TYPE_GCS:
-                return msg
+@contextlib.contextmanager
+def opened(link: 'VehicleLink | LinkConfig', cancel: Callable[[], bool] | None = None
+           ) -> Iterator['VehicleLink']:
+    """
+    Yield an open link: ``link`` itself, or a fresh one for a LinkConfig, closed after.
 
-    # -- request / response ---------------------------------------------------------------
-
-    def _request(self, send: Callable[[], None], answer: Callable[[Any], Any], timeout: float,
-                 waiting_for: str, *, progressed: bool = False, measure_rtt: bool = False
-                 ) -> Any:
-        """
-        Send, and resend on ``timeout`` (with backoff), until ``answer`` takes a message.
-
-        ``answer(msg)`` returns None for a message that is not the answer (it may raise, e.g.
-        on a NACK); the first other value is returned. After (retries + 1) timeouts without
-        an answer: MissionTimeoutError '``waiting_for`` within N s (k resends)'. With
-        ``measure_rtt`` the round trip is sampled only when the first send was answered
-        (Karn's rule: an answer after a resend cannot be matched to its request).
-        """
-        send()
-        sent_at: float | None = time.monotonic()
-        timer = ResendTimer(self, timeout, timeout * (self.config.retries + 1))
-        while True:
-            msg = self._poll(timer.next_at)
-            now = time.monotonic()
-            if msg is None:
-                if timer.expired(now):
-                    raise MissionTimeoutError(
-                        f'{waiting_for} within {timer.give_up:g} s ({timer.resends} resends)'
-                        f'{self._rejected_note()}', progressed)
-                send()
-                self.resends += 1
-                sent_at = None
-                timer.fired(now)
-                continue
-            result = answer(msg)
-            if result is not None:
-                if measure_rtt and sent_at is not None:
-                    self._rtt.add(now - sent_at)
-                return result
+    What the one-shot helpers (``fetch_origin``, ``upload``) take, so that the CLI opens
+    a connection per command while the bridge reuses its one link. Either way the
+    vehicle's HEARTBEAT is waited for (``cancel`` as in :meth:`VehicleLink.wait_heartbeat`).
+    """
+    if isinstance(link, VehicleLink):
+        link.wait_heartbeat(cancel=cancel)
+        yield link
+        return
+    with VehicleLink(link) as fresh:
+        fresh.wait_heartbeat(cancel=cancel)
+        yield fresh

@@ -30,11 +30,13 @@ legacy ``MAV_CMD_GET_HOME_POSITION`` (410). No answer within the link's timeouts
 Latitude/longitude are degrees x 1e7 and altitude millimetres (AMSL) in both messages.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 from igwo_planner.mission.items import GeoOrigin, MissionConfigError
-from igwo_planner.mission.link import LinkConfig, MissionError, VehicleLink
+from igwo_planner.mission.link import LinkConfig, MissionError, opened, VehicleLink
 
 ORIGIN_SOURCES = ('parameters', 'gps_global_origin', 'home_position')
 VEHICLE_SOURCES = ORIGIN_SOURCES[1:]
@@ -65,11 +67,13 @@ class VehicleOrigin:
                 f'{self.request})')
 
 
-def fetch_origin(link: LinkConfig, source: str) -> VehicleOrigin:
+def fetch_origin(link: VehicleLink | LinkConfig, source: str,
+                 cancel: Callable[[], bool] | None = None) -> VehicleOrigin:
     """
-    Ask the vehicle for its origin on a fresh connection (``source`` in VEHICLE_SOURCES).
+    Ask the vehicle for its origin (``source`` in VEHICLE_SOURCES).
 
-    Waits for its HEARTBEAT first. Raises ValueError for an unknown source,
+    On an open link (the bridge's), or on a fresh connection for a LinkConfig (the CLI's);
+    waits for the vehicle's HEARTBEAT first. Raises ValueError for an unknown source,
     MissionTimeoutError when the vehicle does not answer, OriginRefusedError when it
     refuses (home: after the legacy command too), and MissionConfigError for an origin
     that is not on the globe.
@@ -77,48 +81,38 @@ def fetch_origin(link: LinkConfig, source: str) -> VehicleOrigin:
     if source not in _MESSAGES:
         raise ValueError(f'origin source must be one of {", ".join(VEHICLE_SOURCES)} to ask '
                          f'the vehicle, got {source!r}')
-    with _OriginLink(link) as vehicle:
-        vehicle.wait_heartbeat()
-        return vehicle.request_origin(source)
-
-
-class _OriginLink(VehicleLink):
-    """A link that can ask for GPS_GLOBAL_ORIGIN / HOME_POSITION."""
-
-    def request_origin(self, source: str) -> VehicleOrigin:
-        name, msg_id = _MESSAGES[source]
+    name, msg_id = _MESSAGES[source]
+    with opened(link, cancel) as vehicle:
         try:
-            msg = self._ask(MAV_CMD_REQUEST_MESSAGE, name, float(msg_id))
+            msg = _ask(vehicle, cancel, MAV_CMD_REQUEST_MESSAGE, name, float(msg_id))
             request = f'{name} by MAV_CMD_REQUEST_MESSAGE'
         except OriginRefusedError:
             if source != 'home_position':
                 raise
-            msg = self._ask(MAV_CMD_GET_HOME_POSITION, name)
+            msg = _ask(vehicle, cancel, MAV_CMD_GET_HOME_POSITION, name)
             request = f'{name} by MAV_CMD_GET_HOME_POSITION (MAV_CMD_REQUEST_MESSAGE refused)'
-        try:
-            origin = GeoOrigin(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1e3)
-        except MissionConfigError as exc:
-            raise MissionConfigError(f'the vehicle sent {name} with an invalid origin: '
-                                     f'{exc}') from None
-        return VehicleOrigin(origin, source, request)
+    try:
+        origin = GeoOrigin(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1e3)
+    except MissionConfigError as exc:
+        raise MissionConfigError(f'the vehicle sent {name} with an invalid origin: '
+                                 f'{exc}') from None
+    return VehicleOrigin(origin, source, request)
 
-    def _ask(self, command: int, name: str, param1: float = 0.0) -> Any:
-        """Send ``command`` until ``name`` arrives; an ACK with an error refuses."""
-        cfg = self.config
 
-        def send() -> None:
-            self._conn.mav.command_long_send(cfg.target_system, cfg.target_component,
-                                             command, 0, param1, 0, 0, 0, 0, 0, 0)
+def _ask(link: VehicleLink, cancel: Callable[[], bool] | None, command: int, name: str,
+         param1: float = 0.0) -> Any:
+    """Send ``command`` until ``name`` arrives; an ACK with an error refuses."""
+    def answer(msg: Any) -> Any:
+        if msg.get_type() == name:
+            return msg
+        if msg.get_type() == 'COMMAND_ACK' and msg.command == command and (
+                msg.result not in (MAV_RESULT_ACCEPTED, MAV_RESULT_IN_PROGRESS)):
+            raise OriginRefusedError(f'the vehicle refused to send {name} (COMMAND_ACK '
+                                     f'result {msg.result} to command {command})')
+        return None
 
-        def answer(msg: Any) -> Any:
-            if msg.get_type() == name:
-                return msg
-            if msg.get_type() == 'COMMAND_ACK' and msg.command == command and (
-                    msg.result not in (MAV_RESULT_ACCEPTED, MAV_RESULT_IN_PROGRESS)):
-                raise OriginRefusedError(f'the vehicle refused to send {name} (COMMAND_ACK '
-                                         f'result {msg.result} to command {command})')
-            return None
-
-        return self._request(send, answer, cfg.timeout,
-                             f'no {name} from {self._who()} (the vehicle has no origin yet, '
-                             f'or does not send it)')
+    with link.exchange(cancel) as exchange:
+        return exchange.request(
+            partial(link.command_long, command, param1), answer, link.config.timeout,
+            f'no {name} from {link.who()} (the vehicle has no origin yet, or does not send '
+            f'it)')

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The MAVLink mission protocol's transactions, ground-station side, on a :mod:`.link`.
+The MAVLink mission protocol's transactions, ground-station side, built on a :mod:`.link`.
 
 Upload (MISSION_COUNT, answer MISSION_REQUEST_INT / legacy MISSION_REQUEST with
 MISSION_ITEM_INT, MISSION_ACK), download (MISSION_REQUEST_LIST, MISSION_COUNT,
@@ -70,8 +70,9 @@ from igwo_planner.mission.items import (
     compare_missions, item_from_message, MAV_MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
     MissionItem, validate_items)
 from igwo_planner.mission.link import (
-    LinkConfig, mavutil, MissionCancelledError, MissionConnectionError, MissionError,
-    MissionLinkLostError, MissionTimeoutError, parse_signing_key, ResendTimer, VehicleLink)
+    Exchange, LinkConfig, mavutil, MissionCancelledError, MissionConnectionError,
+    MissionError, MissionLinkLostError, MissionTimeoutError, parse_signing_key, ResendTimer,
+    VehicleLink)
 
 # The link's names are part of this module's interface: callers import one module.
 __all__ = [
@@ -86,6 +87,7 @@ __all__ = [
     'MissionTimeoutError',
     'MissionVerifyError',
     'UploadResult',
+    'VehicleLink',
     'mavutil',
     'parse_signing_key',
     'result_name',
@@ -158,63 +160,110 @@ class UploadResult:
                 f'in {self.time_s:.3f} s ({self.resends} resends{extra})')
 
 
-class MissionClient(VehicleLink):
+class MissionClient:
     """
-    The mission transactions on one link: upload, download, clear, set current.
+    The mission transactions on a link: upload, download, clear, set current.
 
-    Use as a context manager: ``with MissionClient(LinkConfig('udpout:127.0.0.1:14540'))
-    as client: client.wait_heartbeat(); client.upload(items)``. Not thread-safe; one
-    operation at a time. ``cancel`` is polled while waiting; True aborts the operation.
+    Built on a :class:`~igwo_planner.mission.link.VehicleLink` (shared: the caller keeps
+    it open) or on a LinkConfig (then the client opens its own link as a context manager:
+    ``with MissionClient(LinkConfig('udpout:127.0.0.1:14540')) as client:
+    client.wait_heartbeat(); client.upload(items)``). Each operation is one exchange of
+    the link, so operations of several clients on one link run one after the other.
+    ``cancel`` is polled while waiting; True aborts the operation.
     """
 
-    def __init__(self, config: LinkConfig, cancel: Callable[[], bool] | None = None) -> None:
-        """Validate the options; the connection opens on :meth:`connect` / ``with``."""
-        super().__init__(config, cancel)
+    def __init__(self, link: VehicleLink | LinkConfig,
+                 cancel: Callable[[], bool] | None = None) -> None:
+        """Validate the options; a link of its own opens on :meth:`connect` / ``with``."""
+        self._owns = not isinstance(link, VehicleLink)
+        self.link = VehicleLink(link) if self._owns else link
+        self.config = self.link.config
+        self._cancel = cancel
         self._mission_type = MAV_MISSION_TYPE_MISSION  # of the running operation
+        self._exchange: Exchange | None = None
 
-    def _accept(self, msg: Any, now: float) -> bool:
-        """Take what the link accepts, unless it belongs to another mission type."""
-        if not super()._accept(msg, now):
-            return False
-        if getattr(msg, 'mission_type', self._mission_type) != self._mission_type:
-            self.ignored += 1
-            return False
-        return True
+    def connect(self) -> 'MissionClient':
+        """Open the client's own link (nothing to do on a shared one)."""
+        if self._owns:
+            self.link.connect()
+        return self
+
+    def close(self) -> None:
+        """Close the client's own link (a shared one stays open)."""
+        if self._owns:
+            self.link.close()
+
+    def __enter__(self) -> 'MissionClient':
+        """Open on entering the context."""
+        return self.connect()
+
+    def __exit__(self, *exc: object) -> None:
+        """Close on leaving the context."""
+        self.close()
+
+    def wait_heartbeat(self, timeout: float | None = None) -> Any:
+        """Wait until the vehicle is heard (see :meth:`VehicleLink.wait_heartbeat`)."""
+        return self.link.wait_heartbeat(timeout)
+
+    @property
+    def rejected(self) -> int:
+        """Count the messages the link dropped for missing or bad signatures."""
+        return self.link.rejected
+
+    @property
+    def ignored(self) -> int:
+        """Count the messages of other ids or types that the link or the operations dropped."""
+        return self.link.ignored
+
+    def _accepts(self, msg: Any) -> bool:
+        """Whether a reply belongs to the running operation's mission type."""
+        return getattr(msg, 'mission_type', self._mission_type) == self._mission_type
 
     @contextlib.contextmanager
-    def _operation(self, mission_type: int) -> Iterator[None]:
-        """Run one operation on ``mission_type``: sent in its messages, required in replies."""
+    def _operation(self, mission_type: int = MAV_MISSION_TYPE_MISSION) -> Iterator[None]:
+        """Run one operation on ``mission_type``, as one exchange of the link."""
         if mission_type not in MISSION_TYPE_NAMES:
             raise ValueError(f'mission_type must be one of {sorted(MISSION_TYPE_NAMES)} '
                              f'({", ".join(MISSION_TYPE_NAMES.values())}), got {mission_type}')
-        self._mission_type = mission_type
-        try:
-            yield
-        finally:
-            self._mission_type = MAV_MISSION_TYPE_MISSION
+        with self.link.exchange(self._cancel, self._accepts) as exchange:
+            self._mission_type, self._exchange = mission_type, exchange
+            try:
+                yield
+            finally:
+                self._mission_type, self._exchange = MAV_MISSION_TYPE_MISSION, None
+
+    def _request(self, *args: Any, **kwargs: Any) -> Any:
+        assert self._exchange is not None, 'a request outside an operation'
+        return self._exchange.request(*args, **kwargs)
+
+    def _poll(self, until: float) -> Any:
+        assert self._exchange is not None, 'a poll outside an operation'
+        return self._exchange.poll(until)
 
     @contextlib.contextmanager
     def _transfer(self) -> Iterator[None]:
         """Within a transfer, a cancel tells the vehicle MAV_MISSION_OPERATION_CANCELLED."""
-        self._abort = partial(self._send_ack, MAV_MISSION_OPERATION_CANCELLED)
+        assert self._exchange is not None, 'a transfer outside an operation'
+        self._exchange.abort = partial(self._send_ack, MAV_MISSION_OPERATION_CANCELLED)
         try:
             yield
         finally:
-            self._abort = None
+            self._exchange.abort = None
 
     # -- sending --------------------------------------------------------------------------
 
-    def _send_item(self, item: MissionItem) -> None:
+    def _send(self, message: str, *fields: Any) -> None:
+        """Send ``message`` to the target with ``fields`` (the target ids go first)."""
         cfg = self.config
-        self._conn.mav.mission_item_int_send(
-            cfg.target_system, cfg.target_component, item.seq, item.frame, item.command,
-            item.current, item.autocontinue, item.param1, item.param2, item.param3,
-            item.param4, item.x, item.y, item.z, self._mission_type)
+        self.link.send(message, cfg.target_system, cfg.target_component, *fields)
+
+    def _send_item(self, item: MissionItem) -> None:
+        self._send('mission_item_int', item.seq, item.frame, item.command, item.current,
+                   item.autocontinue, item.param1, item.param2, item.param3, item.param4,
+                   item.x, item.y, item.z, self._mission_type)
 
     def _send_ack(self, result: int) -> None:
-        cfg = self.config
-        self._conn.mav.mission_ack_send(cfg.target_system, cfg.target_component, result,
-                                        self._mission_type)
+        self._send('mission_ack', result, self._mission_type)
 
     def _nack(self, msg: Any, stage: str) -> MissionRejectedError:
         name = result_name(msg.type)
@@ -249,20 +298,20 @@ class MissionClient(VehicleLink):
         started = time.monotonic()
         upload_s = verify_s = 0.0
         notes: list[str] = []
-        stack = _AUTOPILOT_NAMES.get(self.vehicle_autopilot)
+        stack = _AUTOPILOT_NAMES.get(self.link.vehicle_autopilot)
         if stack is not None and stack != autopilot:
             note = (f'the vehicle reports a {stack} autopilot but the mission is made for '
                     f"'{autopilot}'")
             LOG.warning(note)
             notes.append(note)
         last_error: MissionError | None = None
-        resends_before = self.resends
+        resends_before = self.link.resends
 
         def result(attempt: int, verified: bool, ack_lost: bool, opaque_id: int
                    ) -> UploadResult:
             return UploadResult(items, verified, attempt, ack_lost, time.monotonic() - started,
-                                upload_s, verify_s, self.resends - resends_before,
-                                self.rtt_ms, opaque_id, notes, self._mission_type)
+                                upload_s, verify_s, self.link.resends - resends_before,
+                                self.link.rtt_ms, opaque_id, notes, self._mission_type)
 
         for attempt in range(1, self.config.attempts + 1):
             t0 = time.monotonic()
@@ -333,12 +382,10 @@ class MissionClient(VehicleLink):
         cfg = self.config
 
         def request_list() -> None:
-            self._conn.mav.mission_request_list_send(cfg.target_system, cfg.target_component,
-                                                     self._mission_type)
+            self._send('mission_request_list', self._mission_type)
 
         def request(seq: int) -> None:
-            self._conn.mav.mission_request_int_send(cfg.target_system, cfg.target_component,
-                                                    seq, self._mission_type)
+            self._send('mission_request_int', seq, self._mission_type)
 
         def count_of(msg: Any) -> int | None:
             if msg.get_type() == 'MISSION_COUNT':
@@ -378,8 +425,7 @@ class MissionClient(VehicleLink):
         cfg = self.config
 
         def send() -> None:
-            self._conn.mav.mission_clear_all_send(cfg.target_system, cfg.target_component,
-                                                  self._mission_type)
+            self._send('mission_clear_all', self._mission_type)
 
         def accepted(msg: Any) -> bool | None:
             if msg.get_type() != 'MISSION_ACK':
@@ -396,16 +442,16 @@ class MissionClient(VehicleLink):
         cfg = self.config
 
         def send() -> None:
-            self._conn.mav.mission_set_current_send(cfg.target_system, cfg.target_component,
-                                                    int(seq))
+            self._send('mission_set_current', int(seq))
 
         def current(msg: Any) -> bool | None:
             if msg.get_type() == 'MISSION_CURRENT' and int(msg.seq) == int(seq):
                 return True
             return None
 
-        self._request(send, current, cfg.timeout,
-                      f'set current timed out: no MISSION_CURRENT with seq {seq}')
+        with self._operation():
+            self._request(send, current, cfg.timeout,
+                          f'set current timed out: no MISSION_CURRENT with seq {seq}')
 
 
 class _Upload:
@@ -432,14 +478,13 @@ class _Upload:
         self.early = 1 if cfg.adaptive_timeouts else 0
         self.highest = -1              # the highest seq requested so far
         self.last_sent: int | None = None
-        self.sent_at: float | None = None  # when the last item went out, unless resent
         self.early_acks = 0            # ACCEPTED before every item was requested
-        self.timer = ResendTimer(client, cfg.timeout, self.give_up)
+        self.timer = ResendTimer(client.link, cfg.timeout, self.give_up)
 
     def run(self) -> tuple[bool, int]:
         """Send MISSION_COUNT and answer the vehicle until it acknowledges or goes quiet."""
         self._send_count()
-        self.sent_at = time.monotonic()
+        self.timer.sent(time.monotonic())
         self._report(0)
         while True:
             msg = self.client._poll(self.timer.next_at)
@@ -465,10 +510,7 @@ class _Upload:
             self.progress('upload', done, self.count)
 
     def _send_count(self) -> None:
-        client = self.client
-        client._conn.mav.mission_count_send(
-            client.config.target_system, client.config.target_component, self.count,
-            client._mission_type)
+        self.client._send('mission_count', self.count, self.client._mission_type)
 
     def _quiet(self, now: float) -> bool:
         """
@@ -477,7 +519,7 @@ class _Upload:
         Raises MissionTimeoutError when the vehicle stopped asking before the last item.
         """
         timer = self.timer
-        if timer.expired(now):
+        if timer.quiet(now, self._resend):
             if self.count and self.highest == self.count - 1:
                 return True
             what = ('no MISSION_REQUEST for MISSION_COUNT' if self.highest < 0 else
@@ -487,16 +529,15 @@ class _Upload:
                 what += f' (it sent {self.early_acks} early MISSION_ACK ACCEPTED)'
             raise MissionTimeoutError(
                 f'upload timed out: {what} within {timer.give_up:g} s'
-                f'{self.client._rejected_note()}', self.highest >= 0)
-        if now >= timer.next_at:
-            if self.last_sent is None:
-                self._send_count()
-            else:
-                self.client._send_item(self.items[self.last_sent])
-            self.client.resends += 1
-            self.sent_at = None
-            timer.fired(now)
+                f'{self.client.link.rejected_note()}', self.highest >= 0)
         return False
+
+    def _resend(self) -> None:
+        """Resend what the vehicle has not answered: MISSION_COUNT or the last item."""
+        if self.last_sent is None:
+            self._send_count()
+        else:
+            self.client._send_item(self.items[self.last_sent])
 
     def _on_request(self, seq: int, now: float) -> None:
         """Answer a request for item ``seq`` (duplicates and out-of-order ones included)."""
@@ -507,18 +548,18 @@ class _Upload:
                 f'vehicle requested item seq {seq} of a {self.count}-item '
                 f'{MISSION_TYPE_NAMES[client._mission_type]}; upload cancelled')
         expected = 0 if self.last_sent is None else self.last_sent + 1
-        if self.sent_at is not None and seq == expected:
-            client._rtt.add(now - self.sent_at)
+        if seq == expected:
+            timer.answered(now)
         if seq > self.highest:
             self.highest = seq
             timer.progress(now)
             self._report(seq)
         client._send_item(self.items[seq])
-        self.sent_at = now if seq != self.last_sent else None
+        resent = seq == self.last_sent
         self.last_sent = seq
         if seq == self.count - 1:
             timer.base, timer.give_up, timer.max_resends = cfg.timeout, self.ack_give_up, None
         else:
             timer.base, timer.give_up, timer.max_resends = (
                 cfg.item_timeout, self.give_up, self.early)
-        timer.sent(now)
+        timer.sent(now, sample=not resent)

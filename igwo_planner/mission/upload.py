@@ -23,9 +23,10 @@ mission on a vehicle, in one place, so that they cannot drift apart:
   a map-frame path, converted with a :class:`~igwo_planner.mission.items.MissionConfig`.
 - :func:`upload_path`: a map-frame path (e.g. a ``nav_msgs/Path``'s points) is converted
   and uploaded.
-- :func:`upload`: items are uploaded on a fresh connection: open it, wait for the
-  vehicle's HEARTBEAT, upload, read back and compare (``verify``), close. A fresh
-  connection per upload means a vehicle that restarted in between needs nothing special.
+- :func:`upload`: items are uploaded, read back and compared (``verify``), on an open
+  :class:`~igwo_planner.mission.link.VehicleLink` (the bridge keeps one per vehicle) or
+  on a fresh connection for a LinkConfig (the CLI: open it, wait for the vehicle's
+  HEARTBEAT, upload, close).
 
 Every failure is a :class:`~igwo_planner.mission.link.MissionError` (the vehicle did not
 take it) or a ValueError (bad input, refused before anything is sent), with a one-line
@@ -47,8 +48,9 @@ from igwo_planner.mission.files import MissionFileError, read_json, read_mission
 from igwo_planner.mission.items import (
     MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_MISSION, MissionConfig, MissionConfigError,
     MissionItem, path_to_items)
+from igwo_planner.mission.link import opened
 from igwo_planner.mission.protocol import (
-    LinkConfig, MissionClient, MissionRejectedError, UploadResult)
+    LinkConfig, MissionClient, MissionRejectedError, UploadResult, VehicleLink)
 import numpy as np
 
 Progress = Callable[[str, int, int], None]
@@ -122,34 +124,38 @@ def load(path: str | Path, mission: MissionConfig | None = None,
     return path_to_items(points, mission), mission.autopilot
 
 
-def upload(items: Sequence[MissionItem], link: LinkConfig, *, autopilot: str = 'px4',
+def upload(items: Sequence[MissionItem], link: LinkConfig | VehicleLink, *,
+           autopilot: str = 'px4',
            verify: bool = True, progress: Progress | None = None,
            cancel: Callable[[], bool] | None = None,
            mission_type: int = MAV_MISSION_TYPE_MISSION) -> UploadResult:
     """
-    Upload `items` on a fresh connection and, with `verify`, read them back identical.
+    Upload `items` and, with `verify`, read them back identical.
 
-    Waits for the vehicle's HEARTBEAT first (``link.heartbeat_timeout``). `autopilot`
+    On an open link (the bridge's), or on a fresh connection for a LinkConfig; waits for
+    the vehicle's HEARTBEAT first (``heartbeat_timeout``). `autopilot`
     says how the read-back is compared, `progress(stage, done, total)` reports the
     stages 'upload' and 'verify', `cancel` returning True aborts (the vehicle is told),
     `mission_type` uploads a fence or rally points instead. Raises MissionError when the
     vehicle does not take the items, ValueError for bad input.
     """
-    with MissionClient(link, cancel=cancel) as client:
-        client.wait_heartbeat()
-        return client.upload(items, verify=verify, autopilot=autopilot, progress=progress,
-                             mission_type=mission_type)
+    with opened(link, cancel) as vehicle:
+        return MissionClient(vehicle, cancel=cancel).upload(
+            items, verify=verify, autopilot=autopilot, progress=progress,
+            mission_type=mission_type)
 
 
 def upload_path(path_xy: Sequence[Sequence[float]] | np.ndarray, mission: MissionConfig,
-                link: LinkConfig, *, verify: bool = True, progress: Progress | None = None,
+                link: LinkConfig | VehicleLink, *, verify: bool = True,
+                progress: Progress | None = None,
                 cancel: Callable[[], bool] | None = None) -> UploadResult:
     """Convert a map-frame path with `mission` and :func:`upload` it (same errors)."""
     return upload(path_to_items(path_xy, mission), link, autopilot=mission.autopilot,
                   verify=verify, progress=progress, cancel=cancel)
 
 
-def upload_fence(polygons: Sequence[FencePolygon], link: LinkConfig, *, verify: bool = True,
+def upload_fence(polygons: Sequence[FencePolygon], link: LinkConfig | VehicleLink, *,
+                 verify: bool = True,
                  progress: Progress | None = None,
                  cancel: Callable[[], bool] | None = None) -> UploadResult:
     """
