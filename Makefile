@@ -1,5 +1,5 @@
 # One-command set-up and run. Every target installs what it needs first, idempotently:
-# the venv is rebuilt only when a pin, the nav2_msgs subset or the package metadata changed
+# the venv is rebuilt only when a pin, an interface package or the package metadata changed
 # (stamp files).
 
 PYTHON ?= python3
@@ -7,12 +7,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.stamp-installed
 WHEELS := $(VENV)/.stamp-wheels
-NAV2_MSGS := interfaces/nav2_msgs
-NAV2_MSGS_SOURCES := $(addprefix $(NAV2_MSGS)/,CMakeLists.txt package.xml \
-	action/ComputePathToPose.action action/ComputePathThroughPoses.action srv/IsPathValid.srv)
-NAV2_MSGS_STAMP := $(VENV)/.stamp-nav2_msgs
-NAV2_MSGS_BUILD := build/nav2_msgs
-NAV2_MSGS_LOG := $(VENV)/build-nav2_msgs.log
+# The interface packages PyPI has no wheel of, built from their verbatim definitions
+# (interfaces/<name>/README.md); each has its own stamp, build folder and log.
+INTERFACES := nav2_msgs tf2_msgs bond map_msgs
+INTERFACE_STAMPS := $(INTERFACES:%=$(VENV)/.stamp-%)
 RESULTS ?= results
 C_SOURCES := $(wildcard igwo_planner/*.c igwo_planner/*/*.c igwo_planner/*.h)
 
@@ -29,10 +27,11 @@ all: test
 
 install: $(STAMP)
 
-# The pinned wheels; then the nav2_msgs subset built against them (see
-# interfaces/nav2_msgs/README.md: no nav2_msgs wheel exists on PyPI), installed into the venv
-# itself (libraries in .venv/lib, Python in site-packages, ament index in .venv/share), where
-# the wheels' bootstrapper already puts .venv/lib on the library path; then the package.
+# The pinned wheels; then the interface packages built against them (see
+# interfaces/*/README.md: no nav2_msgs, tf2_msgs, bond or map_msgs wheel exists on PyPI),
+# installed into the venv itself (libraries in .venv/lib, Python in site-packages, ament
+# index in .venv/share), where the wheels' bootstrapper already puts .venv/lib on the
+# library path; then the package.
 $(WHEELS): requirements.txt requirements-dev.txt constraints.txt
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 10), "Python >= 3.10 required"'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -40,26 +39,29 @@ $(WHEELS): requirements.txt requirements-dev.txt constraints.txt
 	$(BIN)/pip install -q --disable-pip-version-check -r requirements-dev.txt -c constraints.txt
 	touch $@
 
-$(NAV2_MSGS_STAMP): $(WHEELS) $(NAV2_MSGS_SOURCES)
+# One interface package: $* is its name; its definitions and build files are its sources.
+.SECONDEXPANSION:
+$(INTERFACE_STAMPS): $(VENV)/.stamp-%: $(WHEELS) \
+		$$(wildcard interfaces/$$*/CMakeLists.txt interfaces/$$*/package.xml interfaces/$$*/*/*)
 	@missing=$$(for tool in cmake cc c++; do command -v $$tool > /dev/null || printf ' %s' $$tool; \
 		done; $(BIN)/python -c "import os, sysconfig; os.path.isfile(os.path.join(\
 		sysconfig.get_path('include'), 'Python.h')) or print(' Python.h', end='')"); \
-		[ -z "$$missing" ] || { echo "make: building nav2_msgs needs cmake, a C/C++ compiler" \
+		[ -z "$$missing" ] || { echo "make: building $* needs cmake, a C/C++ compiler" \
 		"and the Python headers, not found:$$missing; install them (Debian/Ubuntu:" \
 		"apt-get install cmake g++ python3-dev)" >&2; exit 1; }
-	@echo "building nav2_msgs (interfaces/nav2_msgs) into $(VENV), log: $(NAV2_MSGS_LOG)"
-	@rm -rf $(NAV2_MSGS_BUILD)
-	@{ env -u CMAKE_PREFIX_PATH -u AMENT_PREFIX_PATH cmake -S $(NAV2_MSGS) -B $(NAV2_MSGS_BUILD) \
+	@echo "building $* (interfaces/$*) into $(VENV), log: $(VENV)/build-$*.log"
+	@rm -rf build/$*
+	@{ env -u CMAKE_PREFIX_PATH -u AMENT_PREFIX_PATH cmake -S interfaces/$* -B build/$* \
 		-DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF -DCMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) \
 		-DCMAKE_INSTALL_PREFIX=$(CURDIR)/$(VENV) -DPython3_EXECUTABLE=$(CURDIR)/$(BIN)/python \
-		&& cmake --build $(NAV2_MSGS_BUILD) --parallel $$(nproc) \
-		&& cmake --install $(NAV2_MSGS_BUILD); } > $(NAV2_MSGS_LOG) 2>&1 \
-		|| { tail -n 30 $(NAV2_MSGS_LOG); echo "make: the nav2_msgs build failed;" \
-		"full log: $(NAV2_MSGS_LOG)" >&2; exit 1; }
+		&& cmake --build build/$* --parallel $$(nproc) \
+		&& cmake --install build/$*; } > $(VENV)/build-$*.log 2>&1 \
+		|| { tail -n 30 $(VENV)/build-$*.log; echo "make: the $* build failed;" \
+		"full log: $(VENV)/build-$*.log" >&2; exit 1; }
 	touch $@
 
 # The package, with its C extensions built in place (a C compiler and Python.h, checked above).
-$(STAMP): $(NAV2_MSGS_STAMP) setup.py setup.cfg package.xml $(C_SOURCES)
+$(STAMP): $(INTERFACE_STAMPS) setup.py setup.cfg package.xml $(C_SOURCES)
 	$(BIN)/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . \
 		> $(VENV)/install-package.log 2>&1 || { cat $(VENV)/install-package.log; exit 1; }
 	@mkdir -p $(ROS_LOG_DIR)
@@ -96,9 +98,10 @@ bench: $(STAMP)
 	mkdir -p docs/results/bench && cp $(RESULTS)/bench/*.json docs/results/bench/
 
 # Regenerate the transitive lock after changing a pin (run in a venv made from the pins);
-# nav2_msgs is the subset built here, not a wheel.
+# the interface packages are built here, not wheels.
 lock: $(STAMP)
-	$(BIN)/pip freeze --exclude-editable | grep -v -e '^-e' -e '^nav2_msgs==' > constraints.txt
+	$(BIN)/pip freeze --exclude-editable | grep -v -e '^-e' $(INTERFACES:%=-e '^%==') \
+		> constraints.txt
 
 clean:
 	rm -rf build install log $(RESULTS) *.egg-info
