@@ -43,3 +43,12 @@
     occupied_threshold: 65      # the planner's grid settings, repeated for the fence
     unknown_is_occupied: true
     inflation_radius: 0.0       # m
+    vehicle_frame: base_link    # TF child frame of the vehicle (the planner's robot_base_frame)
+    publish_vehicle_tf: true    # TF map_frame -> vehicle_frame from GLOBAL_POSITION_INT
+    telemetry_timeout: 1.0      # s without a valid position: stale, no TF
+    telemetry_rate: 10.0        # Hz of GLOBAL_POSITION_INT asked of a silent vehicle; 0 = never
+    max_vehicle_speed: 60.0     # m/s: a faster jump is a glitch, ignored
+    max_start_distance: 5.0     # m: a path starting further from the vehicle is refused
+    replan_on_map_change: false # replace a route a new map blocks
+    pause_on_no_path: true      # DO_PAUSE_CONTINUE 0 when no replacement exists, 1 when found
+    replan_timeout: 10.0        # s: an unanswered replan counts as no path

@@ -300,7 +300,8 @@ def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
             data.data, data.width, data.height, data.resolution, data.origin_x,
             data.origin_y))
         probe.diagnostic(lambda s: values(s).get('map_cells') == str(data.data.size), 10.0)
-        path = PATH + np.array([-2.0, -0.5])  # starts in tb3_sandbox's free space
+        # In tb3_sandbox's free space: the bridge refuses a path that leaves it.
+        path = np.array([[-2.0, -0.5], [0.0, -0.5], [1.5, -0.75], [2.0, -0.5], [0.5, -0.5]])
         probe.send_plan(path)
         probe.diagnostic(lambda s: values(s).get('plan_points') == str(len(path)), 10.0)
         response = probe.call()

@@ -54,6 +54,7 @@ before checking the signature, so one forged packet with a future timestamp woul
 genuine stream look like a replay; the check here verifies the signature first.
 """
 
+from collections import Counter
 from collections.abc import Callable, Iterator
 import contextlib
 from dataclasses import dataclass
@@ -361,6 +362,7 @@ class VehicleLink:
         self.resends = 0
         self.rejected = 0
         self.ignored = 0
+        self.foreign: Counter[str] = Counter()  # by type: from another system or component
         self._ping_seq = 0
         self._pings: dict[int, float] = {}
 
@@ -594,11 +596,10 @@ class VehicleLink:
                 self.rejected += 1
             return False
         cfg = self.config
-        if msg.get_srcSystem() != cfg.target_system:
+        if msg.get_srcSystem() != cfg.target_system or (
+                cfg.target_component and msg.get_srcComponent() != cfg.target_component):
             self.ignored += 1
-            return False
-        if cfg.target_component and msg.get_srcComponent() != cfg.target_component:
-            self.ignored += 1
+            self.foreign[mtype] += 1
             return False
         self._last_heard = now
         if mtype == 'HEARTBEAT':

@@ -16,7 +16,8 @@
 The mission bridge's ``/diagnostics`` status: the last upload, the plans, the counts.
 
 The level is the last upload's: OK when the vehicle took it (read back identical with
-``verify``), ERROR when it did not, with the reason as the message. A refused plan
+``verify``), ERROR when it did not or the last check refused its path (nothing sent),
+with the reason as the message. A refused plan
 (another frame, no poses, NaN) turns an OK into a WARN naming the reason until the next
 plan is taken, since the mission on the vehicle is then older than the newest plan. The
 hardware_id is the link's connection string, read when the status is published, so that
@@ -31,7 +32,8 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from igwo_planner.mission.protocol import UploadResult
 from igwo_planner.ros.status import NodeStatus
 
-_COUNTS = ('plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed')
+_COUNTS = ('plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed',
+           'paths_refused')
 
 
 class UploadStatus(NodeStatus):
@@ -106,6 +108,13 @@ class UploadStatus(NodeStatus):
             self._origin = origin
             self._busy = False
 
+    def path_refused(self, message: str) -> None:
+        """Count a path the last check refused (nothing was sent) and say why."""
+        with self._lock:
+            self._counts['paths_refused'] += 1
+            self._level, self._text = DiagnosticStatus.ERROR, message
+            self._busy = False
+
     def _current(self) -> DiagnosticStatus:
         level, text = self._level, self._text
         if self._refused and level == DiagnosticStatus.OK:
@@ -117,3 +126,27 @@ class UploadStatus(NodeStatus):
                   'fence_vertices': str(self._fence_vertices),
                   **{key: str(count) for key, count in self._counts.items()}}
         return self._message(level, text[:500], values, hardware_id=self._connection())
+
+
+class VehicleStatus(NodeStatus):
+    """
+    The bridge's second status, '<node>: vehicle': telemetry, mission progress, replans.
+
+    OK while positions come (or before any was expected); WARN when telemetry is stale
+    (the TF stopped) or the vehicle was paused for want of a path; ERROR never (an upload
+    failing is the other status's). The counts say how many positions were taken and
+    refused by reason, how many paths the defence check refused, replans and pauses.
+    """
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name, 'vehicle')
+        self._values: dict[str, str] = {}
+        self._level, self._text = DiagnosticStatus.OK, 'no telemetry yet'
+
+    def update(self, level: int, text: str, values: dict[str, str]) -> None:
+        """Replace the status (the node composes it from its core objects)."""
+        with self._lock:
+            self._level, self._text, self._values = level, text, dict(values)
+
+    def _current(self) -> DiagnosticStatus:
+        return self._message(self._level, self._text[:500], self._values)

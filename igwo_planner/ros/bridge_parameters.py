@@ -91,6 +91,24 @@ PARAMETERS: dict[str, Spec] = {
     'unknown_is_occupied': Spec(True, "the planner's unknown policy, for the fence"),
     'inflation_radius': Spec(0.0, "the planner's inflation radius, m: the band the fence may "
                              'use', (0.0, 100.0)),
+    'vehicle_frame': Spec('base_link', "the TF child frame of the vehicle's pose (the "
+                          "planner's robot_base_frame)"),
+    'publish_vehicle_tf': Spec(True, 'publish TF map_frame -> vehicle_frame from telemetry'),
+    'telemetry_timeout': Spec(1.0, 'after this long without a valid position the pose is '
+                              'stale: no TF, reported in /diagnostics, s', (0.05, 60.0)),
+    'telemetry_rate': Spec(10.0, 'GLOBAL_POSITION_INT rate asked of a vehicle that sends '
+                           'none (SET_MESSAGE_INTERVAL), Hz; 0 = never ask', (0.0, 100.0)),
+    'max_vehicle_speed': Spec(60.0, 'a position further from the last one than this speed '
+                              'allows (+5 m) is a glitch and ignored, m/s', (0.1, 1000.0)),
+    'max_start_distance': Spec(5.0, 'a path starting further than this from the vehicle '
+                               'is refused (when its position is known), m',
+                               (0.0, 100000.0)),
+    'replan_on_map_change': Spec(False, 'check the remaining route on every new map and '
+                                 'replace it by a new plan when blocked'),
+    'pause_on_no_path': Spec(True, 'pause the vehicle (DO_PAUSE_CONTINUE) when a blocked '
+                             'route has no replacement; continue when one is found'),
+    'replan_timeout': Spec(10.0, 'a replan the planner has not answered after this is '
+                           'taken as no path, s', (0.1, 600.0)),
 }
 
 
@@ -115,7 +133,7 @@ def _problem(name: str, value: Any) -> str:
         return f'fence_inclusion must be one of {", ".join(INCLUSIONS)}'
     if name == 'origin_source' and value not in ORIGIN_SOURCES:
         return f'origin_source must be one of {", ".join(ORIGIN_SOURCES)}'
-    if name in ('connection', 'map_frame') and not value:
+    if name in ('connection', 'map_frame', 'vehicle_frame') and not value:
         return f'{name} must not be empty'
     return ''
 

@@ -83,8 +83,8 @@ class Scheduler:
     the worker carries on. One condition variable guards
     the queue; the callbacks run without it held. With `preempt` off, a service request
     neither preempts a running topic goal nor goes before a pending one: the jobs run in
-    the order they arrived (the mission bridge: an upload is never redone, and the plan
-    that came last is the last one on the vehicle).
+    the order they arrived (the mission bridge: a service upload is not redone, while a
+    newer route, a topic goal, cancels a running one, so the newest route wins).
     """
 
     def __init__(self, run: Callable[[Job], None], on_error: Callable[[Exception], None],
@@ -115,9 +115,17 @@ class Scheduler:
 
     # ---------------------------------------------------------------- topic goals
 
-    def submit(self, goal: Any, source: str) -> None:
-        """Make `goal` the current topic goal: it replaces a pending one, cancels a running one."""
+    def submit(self, goal: Any, source: str, cancel_service: bool = False) -> None:
+        """
+        Make `goal` the current topic goal: it replaces a pending one, cancels a running one.
+
+        With `cancel_service` a running service request is canceled too (its caller gets
+        whatever the canceled run answers): the mission bridge's replan, which must not
+        wait for an upload of a route that the newest map blocks.
+        """
         with self._cond:
+            if cancel_service and self._running is not None and self._running.service:
+                self._running.cancel.set()
             self._queue_goal(Job(goal=goal, source=source))
 
     def replan(self, source: str, always: bool) -> bool:
@@ -178,7 +186,7 @@ class Scheduler:
         """
         Run `task` on the worker before the next job; it replaces a pending task of `key`.
 
-        For work a plan would do first anyway (compile kernels, per-map caches): running
+        For work a plan would do first anyway (the per-map caches): running
         it now, on the worker, takes it off the first plan's latency without doing it twice
         or in parallel with a plan on a small machine. Only the newest task per key runs
         (a map replaced before its preparation ran needs none); an exception it raises goes
