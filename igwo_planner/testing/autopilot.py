@@ -50,23 +50,18 @@ SIGTERM ends it cleanly.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
-import contextlib
 import ctypes
 import json
 import math
 import os
 from pathlib import Path
-import queue
-import signal
 import socket
-import subprocess
 import sys
 import threading
 import time
 from typing import Any, TextIO
 
-from igwo_planner.testing.processes import spawn
+from igwo_planner.testing.events import EventProcess, run_until_signalled
 
 _ITEM_FIELDS = ('seq', 'frame', 'command', 'current', 'autocontinue', 'param1', 'param2',
                 'param3', 'param4', 'x', 'y', 'z', 'mission_type')
@@ -173,43 +168,39 @@ def main(argv: list[str] | None = None) -> int:
                         help='publish this home position (degrees, degrees, metres AMSL)')
     parser.add_argument('--verbose', action='store_true', help="print all of MAVSDK's log")
     args = parser.parse_args(argv)
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    if args.out is None:
-        return serve(args.port, args.host, sys.stdout, args.transfer_timeout, args.verbose,
-                     stop, args.home)
-    with open(args.out, 'a', encoding='utf-8') as out:
-        return serve(args.port, args.host, out, args.transfer_timeout, args.verbose, stop,
-                     args.home)
+
+    def run(stop: threading.Event) -> int:
+        if args.out is None:
+            return serve(args.port, args.host, sys.stdout, args.transfer_timeout,
+                         args.verbose, stop, args.home)
+        with open(args.out, 'a', encoding='utf-8') as out:
+            return serve(args.port, args.host, out, args.transfer_timeout, args.verbose,
+                         stop, args.home)
+
+    return run_until_signalled(run)
 
 
-class AutopilotProcess:
+class AutopilotProcess(EventProcess):
     """
     The autopilot above as a child process, with its JSON events collected.
 
-    Started with :func:`~igwo_planner.testing.processes.spawn`: it dies with its parent.
-
     ``connection`` is the pymavlink connection string for a ground station
-    (``udpout:127.0.0.1:PORT``). ``stop()`` (also on leaving ``with``) sends SIGTERM and
-    kills after ``grace`` seconds; it is safe to call more than once.
+    (``udpout:127.0.0.1:PORT``); starting, waiting for events and stopping are
+    :class:`~igwo_planner.testing.events.EventProcess`'s.
     """
+
+    module = 'igwo_planner.testing.autopilot'
+    source = 'MAVSDK autopilot'
 
     def __init__(self, transfer_timeout: float | None = None, port: int = 0,
                  log_path: str | Path | None = None, env: dict | None = None,
                  home: tuple[float, float, float] | None = None) -> None:
         """Remember the options; :meth:`start` launches the process."""
+        super().__init__(log_path, env)
         self.transfer_timeout = transfer_timeout
         self.home = home
         self.requested_port = port
-        self.log_path = Path(log_path) if log_path else None
-        self.env = env
-        self.process: subprocess.Popen | None = None
         self.port: int | None = None
-        self.events: list[dict] = []
-        self._queue: queue.Queue = queue.Queue()
-        self._reader: threading.Thread | None = None
-        self._stderr = None
 
     @property
     def connection(self) -> str:
@@ -218,61 +209,18 @@ class AutopilotProcess:
             raise RuntimeError('autopilot not started')
         return f'udpout:127.0.0.1:{self.port}'
 
-    def start(self, timeout: float = 15.0) -> AutopilotProcess:
-        """Launch and wait for the 'ready' line; raise RuntimeError if it does not come."""
-        cmd = [sys.executable, '-m', 'igwo_planner.testing.autopilot',
-               '--port', str(self.requested_port)]
+    def arguments(self) -> list[str]:
+        """Return the flags of the options given."""
+        cmd = ['--port', str(self.requested_port)]
         if self.transfer_timeout is not None:
             cmd += ['--transfer-timeout', str(self.transfer_timeout)]
         if self.home is not None:
             cmd += ['--home', *(repr(float(v)) for v in self.home)]
-        if self.log_path is not None:
-            self.log_path.parent.mkdir(parents=True, exist_ok=True)
-            self._stderr = open(self.log_path, 'a', encoding='utf-8')  # noqa: SIM115
-        self.process = spawn(
-            cmd, stdout=subprocess.PIPE, stderr=self._stderr or subprocess.DEVNULL, text=True,
-            env=self.env)
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-        try:
-            ready = self.wait_event('ready', timeout=timeout)
-        except TimeoutError:
-            self.stop()
-            raise RuntimeError('MAVSDK autopilot did not start') from None
-        self.port = int(ready['port'])
-        return self
+        return cmd
 
-    def _read(self) -> None:
-        assert self.process is not None and self.process.stdout is not None
-        for line in self.process.stdout:
-            line = line.strip()
-            if not line.startswith('{'):
-                continue
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            self.events.append(record)
-            self._queue.put(record)
-        self._queue.put({'event': 'exit'})
-
-    def wait_event(self, kind: str, timeout: float = 10.0,
-                   predicate: Callable[[dict], bool] | None = None) -> dict:
-        """Return the next event of ``kind`` (after those already taken); TimeoutError if none."""
-        deadline = time.monotonic() + timeout
-        while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise TimeoutError(f'no {kind!r} event from the autopilot in {timeout} s')
-            try:
-                record = self._queue.get(timeout=remaining)
-            except queue.Empty:
-                continue
-            if record.get('event') == 'exit':
-                self._queue.put(record)
-                raise TimeoutError(f'autopilot exited before a {kind!r} event')
-            if record.get('event') == kind and (predicate is None or predicate(record)):
-                return record
+    def on_ready(self, record: dict) -> None:
+        """Take the port it listens on."""
+        self.port = int(record['port'])
 
     def wait_for_mission(self, timeout: float = 10.0, successful: bool = True) -> list[dict]:
         """Return the items of the next mission received (only SUCCESS ones by default)."""
@@ -283,46 +231,7 @@ class AutopilotProcess:
 
     def missions(self) -> list[dict]:
         """Return every 'mission' event so far."""
-        return [e for e in self.events if e.get('event') == 'mission']
-
-    def alive(self) -> bool:
-        """Whether the process is running."""
-        return self.process is not None and self.process.poll() is None
-
-    def kill(self) -> None:
-        """SIGKILL the process group at once (a crash, for fault tests)."""
-        if self.alive():
-            os.killpg(self.process.pid, signal.SIGKILL)
-            self.process.wait(timeout=5)
-
-    def stop(self, grace: float = 3.0) -> int | None:
-        """SIGTERM, then SIGKILL after ``grace`` s; return the exit code."""
-        if self.process is None:
-            return None
-        if self.process.poll() is None:
-            try:
-                os.killpg(self.process.pid, signal.SIGTERM)
-                self.process.wait(timeout=grace)
-            except (subprocess.TimeoutExpired, ProcessLookupError):
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(timeout=5)
-        if self._reader is not None:
-            self._reader.join(timeout=2)
-        if self.process.stdout is not None:
-            self.process.stdout.close()
-        if self._stderr is not None:
-            self._stderr.close()
-            self._stderr = None
-        return self.process.returncode
-
-    def __enter__(self) -> AutopilotProcess:
-        """Start unless started."""
-        return self if self.process is not None else self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        """Stop."""
-        self.stop()
+        return self.log.of('mission')
 
 
 if __name__ == '__main__':

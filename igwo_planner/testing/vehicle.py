@@ -51,8 +51,12 @@ class FakeVehicle:
     downloads (MISSION_REQUEST_INT and the legacy MISSION_REQUEST), MISSION_CLEAR_ALL and
     MISSION_SET_CURRENT, heartbeats at 5 Hz unless ``heartbeat`` is False. With ``key`` it
     signs and accepts only messages signed with it. It listens on ``port`` (0: a free one;
-    a fixed one restarts a vehicle where the client left it) and takes mission messages
-    only from the ground station's system and of the types in ``mission_types``.
+    a fixed one restarts a vehicle where the client left it), or with ``device`` opens that
+    serial device at ``baud`` instead (a :class:`~igwo_planner.testing.pty_cable.PtyCable`
+    end: the ground station opens the cable's other end). It takes mission messages only
+    from the ground station's system and of the types in ``mission_types``. A subclass
+    sends what it sends periodically from :meth:`tick`, which the serving loop calls
+    between messages.
 
     ``mission`` is what it stores; ``received`` every message that passed signing (under
     ``lock``), ``rejected`` the count of dropped ones, ``counts`` the MISSION_COUNTs seen,
@@ -66,11 +70,18 @@ class FakeVehicle:
     LINK_ID = 1
 
     def __init__(self, key: bytes | None = None, heartbeat: bool = True,
-                 item_timeout: float = 0.1, port: int = 0) -> None:
+                 item_timeout: float = 0.1, port: int = 0, device: str | None = None,
+                 baud: int = 57600) -> None:
         """Bind the port now (``port`` and ``connection`` are known at once); serve on enter."""
-        self.conn = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1,
-                                               source_component=1)
-        self.port = self.conn.port.getsockname()[1]
+        self.device = device
+        if device is None:
+            self.conn = mavutil.mavlink_connection(f'udpin:127.0.0.1:{port}', source_system=1,
+                                                   source_component=1)
+            self.port = self.conn.port.getsockname()[1]
+        else:
+            self.conn = mavutil.mavlink_connection(device, baud=baud, source_system=1,
+                                                   source_component=1)
+            self.port = None
         if key is not None:
             self.conn.setup_signing(key, sign_outgoing=True, link_id=self.LINK_ID)
         self.heartbeat = heartbeat
@@ -81,13 +92,17 @@ class FakeVehicle:
         self.counts = 0
         self.uploads = 0
         self._rx: dict | None = None
+        self._next_heartbeat = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self.lock = threading.Lock()
 
     @property
     def connection(self) -> str:
-        """Return the pymavlink connection string that reaches the vehicle."""
+        """Return the pymavlink connection string that reaches the vehicle over UDP."""
+        if self.port is None:
+            raise RuntimeError(f'the vehicle is on the serial device {self.device}: the '
+                               'ground station opens the other end of its cable')
         return f'udpout:127.0.0.1:{self.port}'
 
     def __enter__(self) -> FakeVehicle:
@@ -107,13 +122,9 @@ class FakeVehicle:
             return [m.get_type() for m in self.received]
 
     def _run(self) -> None:
-        next_heartbeat = 0.0
         while not self._stop.is_set():
             now = time.monotonic()
-            if self.heartbeat and now >= next_heartbeat:
-                self.conn.mav.heartbeat_send(MAV.MAV_TYPE_QUADROTOR, self.autopilot_type, 0, 0,
-                                             MAV.MAV_STATE_STANDBY)
-                next_heartbeat = now + 0.2
+            self.tick(now)
             if self._rx is not None and now - self._rx['t'] > self.item_timeout:
                 self.request(self._rx['next'])
             msg = self.conn.recv_match(blocking=True, timeout=0.01)
@@ -127,6 +138,17 @@ class FakeVehicle:
             if msg.get_srcSystem() == GCS[0] and getattr(
                     msg, 'mission_type', MAV.MAV_MISSION_TYPE_MISSION) in self.mission_types:
                 self.handle(msg)
+
+    def tick(self, now: float) -> None:
+        """Send what is due at ``now`` (monotonic seconds): the 5 Hz heartbeat."""
+        if self.heartbeat and now >= self._next_heartbeat:
+            self.send_heartbeat()
+            self._next_heartbeat = now + 0.2
+
+    def send_heartbeat(self) -> None:
+        """Send one HEARTBEAT: a quadrotor on standby, no mode."""
+        self.conn.mav.heartbeat_send(MAV.MAV_TYPE_QUADROTOR, self.autopilot_type, 0, 0,
+                                     MAV.MAV_STATE_STANDBY)
 
     def handle(self, msg: Any) -> None:
         """Answer one message from the ground station."""
