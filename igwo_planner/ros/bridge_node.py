@@ -102,7 +102,7 @@ from nav2_msgs.action import ComputePathToPose
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 from rclpy.action import ActionClient
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
@@ -112,6 +112,7 @@ NODE_NAME = 'mission_bridge'
 # the planner publishes it (a volatile subscription also matches a transient-local one).
 PLAN_QOS = PATH_QOS
 TF_PERIOD = 0.05  # s between re-stamped TFs (see the module docstring)
+REPLAN_POLL = 0.02  # s between looks at the planner's answer
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,8 @@ class MissionBridgeNode(Node):
         self._replan_path: np.ndarray | None = None  # the replacement being uploaded
         self._held_plan: np.ndarray | None = None    # a plan that came during a replan
         self._replan_asked = 0.0
+        self._wanted: int | None = None   # the map version a plan is to be asked on
+        self._asked: tuple[int, Any, Any] | None = None  # (version, goal future, result)
         self._watched: tuple | None = None           # the PositionFilter's settings
         self._stale_logged = True
         name = self.get_fully_qualified_name()
@@ -176,13 +179,21 @@ class MissionBridgeNode(Node):
         self._tf_pub = self.create_publisher(TFMessage, '/tf', TF_QOS)
         self._pose_pub = self.create_publisher(PoseStamped, 'vehicle_pose', POSE_QOS)
         self.create_subscription(Path, 'plan', self._on_plan, PLAN_QOS)
-        self.create_subscription(OccupancyGrid, 'map', self._on_map, MAP_QOS)
+        # rclpy's ActionClient is not thread-safe (ros2/rclpy#1123: a response taken while
+        # another thread's send_goal_async has not registered its request is dropped), so
+        # everything that asks the planner runs in one mutually exclusive group with it,
+        # and its futures are polled there (a done callback would run on any thread).
+        replan_group = MutuallyExclusiveCallbackGroup()
+        self.create_subscription(OccupancyGrid, 'map', self._on_map, MAP_QOS,
+                                 callback_group=replan_group)
         for service, kind in (('upload_mission', 'plan'), ('upload_fence', 'fence')):
             self.create_service(Trigger, service, partial(self._on_service, kind),
                                 callback_group=MutuallyExclusiveCallbackGroup())
         self._planner = ActionClient(self, ComputePathToPose, 'compute_path_to_pose',
-                                     callback_group=ReentrantCallbackGroup())
-        self.create_timer(float(values['diagnostics_period']), self._tick)
+                                     callback_group=replan_group)
+        self.create_timer(float(values['diagnostics_period']), self._tick,
+                          callback_group=replan_group)
+        self.create_timer(REPLAN_POLL, self._replan_step, callback_group=replan_group)
         self.create_timer(TF_PERIOD, self._restamp)
         self._jobs.start()
         self._jobs.background('link', self._open_link)
@@ -316,6 +327,7 @@ class MissionBridgeNode(Node):
         self._replanner.pause_on_no_path = values['pause_on_no_path']
         if self._replanner.map_changed(version, blocked) == PLAN:
             self._ask_planner(version)
+            self._replan_step()  # at once: this callback is in the replan group
 
     def _watched_route(self) -> np.ndarray | None:
         if self._replanner.state == 'uploading':
@@ -328,31 +340,43 @@ class MissionBridgeNode(Node):
         return progress.remaining_route(fix.xy)
 
     def _ask_planner(self, version: int) -> None:
-        progress = self._session.progress
-        goal = ComputePathToPose.Goal(use_start=False)
-        goal.goal.header.frame_id = self._values()['map_frame']
-        goal.goal.header.stamp = self.get_clock().now().to_msg()
-        goal.goal.pose.position.x, goal.goal.pose.position.y = (float(v) for v in progress.goal)
-        goal.goal.pose.orientation.w = 1.0
+        """Ask for a plan on map `version` (sent from the replan group: now or next poll)."""
+        self._wanted = version
         self._replan_asked = time.monotonic()
-        self.get_logger().info(f'route blocked by map {version}: replanning to '
-                               f'({progress.goal[0]:.2f}, {progress.goal[1]:.2f})')
-        self._planner.send_goal_async(goal).add_done_callback(
-            partial(self._on_goal_response, version))
 
-    def _on_goal_response(self, version: int, future: Any) -> None:
-        handle = future.result()
-        if handle is None or not handle.accepted:
-            self._plan_done(version, None, 'the planner refused the goal')
+    def _replan_step(self) -> None:
+        """Send the wanted plan request, or move the one asked along (in the replan group)."""
+        if self._wanted is not None:
+            version, self._wanted = self._wanted, None
+            progress = self._session.progress
+            goal = ComputePathToPose.Goal(use_start=False)
+            goal.goal.header.frame_id = self._values()['map_frame']
+            goal.goal.header.stamp = self.get_clock().now().to_msg()
+            goal.goal.pose.position.x, goal.goal.pose.position.y = (
+                float(v) for v in progress.goal)
+            goal.goal.pose.orientation.w = 1.0
+            self.get_logger().info(f'route blocked on map {version}: replanning to '
+                                   f'({progress.goal[0]:.2f}, {progress.goal[1]:.2f})')
+            self._asked = (version, self._planner.send_goal_async(goal), None)
             return
-        handle.get_result_async().add_done_callback(partial(self._on_plan_result, version))
-
-    def _on_plan_result(self, version: int, future: Any) -> None:
-        result = future.result().result
-        if result.error_code == 0 and result.path.poses:
-            self._plan_done(version, convert.path_to_array(result.path), '')
-        else:
-            self._plan_done(version, None, result.error_msg or f'error {result.error_code}')
+        if self._asked is None:
+            return
+        version, sent, result = self._asked
+        if result is None and sent.done():
+            handle = sent.result()
+            if handle is None or not handle.accepted:
+                self._asked = None
+                self._plan_done(version, None, 'the planner refused the goal')
+            else:
+                self._asked = (version, sent, handle.get_result_async())
+        elif result is not None and result.done():
+            self._asked = None
+            answer = result.result().result
+            if answer.error_code == 0 and answer.path.poses:
+                self._plan_done(version, convert.path_to_array(answer.path), '')
+            else:
+                self._plan_done(version, None,
+                                answer.error_msg or f'error {answer.error_code}')
 
     def _plan_done(self, version: int, path: np.ndarray | None, why: str) -> None:
         values, newest = self._values(), self._map_version
