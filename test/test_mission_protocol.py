@@ -738,3 +738,20 @@ def _map_fence_at(origin: GeoOrigin) -> list[FencePolygon]:
     grid = mapfile.load_grid(MAPS / 'tb3_sandbox.yaml', inflation_radius=0.2)
     start = (float(TB3_START[0]), float(TB3_START[1]))
     return fence_to_polygons(build_fence(grid, max_vertices=400, start=start), origin)
+
+
+def test_cli_upload_with_the_vehicle_s_home_as_origin(tmp_path: Path) -> None:
+    plan = tmp_path / 'plan.json'
+    path = [[0.0, 0.0], [12.0, 4.0], [20.0, -6.0]]
+    plan.write_text(json.dumps({'feasible': True, 'path': path}))
+    with FenceVehicle(home=HOME) as vehicle:
+        done = _cli('upload', '--path', str(plan), '--origin-from', 'home_position',
+                    '--connection', vehicle.connection, '--quiet')
+        stored = vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]
+    assert done.returncode == 0, done.stderr
+    assert 'at origin lat 47.3980000 lon 8.5460000 alt 489.00 m (home_position' in done.stdout
+    home = GeoOrigin(HOME[0] / 1e7, HOME[1] / 1e7, HOME[2] / 1e3)
+    assert np.allclose(mission_items.items_to_path(stored, home), path, atol=0.02)
+    both = _cli('upload', '--path', str(plan), '--origin-from', 'home_position', '--origin',
+                '47', '8', '0', '--connection', 'udpout:127.0.0.1:9')
+    assert both.returncode == 2 and 'not both' in both.stderr

@@ -26,8 +26,8 @@
     igwo-mission fence --map maps/tb3_sandbox.yaml --origin-from home_position
         --inclusion extent --max-vertices 200 --connection udpout:127.0.0.1:14540
 
-``fence --origin-from gps_global_origin|home_position`` asks the vehicle for the map origin
-instead of ``--origin`` (no answer: exit 1, never a default).
+``fence`` and ``upload`` take ``--origin-from gps_global_origin|home_position``: ask the
+vehicle for the map origin instead of ``--origin`` (no answer: exit 1, never a default).
 
 ``--path`` is an ``igwo-plan --json`` output (its ``path``, map-frame metres, converted with
 ``--origin`` and the mission options) or a mission file (QGC WPL 110 or ``.plan``, uploaded
@@ -59,7 +59,7 @@ from igwo_planner.mission.items import (
     AUTOPILOTS, GeoOrigin, MISSION_TYPE_NAMES, MissionConfig, MissionConfigError, MissionItem)
 from igwo_planner.mission.origin import fetch_origin, VEHICLE_SOURCES
 from igwo_planner.mission.protocol import (
-    LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
+    LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult, VehicleLink)
 from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_fence
 
 EXIT_OK = 0
@@ -158,6 +158,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='do not read the mission back (acceptance by MISSION_ACK only)')
     up.add_argument('--json', action='store_true',
                     help='print the result as one JSON object instead of a line')
+    up.add_argument('--origin-from', choices=VEHICLE_SOURCES,
+                    help='ask the vehicle for the map origin instead of --origin: its EKF '
+                         'origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION), on the '
+                         'connection the upload then uses')
     _add_mission_options(up)
     _add_link_options(up)
     down = sub.add_parser('download', help="save the vehicle's mission to a file",
@@ -253,6 +257,26 @@ def load_mission(args: argparse.Namespace) -> tuple[list[MissionItem], str]:
         raise BadInputError('--origin LAT LON ALT is required to convert a path') from None
     except (MissionConfigError, MissionFileError) as exc:
         raise BadInputError(str(exc)) from None
+
+
+def _upload(args: argparse.Namespace, config: LinkConfig, items: list[MissionItem],
+            autopilot: str, progress: Any) -> UploadResult:
+    """Upload; with ``--origin-from`` on one connection that first asks for the origin."""
+    if args.origin_from is None:
+        return upload(items, config, autopilot=autopilot, verify=not args.no_verify,
+                      progress=progress)
+    with VehicleLink(config) as link:
+        try:
+            fetched = fetch_origin(link, args.origin_from)
+        except MissionConfigError as exc:  # the vehicle's origin is not on the globe
+            raise MissionError(str(exc)) from None
+        origin = fetched.origin
+        args.origin = [origin.lat, origin.lon, origin.alt]
+        items, autopilot = load_mission(args)
+        result = upload(items, link, autopilot=autopilot, verify=not args.no_verify,
+                        progress=progress)
+    result.notes.append(f'origin {fetched.describe()}')
+    return result
 
 
 def link_config(args: argparse.Namespace) -> LinkConfig:
@@ -383,7 +407,10 @@ def run(args: argparse.Namespace) -> int:
         print(f'wrote {len(items)} items to {args.out} ({args.format})')
         return EXIT_OK
     if args.command == 'upload':
-        items, autopilot = load_mission(args)
+        if args.origin_from is not None and args.origin is not None:
+            raise BadInputError('give --origin or --origin-from, not both')
+        # With --origin-from the path is converted once the vehicle has said its origin.
+        items, autopilot = ([], '') if args.origin_from else load_mission(args)
     elif args.command == 'download':
         fmt = args.format or ('plan' if args.out.suffix.lower() == '.plan' else (
             'wpl' if args.out.suffix.lower() in ('.waypoints', '.wpl', '.txt') else None))
@@ -394,10 +421,10 @@ def run(args: argparse.Namespace) -> int:
     progress = _Progress(enabled=not args.quiet)
     try:
         if args.command == 'upload':
-            result = upload(items, config, autopilot=autopilot, verify=not args.no_verify,
-                            progress=progress)
+            result = _upload(args, config, items, autopilot, progress)
             progress.close()
-            print(_result_json(result) if args.json else result.message)
+            origin = '' if args.origin_from is None else f' at {result.notes[-1]}'
+            print(_result_json(result) if args.json else result.message + origin)
             return EXIT_OK
         with MissionClient(config) as client:
             client.wait_heartbeat()
