@@ -51,7 +51,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'planner = igwo_planner.ros.planner_node:main',
+            'planner = igwo_planner.ros.lifecycle:main',
             'mission_bridge = igwo_planner.ros.bridge_node:main',
             'igwo-plan = igwo_planner.cli.plan:main',
             'igwo-mission = igwo_planner.cli.mission:main',

@@ -20,7 +20,10 @@
     max_planning_time: 5.0      # s per plan; 0 = no limit
     path_resolution: 0.0        # m, densify the published path; 0 = off
     replan_on_map_update: false # re-plan the current goal when a new map arrives
-    use_odom_start: false       # start from `odom` instead of start_pose / initialpose
+    use_odom_start: false       # start from `odom` instead of the TF pose / start_pose
+    global_frame: ''            # frame of the plans (Nav2's global_frame); '' = the map's frame_id
+    robot_base_frame: base_link # its TF pose in global_frame is the start when none is sent
+    transform_tolerance: 0.3    # s a TF lookup waits; an older robot pose is TF_ERROR
     progress_period: 0.1        # s between plan_progress messages; 0 = every improvement
     planner_ids: [GridBased]    # planner_id values the Nav2 actions accept (Nav2's default BT sends GridBased)
     managed: false              # true: a lifecycle node for nav2_lifecycle_manager (start-up only)

@@ -83,14 +83,14 @@ class Nav2Client:
         """Make an ActionClient request on the probe's spin thread (see ProbeNode)."""
         return self.probe.on_spin_thread(call, *args, timeout=STARTUP_S)
 
-    def send(self, goal: Any) -> Any:
-        """Send `goal` (a Goal message) and return its accepted goal handle."""
+    def send(self, goal: Any, accepted: bool = True) -> Any:
+        """Send `goal` (a Goal message) and return its goal handle, accepted (or not)."""
         client = self.clients[ComputePathToPose if isinstance(goal, ComputePathToPose.Goal)
                               else ComputePathThroughPoses]
         assert client.wait_for_server(timeout_sec=STARTUP_S), 'the action server is not up'
         handle = wait(self.on_spin_thread(client.send_goal_async, goal), STARTUP_S,
                       'the goal response')
-        assert handle.accepted, 'the goal was rejected'
+        assert handle.accepted == accepted, f'the goal was {"not " * accepted}accepted'
         return handle
 
     def cancel(self, handle: Any) -> Any:
@@ -361,16 +361,14 @@ def test_a_managed_planner_plans_only_while_active(
         graph: Graph) -> None:
     probe, planners, nav2 = graph.probe, graph.planners, graph.nav2
     probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(make_map())
-    planners.start(params={'managed': True})
+    process = planners.start(params={'managed': True})
     wait_for_planner(probe, planners)
 
     def refuses() -> None:
-        status, result = nav2.plan(to_pose(GOAL))
-        assert (status, result.error_code) == (GoalStatus.STATUS_ABORTED, TO_POSE.UNKNOWN)
-        assert 'not active' in result.error_msg
+        """Goals are rejected (Nav2's SimpleActionServer), make_plan answers empty."""
+        nav2.send(to_pose(GOAL), accepted=False)
+        nav2.send(through([GOAL]), accepted=False)
         assert len(probe.make_plan(pose(*START), pose(*GOAL))) == 0
-        status, result = nav2.plan(through([GOAL]))
-        assert 'not active' in result.error_msg
     assert lifecycle(probe) == State.PRIMARY_STATE_UNCONFIGURED
     refuses()
     assert lifecycle(probe, Transition.TRANSITION_CONFIGURE) == State.PRIMARY_STATE_INACTIVE
@@ -384,6 +382,7 @@ def test_a_managed_planner_plans_only_while_active(
     assert lifecycle(probe, Transition.TRANSITION_CLEANUP) == State.PRIMARY_STATE_UNCONFIGURED
     assert lifecycle(probe, Transition.TRANSITION_UNCONFIGURED_SHUTDOWN) == \
         State.PRIMARY_STATE_FINALIZED
+    assert process.log().count('goal rejected: the planner is not active') == 6
 
 
 def test_an_unmanaged_planner_has_no_lifecycle_services(

@@ -275,17 +275,15 @@ def test_each_bad_pose_is_refused_with_a_diagnostics_error_and_the_node_keeps_an
     probe.wait_for(lambda: 'start set from start_pose' in planner.log(), ANSWER_S,
                    'the good start to arrive')
 
+    # A pose in another frame is no refusal on arrival: the plan transforms it, and with no
+    # TF the goal ends TF_ERROR (a start in another frame is tested in test_nav2_bringup).
     topic_cases: list[tuple[str, Callable[[], None], str]] = [
         ('goal_pose in frame odom', lambda: goal_pub.publish(pose(*GOAL, 'odom')),
-         "goal refused: goal is in frame 'odom'"),
+         "goal is in frame 'odom' and cannot be transformed"),
         ('goal_pose NaN quaternion', lambda: goal_pub.publish(_nan_q(pose(*GOAL))),
          'goal refused: goal orientation is not finite'),
-        ('start_pose in frame base_link', lambda: start_pub.publish(
-            pose(5.0, 5.0, 'base_link')), 'start refused (start_pose): start is in frame'),
         ('start_pose NaN quaternion', lambda: start_pub.publish(_nan_q(pose(5.0, 5.0))),
          'start refused (start_pose): start orientation is not finite'),
-        ('initialpose in frame odom', lambda: initial_pub.publish(_initial(5.0, 5.0, 'odom')),
-         "start refused (initialpose): start is in frame 'odom'"),
         ('initialpose NaN quaternion', lambda: initial_pub.publish(_nan_q(_initial(5.0, 5.0))),
          'start refused (initialpose): start orientation is not finite'),
     ]
@@ -299,18 +297,22 @@ def test_each_bad_pose_is_refused_with_a_diagnostics_error_and_the_node_keeps_an
     assert not plans, 'a refused goal was planned and published'
 
     service_cases = [
-        ('make_plan start in frame odom', pose(*START, 'odom'), pose(*GOAL), "frame 'odom'"),
+        ('make_plan start in frame odom', pose(*START, 'odom'), pose(*GOAL),
+         "start (make_plan) is in frame 'odom'", 'TF_ERROR'),
         ('make_plan goal in frame base_link', pose(*START), pose(*GOAL, 'base_link'),
-         "frame 'base_link'"),
-        ('make_plan start NaN quaternion', _nan_q(pose(*START)), pose(*GOAL), 'not finite'),
-        ('make_plan goal NaN quaternion', pose(*START), _nan_q(pose(*GOAL)), 'not finite'),
-        ('make_plan goal NaN position', pose(*START), pose(math.nan, 3.0), 'not finite'),
+         "goal is in frame 'base_link'", 'TF_ERROR'),
+        ('make_plan start NaN quaternion', _nan_q(pose(*START)), pose(*GOAL), 'not finite',
+         'INVALID_POSE'),
+        ('make_plan goal NaN quaternion', pose(*START), _nan_q(pose(*GOAL)), 'not finite',
+         'INVALID_POSE'),
+        ('make_plan goal NaN position', pose(*START), pose(math.nan, 3.0), 'not finite',
+         'INVALID_POSE'),
     ]
-    for name, start, goal, needle in service_cases:
+    for name, start, goal, needle, reason in service_cases:
         since = len(probe.diagnostics)
         assert len(probe.make_plan(start, goal)) == 0, f'{name}: a path was returned'
         status = probe.wait_error(since, needle)
-        assert 'INVALID_POSE' in status.message, (name, status.message)
+        assert reason in status.message, (name, status.message)
 
     # The refused starts left the good one in place: a topic goal plans from START.
     goal_pub.publish(pose(*GOAL))

@@ -321,11 +321,18 @@ def test_bad_inputs_are_refused_and_the_node_keeps_answering(
     start_pub.publish(pose(math.nan, 1.0))
     for bad_goal in (pose(*GOAL, 'odom'), pose(math.nan, 3.0), pose(3.0, math.inf), nan_q):
         goal_pub.publish(bad_goal)
-    refusals = ['map refused'] * len(bad_maps) + ['goal refused'] * 4 + ['start refused'] * 2
+    # Poses in another frame are not refused on arrival: the plan transforms them through
+    # TF, and with no TF the goal in 'odom' ends TF_ERROR (an initialpose in 'odom' is a
+    # start like any other until then).
+    refusals = ['map refused'] * len(bad_maps) + ['goal refused'] * 3 + ['start refused']
     probe.wait_for(lambda: len([s for d in diagnostics for s in d.status
                                 if s.level == DiagnosticStatus.ERROR
                                 and 'refused' in s.message]) >= len(refusals),
                    10.0, 'an ERROR diagnostics status for every bad input')
+    probe.wait_for(lambda: any(s.level == DiagnosticStatus.ERROR and 'TF_ERROR' in s.message
+                               and "frame 'odom'" in s.message
+                               for d in diagnostics for s in d.status),
+                   10.0, 'TF_ERROR for the goal in odom')
 
     # Bad service requests answer with an empty path.
     assert len(probe.make_plan(pose(math.nan, 2.0), pose(*GOAL))) == 0

@@ -16,7 +16,7 @@
 
 import math
 
-from geometry_msgs.msg import Pose, Quaternion
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 from igwo_planner.ros import convert
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
@@ -106,11 +106,13 @@ def test_pose_to_xy_refuses_nan_positions_and_quaternions() -> None:
         convert.pose_to_xy(pose)
 
 
-def test_frames_other_than_the_map_are_refused_and_empty_means_the_map() -> None:
-    convert.check_frame('map', 'map')
-    convert.check_frame('', 'map')
-    with pytest.raises(convert.MessageError, match="'odom'"):
-        convert.check_frame('odom', 'map', 'goal')
+def test_only_a_start_left_at_its_defaults_is_unset() -> None:
+    assert convert.is_unset(PoseStamped())
+    framed = PoseStamped()
+    framed.header.frame_id = 'map'
+    moved = PoseStamped()
+    moved.pose.position.x = 0.5
+    assert not convert.is_unset(framed) and not convert.is_unset(moved)
 
 
 def test_a_make_plan_tolerance_must_be_finite_and_not_negative() -> None:

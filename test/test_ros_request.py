@@ -24,7 +24,8 @@ from igwo_planner import collision
 from igwo_planner.ros import convert
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import grid_options, PARAMETERS
-from igwo_planner.ros.request import attempt, Outcome, Start, throttled
+from igwo_planner.ros.request import attempt, no_transforms, Outcome, Start, throttled
+from igwo_planner.ros.transforms import TransformError
 from igwo_planner.testing.messages import pose
 import numpy as np
 import pytest
@@ -45,10 +46,21 @@ def snapshot(frame_id: str = 'map') -> MapSnapshot:
 START = Start(np.array([1.0, 1.0]), 'map', 'start_pose')
 
 
+def shift(dx: float, dy: float) -> Any:
+    """Return a to_frame that moves every pose from 'odom' by (dx, dy) and knows no other."""
+    def to_frame(msg: PoseStamped, frame: str) -> PoseStamped:
+        if msg.header.frame_id != 'odom':
+            raise TransformError(f'"{msg.header.frame_id}" passed to lookupTransform '
+                                 'argument source_frame does not exist.')
+        return pose(msg.pose.position.x + dx, msg.pose.position.y + dy, frame)
+    return to_frame
+
+
 def run(goal: PoseStamped, start: Any = START, tolerance: float = 0.0,
-        snap: MapSnapshot | None = None, **values: Any) -> Outcome:
+        snap: MapSnapshot | None = None, to_frame: Any = no_transforms,
+        **values: Any) -> Outcome:
     return attempt(goal, start, tolerance, snap or snapshot(), {**VALUES, **values},
-                   cancel=lambda: False, progress=lambda path: None)
+                   cancel=lambda: False, progress=lambda path: None, to_frame=to_frame)
 
 
 def test_a_topic_goal_is_planned_around_the_wall() -> None:
@@ -73,19 +85,14 @@ def test_without_a_map_or_a_start_the_request_waits() -> None:
     assert (no_map.reason, no_map.message, no_map.waiting) == (
         'NO_MAP', 'no map received yet', True)
     assert not no_map.found and no_map.goal == 'goal=(?)'
-    no_start = run(pose(9.0, 1.0), start=None)
-    assert no_start.waiting and 'start_pose or initialpose' in no_start.message
-    assert 'publish odom' in run(pose(9.0, 1.0), start=None, use_odom_start=True).message
+    why = Outcome('NO_START', 'no robot pose')
+    assert run(pose(9.0, 1.0), start=why) is why and why.waiting
     assert not run(pose(9.0, 1.0)).waiting
 
 
 @pytest.mark.parametrize('goal, start, tolerance, needle, goal_text', [
     (pose(math.nan, 1.0), pose(1.0, 1.0, 'odom'), 0.0, 'goal position', 'goal=(?)'),
-    (pose(9.0, 1.0, 'odom'), pose(math.nan, 1.0), 0.0, "goal is in frame 'odom'",
-     'goal=(9.00, 1.00)'),
     (pose(9.0, 1.0), pose(math.inf, 1.0, 'odom'), 0.0, 'start position', 'goal=(9.00, 1.00)'),
-    (pose(9.0, 1.0), pose(1.0, 1.0, 'odom'), math.nan, "start (make_plan) is in frame 'odom'",
-     'goal=(9.00, 1.00)'),
     (pose(9.0, 1.0), START, -0.5, 'tolerance must be finite and >= 0', 'goal=(9.00, 1.00)'),
     (pose(9.0, 1.0), START, math.nan, 'tolerance', 'goal=(9.00, 1.00)'),
 ])
@@ -97,9 +104,33 @@ def test_the_first_bad_input_is_reported_as_invalid_pose(
     assert outcome.goal == goal_text
 
 
-def test_a_topic_start_in_another_frame_names_its_source() -> None:
-    odom = Start(np.array([1.0, 1.0]), 'odom', 'odom')
-    assert "start (odom) is in frame 'odom'" in run(pose(9.0, 1.0), odom).message
+def test_poses_in_another_frame_are_transformed_into_the_maps() -> None:
+    """A goal, a request's start and a topic start in 'odom' all go through to_frame."""
+    odom_to_map = shift(0.5, -0.5)
+    outcome = run(pose(8.5, 1.5, 'odom'), start=pose(0.5, 2.5, 'odom'), to_frame=odom_to_map)
+    assert outcome.found and outcome.goal == 'goal=(9.00, 1.00)'
+    np.testing.assert_allclose(outcome.path[[0, -1]], [[1.0, 2.0], [9.0, 1.0]])
+    topic = Start(np.array([0.5, 1.5]), 'odom', 'start_pose')
+    np.testing.assert_allclose(run(pose(9.0, 1.0), topic, to_frame=odom_to_map).path[0],
+                               [1.0, 1.0])
+
+
+@pytest.mark.parametrize('goal, start, needle', [
+    (pose(9.0, 1.0, 'odom'), START, "goal is in frame 'odom'"),
+    (pose(9.0, 1.0), pose(1.0, 1.0, 'world'), "start (make_plan) is in frame 'world'"),
+    (pose(9.0, 1.0), Start(np.array([1.0, 1.0]), 'world', 'initialpose'),
+     "start (initialpose) is in frame 'world'"),
+])
+def test_a_pose_tf_cannot_transform_is_tf_error_with_the_lookups_reason(
+        goal: PoseStamped, start: Any, needle: str) -> None:
+    outcome = run(goal, start, to_frame=shift(0.0, 0.0) if 'odom' not in needle
+                  else no_transforms)
+    assert (outcome.reason, outcome.input_error, outcome.found) == ('TF_ERROR', True, False)
+    assert needle in outcome.message and "the map frame 'map'" in outcome.message
+    assert ('does not exist' if 'odom' not in needle else 'no TF buffer') in outcome.message
+
+
+def test_a_start_in_the_maps_frame_by_name_needs_no_transform() -> None:
     assert run(pose(9.0, 1.0, 'world'), snap=snapshot('world'),
                start=Start(np.array([1.0, 1.0]), 'world', 'initialpose')).found
 

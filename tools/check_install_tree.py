@@ -36,7 +36,8 @@ import tempfile
 
 EXECUTABLES = ('planner', 'mission_bridge')
 SHARED_FILES = ('package.xml', 'config/planner.yaml', 'config/mission_bridge.yaml',
-                'launch/planner.launch.py', 'maps/demo.yaml', 'maps/demo.pgm')
+                'launch/planner.launch.py', 'launch/nav2_planner.launch.py', 'maps/demo.yaml',
+                'maps/demo.pgm')
 
 
 def check(source: Path, base: Path) -> list[str]:

@@ -38,7 +38,7 @@ MAX_CELLS = 100_000_000
 
 
 class MessageError(ValueError):
-    """A message that cannot be used: malformed, non-finite, or in the wrong frame."""
+    """A message that cannot be used: malformed or non-finite."""
 
 
 def yaw_from_quaternion(q: Quaternion) -> float:
@@ -76,18 +76,15 @@ def pose_to_xy(pose: Pose, what: str = 'pose') -> np.ndarray:
     return np.array([p.x, p.y], dtype=float)
 
 
-def check_frame(frame_id: str, map_frame: str, what: str = 'pose') -> None:
+def is_unset(msg: PoseStamped) -> bool:
     """
-    Refuse a pose whose frame is not the map's.
+    Return whether a request's start is left unset: no frame and every field its default.
 
-    There is no TF on PyPI, so nothing is transformed: a pose in another frame is an error.
-    An empty frame_id is taken to mean the map's frame (what `ros2 topic pub` and
-    `ros2 service call` send when the field is left out).
+    That is what a make_plan request carries when the caller fills in only the goal (as
+    `ros2 service call` does with the field left out): such a request is planned from the
+    start the node tracks, as a Nav2 action goal with ``use_start: false`` is.
     """
-    if frame_id and frame_id != map_frame:
-        raise MessageError(
-            f"{what} is in frame '{frame_id}' but the map is in '{map_frame}'; "
-            'poses are not transformed (no TF), send them in the map frame')
+    return msg.header.frame_id == '' and msg.pose == Pose()
 
 
 def tolerance(value: float) -> float:
@@ -244,7 +241,7 @@ def plan_points(msg: Path, map_frame: str) -> np.ndarray:
     """
     Return the (k, 2) points of a plan to upload as a mission; MessageError if unusable.
 
-    Stricter than :func:`check_frame`: the frame must be ``map_frame`` by name, an empty
+    Stricter than the planner's inputs: the frame must be ``map_frame`` by name, an empty
     one included, since a mission must not silently depend on a transform. A path with no
     poses, or a NaN or infinite coordinate, is refused too.
     """

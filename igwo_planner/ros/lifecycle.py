@@ -26,23 +26,44 @@ that answer rather than no server at all; the transitions only move the node bet
 planning and not planning:
 
 - configure: SUCCESS (the parameters were checked when the node was made);
-- activate: plans from now on;
+- activate: plans from now on, and starts this node's side of the bond with
+  nav2_lifecycle_manager, as a Nav2 server does: topic ``bond``, id = the node's name,
+  heartbeat period 0.1 s, heartbeat timeout 4 s;
 - deactivate: plans nothing; the current goal_pose and every accepted action goal are
-  withdrawn (the goals end aborted, saying the node was deactivated);
+  withdrawn (the goals end aborted, saying the node was deactivated), new action goals
+  are rejected, and the bond is ended cleanly (``active: false``, so the manager sees a
+  deliberate end, not a crash);
 - cleanup: as deactivate, and the map and the starts are forgotten (a new map_server or
   costmap publication brings them back);
 - shutdown: as cleanup.
 
-Bond is not available on PyPI, so a lifecycle manager must run with ``bond_timeout: 0.0``.
+The bond is bondpy's where it is importable (a Jazzy install), else
+:mod:`~igwo_planner.ros.bond_side` (the PyPI set-up); the choice is logged at start-up. A
+process that dies without a transition (SIGKILL, a crash) stops its heartbeats, and the
+manager sees the bond break within its ``bond_timeout``.
+
+This module is above :mod:`~igwo_planner.ros.planner_node` (it imports the node, never the
+reverse) and holds the executable's :func:`main`, which picks the node class.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from igwo_planner.ros.planner_node import NODE_NAME, PlannerBase, PlannerNode
+from igwo_planner.ros import bond_side, entry
+from igwo_planner.ros.planner_node import EXECUTOR_THREADS, NODE_NAME, PlannerBase, PlannerNode
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
+
+try:  # a Jazzy install
+    from bondpy.bondpy import Bond
+    BOND_BACKEND = 'bondpy'
+except ImportError:  # the PyPI set-up: no bondpy wheel
+    Bond = bond_side.Bond
+    BOND_BACKEND = 'igwo_planner.ros.bond_side (bondpy is not installed)'
+
+# A Nav2 server's side of the bond (nav2_util::LifecycleNode::createBond).
+BOND_TOPIC, BOND_HEARTBEAT_PERIOD_S, BOND_HEARTBEAT_TIMEOUT_S = 'bond', 0.1, 4.0
 
 
 class ManagedPlannerNode(PlannerBase, LifecycleNode):
@@ -50,6 +71,8 @@ class ManagedPlannerNode(PlannerBase, LifecycleNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(active=False, **kwargs)
+        self._bond: Any = None
+        self.get_logger().info(f'bond: {BOND_BACKEND}')
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Nothing to set up: the node was made complete; log the transition."""
@@ -57,9 +80,15 @@ class ManagedPlannerNode(PlannerBase, LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Plan from now on."""
+        """Plan from now on, and start the bond with the lifecycle manager."""
+        self._close_bond()
+        self._bond = Bond(self, BOND_TOPIC, self.get_name())
+        self._bond.heartbeat_period = BOND_HEARTBEAT_PERIOD_S
+        self._bond.heartbeat_timeout = BOND_HEARTBEAT_TIMEOUT_S
+        self._bond.start()
         self.active = True
-        self.get_logger().info('activated: planning')
+        self.get_logger().info(f"activated: planning; bond '{self.get_name()}' started on "
+                               f"'{self.resolve_topic_name(BOND_TOPIC)}'")
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -80,9 +109,29 @@ class ManagedPlannerNode(PlannerBase, LifecycleNode):
 
     def _stop_planning(self, what: str) -> None:
         self.active = False
+        if self._bond is not None:
+            self._bond.break_bond()  # active: false now; kept until it has died or is redone
         self.jobs.drop_goal()
         self.nav2.withdraw_all(f'the planner was {what}')
-        self.get_logger().info(f'{what}: planning nothing')
+        self.get_logger().info(f'{what}: planning nothing' + (
+            '; bond ended' if self._bond is not None else ''))
+
+    def _close_bond(self) -> None:
+        if self._bond is not None:
+            self._bond.shutdown()
+            self._bond = None
+
+    def destroy_node(self) -> None:
+        """
+        End the bond, then the node.
+
+        After SIGINT / SIGTERM the context is shut down already and nothing can be sent:
+        the manager then sees the heartbeats stop, as after a crash.
+        """
+        if self.context.ok():
+            self._close_bond()
+        self._bond = None
+        super().destroy_node()
 
 
 def managed_requested() -> bool:
@@ -104,3 +153,16 @@ def managed_requested() -> bool:
 def make_planner() -> PlannerBase:
     """Return the planner node ``managed`` asks for: the lifecycle one, or the plain one."""
     return ManagedPlannerNode() if managed_requested() else PlannerNode()
+
+
+def main(args: list[str] | None = None) -> None:
+    """
+    Entry point of `ros2 run igwo_planner planner`; exits cleanly on SIGINT / SIGTERM.
+
+    ``managed:=true`` starts the lifecycle variant, otherwise the plain node.
+    """
+    entry.run(make_planner, NODE_NAME, num_threads=EXECUTOR_THREADS, args=args)
+
+
+if __name__ == '__main__':
+    main()

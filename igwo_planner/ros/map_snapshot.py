@@ -22,28 +22,91 @@ when the grid parameters (threshold, unknown policy, inflation) change: rebuildi
 inflated grid, and with it the core's per-grid caches (components, search graph), for
 every plan would dominate the latency of small plans. No rclpy: the map comes as the
 keyword arguments :func:`igwo_planner.ros.convert.occupancy_grid_args` returns.
+
+A costmap update (map_msgs/OccupancyGridUpdate, what nav2_costmap_2d sends between full
+maps) makes a new snapshot, :meth:`MapSnapshot.updated`: a copy of the cells with the
+window written in, so a plan running on the previous snapshot is untouched. A window that
+does not fit the map is refused whole (:class:`UpdateError`) and changes nothing.
+:func:`grid_from_message` is the one way from an OccupancyGrid message to a Grid, for
+every node that needs one.
 """
 
 from __future__ import annotations
 
+from array import array
 import threading
 from typing import Any
 
 from igwo_planner import planning
 from igwo_planner.grid import Grid
+from igwo_planner.ros import convert
+from nav_msgs.msg import OccupancyGrid
 import numpy as np
+
+
+class UpdateError(ValueError):
+    """A costmap update window that cannot be applied to the current map."""
+
+
+def grid_from_message(msg: OccupancyGrid, options: dict[str, Any]) -> Grid:
+    """
+    Return the Grid of an OccupancyGrid message for grid `options` (Grid keywords).
+
+    Raises convert.MessageError for a malformed message, InvalidMapError for a map the
+    Grid refuses.
+    """
+    return Grid.from_occupancy_grid(**convert.occupancy_grid_args(msg), **options)
 
 
 class MapSnapshot:
     """A received map (its grid arguments and frame) and its Grid for the latest options."""
 
-    def __init__(self, args: dict[str, Any], frame_id: str, options: dict[str, Any]) -> None:
-        """Build the Grid for grid `options`; raises InvalidMapError for a map it refuses."""
-        self.args, self.frame_id = args, frame_id
+    def __init__(self, args: dict[str, Any], frame_id: str, options: dict[str, Any] | None,
+                 stamp_ns: int = 0) -> None:
+        """
+        Build the Grid for grid `options`; raises InvalidMapError for a map it refuses.
+
+        ``options=None`` defers the Grid to the first :meth:`grid` call (an updated
+        snapshot: its map was accepted whole before). `stamp_ns` is the map's header
+        stamp, which an update must not be older than.
+        """
+        self.args, self.frame_id, self.stamp_ns = args, frame_id, stamp_ns
         self.description = (f"{args['width']} x {args['height']} cells at "
                             f"{args['resolution']:g} m in '{frame_id}'")
         self._lock = threading.Lock()
-        self._cache = (dict(options), Grid.from_occupancy_grid(**args, **options))
+        self._cache: tuple[dict[str, Any] | None, Grid | None] = (None, None)
+        if options is not None:
+            self._cache = (dict(options), Grid.from_occupancy_grid(**args, **options))
+
+    def updated(self, x: int, y: int, width: int, height: int, data: Any,
+                stamp_ns: int = 0) -> MapSnapshot:
+        """
+        Return a new snapshot: this map with the `width` x `height` window at cell (x, y).
+
+        `data` is the window's row-major int8 cells. Raises UpdateError, naming what does
+        not fit, for a window outside the map, a data length other than width x height, or
+        an update stamped before this map (nothing is changed).
+        """
+        map_width, map_height = self.args['width'], self.args['height']
+        if width <= 0 or height <= 0:
+            raise UpdateError(f'the update window is empty ({width} x {height} cells)')
+        if x < 0 or y < 0 or x + width > map_width or y + height > map_height:
+            raise UpdateError(
+                f'the update window [{x}, {x + width}) x [{y}, {y + height}) does not fit '
+                f'the {map_width} x {map_height} map')
+        window = np.frombuffer(data, dtype=np.int8) if isinstance(
+            data, (array, bytes, bytearray)) else np.asarray(data, dtype=np.int8)
+        if window.size != width * height:
+            raise UpdateError(f'the update has {window.size} cells but its window is '
+                              f'{width} x {height} = {width * height}')
+        if stamp_ns and self.stamp_ns and stamp_ns < self.stamp_ns:
+            raise UpdateError(f'the update is {(self.stamp_ns - stamp_ns) / 1e9:.3f} s older '
+                              'than the map it would change')
+        cells = np.array(self.args['data'], dtype=np.int8, copy=True)
+        cells.reshape(map_height, map_width)[y:y + height, x:x + width] = \
+            window.reshape(height, width)
+        return MapSnapshot({**self.args, 'data': cells}, self.frame_id, None,
+                           stamp_ns or self.stamp_ns)
 
     def same(self, args: dict[str, Any], frame_id: str) -> bool:
         """Return whether a newly received map is this one again (a re-publication)."""

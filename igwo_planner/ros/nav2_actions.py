@@ -21,12 +21,16 @@ A client written for Nav2 (the BT navigator, ``nav2_simple_commander``'s ``getPa
 - ``compute_path_to_pose`` (nav2_msgs/action/ComputePathToPose) and
   ``compute_path_through_poses`` (ComputePathThroughPoses), relative names as in Nav2. A
   goal plans from ``start`` when ``use_start``, else from the start the node tracks (the
-  robot pose of Nav2; none known is ``TF_ERROR``). ``planner_id`` must be empty or one of
-  the ``planner_ids`` parameter (``INVALID_PLANNER``). Every other refusal maps to the
-  action's codes by :data:`CODES` (no map, an invalid map or configuration: ``UNKNOWN``);
-  the reason is in ``error_msg``. Success: ``NONE``, goal succeeded, ``planning_time``
-  from acceptance to result, and the path also published on ``plan``; a failure aborts the
-  goal with its code, as planner_server's ``terminate_current`` does.
+  robot pose from TF, as Nav2's; none known, or a stale one, is ``TF_ERROR``); a start or
+  goal in another frame is transformed into the map's (no transform: ``TF_ERROR``).
+  ``planner_id`` must be empty or one of the ``planner_ids`` parameter
+  (``INVALID_PLANNER``). Every other refusal maps to the action's codes by :data:`CODES`
+  (no map, an invalid map or configuration: ``UNKNOWN``); the reason is in ``error_msg``.
+  While the node is not active (a managed node before activation or after a deactivate)
+  a goal is rejected, as Nav2's SimpleActionServer rejects it, with a log line. Success:
+  ``NONE``, goal succeeded, ``planning_time`` from acceptance to result, and the path also
+  published on ``plan``; a failure aborts the goal with its code, as planner_server's
+  ``terminate_current`` does.
 - Each goal is a service request of the node's one worker (:mod:`.scheduling`): it waits
   behind the running plan, preempts a running topic goal once, and is withdrawn through
   its :attr:`Job.cancel`. A cancel request withdraws it (canceled after the optimizer's
@@ -48,7 +52,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 import threading
 import time
-from typing import Any, TYPE_CHECKING
+from typing import Any, Protocol
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
@@ -60,13 +64,11 @@ from igwo_planner.ros.request import Outcome, Start
 from igwo_planner.ros.scheduling import Job
 from nav2_msgs.action import ComputePathThroughPoses, ComputePathToPose
 from nav2_msgs.srv import IsPathValid
+from nav_msgs.msg import Path
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-
-if TYPE_CHECKING:
-    from igwo_planner.ros.planner_node import PlannerBase
 
 TO_POSE, THROUGH_POSES = 'compute_path_to_pose', 'compute_path_through_poses'
 # Outcome reason -> the name of its code in both actions' Result (2xx to pose, 3xx through
@@ -81,7 +83,7 @@ CODES = {
     'TIMEOUT': 'TIMEOUT',
     'NO_VALID_PATH': 'NO_VALID_PATH',
     'NO_START': 'TF_ERROR',   # planner_server: "Unable to get start pose"
-    'TF_ERROR': 'TF_ERROR',   # a pose in another frame: there is no TF to transform it
+    'TF_ERROR': 'TF_ERROR',   # a pose TF cannot bring into the map frame
     'INVALID_PLANNER': 'INVALID_PLANNER',
     'NO_VIAPOINTS_GIVEN': 'NO_VIAPOINTS_GIVEN',
 }
@@ -104,6 +106,43 @@ def dense(values: dict[str, Any], snapshot: MapSnapshot) -> dict[str, Any]:
     return {**values, 'path_resolution': spacing}
 
 
+class PlannerNode(Protocol):
+    """What the actions use of the planner node, which builds on this module (not back)."""
+
+    jobs: Any  # the node's Scheduler
+
+    @property
+    def snapshot(self) -> MapSnapshot | None:
+        """Return the current map."""
+
+    def param_values(self) -> dict[str, Any]:
+        """Return every parameter's current value."""
+
+    def tracked_start(self, params: dict[str, Any],
+                      snapshot: MapSnapshot | None) -> Start | Outcome:
+        """Return the start of a goal with use_start false, or why there is none."""
+
+    def inactive(self) -> Outcome | None:
+        """Return the refusal while the node is not active."""
+
+    def plan_leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | Outcome,
+                 snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
+        """Plan one leg."""
+
+    def result_path(self, outcome: Outcome, snapshot: MapSnapshot | None,
+                    orientation: Any) -> Path:
+        """Return the Path of a finished plan."""
+
+    def publish_plan(self, msg: Path) -> bool:
+        """Publish a path found on `plan`."""
+
+    def report(self, job: Job, outcome: Outcome, current: bool, published: bool) -> None:
+        """Log and report a finished plan."""
+
+    def get_logger(self) -> Any:
+        """Return the node's logger."""
+
+
 @dataclass
 class _Goal:
     """An accepted action goal: its job and why the job was withdrawn, if it was."""
@@ -116,7 +155,7 @@ class _Goal:
 class Nav2Server:
     """The two Nav2 actions and ``is_path_valid`` of `node`; see the module docstring."""
 
-    def __init__(self, node: PlannerBase) -> None:
+    def __init__(self, node: PlannerNode) -> None:
         self._node = node
         self._lock = threading.Lock()
         self._goals: dict[bytes, _Goal] = {}     # accepted and not finished, by goal id
@@ -128,13 +167,21 @@ class Nav2Server:
                 node, action_type, name,
                 execute_callback=lambda handle, n=name, t=action_type: self._execute(
                     n, t, handle),
-                goal_callback=lambda _request: GoalResponse.ACCEPT,
+                goal_callback=lambda _request, n=name: self._goal_response(n),
                 handle_accepted_callback=lambda handle, n=name: self._accepted(n, handle),
                 cancel_callback=self._cancel, callback_group=group)
         node.create_service(IsPathValid, 'is_path_valid', self._is_path_valid,
                             callback_group=MutuallyExclusiveCallbackGroup())
 
     # ---------------------------------------------------------------- goal lifetime
+
+    def _goal_response(self, name: str) -> GoalResponse:
+        """Reject a goal while the node is not active (Nav2's SimpleActionServer does)."""
+        refusal = self._node.inactive()
+        if refusal is None:
+            return GoalResponse.ACCEPT
+        self._node.get_logger().warn(f'{name}: goal rejected: {refusal.message}')
+        return GoalResponse.REJECT
 
     def _accepted(self, name: str, handle: ServerGoalHandle) -> None:
         """Queue a new goal's job and preempt the previous goal of the same action."""
@@ -213,18 +260,18 @@ class Nav2Server:
         """Plan `goals` in order for an action goal; return the outcome and its Path."""
         node, request = self._node, job.goal
         params, snapshot = node.param_values(), node.snapshot
-        outcome = node.inactive() or self._refusal(request, goals, params) or self._legs(
-            job, goals, request.start if request.use_start else node.tracked_start(params),
-            snapshot, params)
-        frame = snapshot.frame_id if snapshot is not None else ''
-        path = convert.path_msg(outcome.path if outcome.found else np.empty((0, 2)), frame,
-                                node.get_clock().now().to_msg(),
+        outcome = node.inactive() or self._refusal(request, goals, params, snapshot)
+        if outcome is None:
+            start = (request.start if request.use_start
+                     else node.tracked_start(params, snapshot))
+            outcome = self._legs(job, goals, start, snapshot, params)
+        path = node.result_path(outcome, snapshot,
                                 goals[-1].pose.orientation if goals else None)
         published = outcome.found and node.publish_plan(path)
         node.report(job, outcome, True, published)
         return outcome, path
 
-    def _legs(self, job: Job, goals: list[PoseStamped], start: Start | PoseStamped,
+    def _legs(self, job: Job, goals: list[PoseStamped], start: Start | PoseStamped | Outcome,
               snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
         """Plan each leg from the previous leg's end; the first failure is the outcome."""
         legs: list[Outcome] = []
@@ -244,32 +291,25 @@ class Nav2Server:
                        time_s=sum(leg.time_s for leg in legs),
                        evaluations=sum(leg.evaluations for leg in legs))
 
-    def _refusal(self, request: Any, goals: list[PoseStamped],
-                 params: dict[str, Any]) -> Outcome | None:
+    def _refusal(self, request: Any, goals: list[PoseStamped], params: dict[str, Any],
+                 snapshot: MapSnapshot | None) -> Outcome | None:
         """Return what refuses an action goal before any leg is planned, in Nav2's order."""
         if not goals:
             return Outcome('NO_VIAPOINTS_GIVEN', 'no viapoints given: goals is empty')
-        if not request.use_start and self._node.tracked_start(params) is None:
-            source = 'odom' if params['use_odom_start'] else 'start_pose or initialpose'
-            return Outcome('NO_START', 'use_start is false and no robot pose is known '
-                                       f'(publish {source}, or send use_start with a start)')
+        if not request.use_start and snapshot is not None:
+            start = self._node.tracked_start(params, snapshot)
+            if isinstance(start, Outcome):  # TF_ERROR, as planner_server's getStartPose
+                return replace(start, message=f'use_start is false and {start.message}')
         if request.planner_id and request.planner_id not in params['planner_ids']:
             return Outcome('INVALID_PLANNER', f"planner_id '{request.planner_id}' is not one "
                                               f"of {', '.join(params['planner_ids'])}")
         return None
 
-    def _leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped,
+    def _leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | Outcome,
              snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
-        """Plan one leg, dense; a pose in another frame than the map's is TF_ERROR."""
-        if snapshot is None:
-            return self._node.plan_leg(job, goal, start, snapshot, params)  # NO_MAP
-        try:
-            convert.check_frame(goal.header.frame_id, snapshot.frame_id, 'goal')
-            if isinstance(start, PoseStamped):
-                convert.check_frame(start.header.frame_id, snapshot.frame_id, 'start')
-        except convert.MessageError as exc:
-            return Outcome('TF_ERROR', str(exc))
-        return self._node.plan_leg(job, goal, start, snapshot, dense(params, snapshot))
+        """Plan one leg, dense (without a map: NO_MAP, as plan_leg says)."""
+        return self._node.plan_leg(job, goal, start, snapshot,
+                                   params if snapshot is None else dense(params, snapshot))
 
     # ---------------------------------------------------------------- is_path_valid
 
@@ -286,7 +326,7 @@ class Nav2Server:
             log.warn('is_path_valid: the path has no poses; reported invalid')
         elif frames - {snapshot.frame_id}:
             log.warn(f"is_path_valid: the path is in frame '{sorted(frames)[0]}' but the map "
-                     f"is in '{snapshot.frame_id}' (no TF); reported invalid")
+                     f"is in '{snapshot.frame_id}'; reported invalid")
         else:
             grid = snapshot.grid(parameters.grid_options(self._node.param_values()))
             bad = collision.invalid_pose_indices(grid, convert.path_to_array(path))

@@ -63,8 +63,15 @@ PARAMETERS: dict[str, Spec] = {
     'path_resolution': Spec(0.0, 'densify the published path to this spacing (m); 0 = off',
                             (0.0, 100.0)),
     'replan_on_map_update': Spec(False, 're-plan the current goal when a new map arrives'),
-    'use_odom_start': Spec(False, 'start from the latest odom pose instead of start_pose / '
-                                  'initialpose'),
+    'use_odom_start': Spec(False, 'start from the latest odom pose instead of the TF robot '
+                                  'pose / start_pose / initialpose'),
+    'global_frame': Spec('', "frame the plans are made in (Nav2's costmap global_frame); "
+                             "empty = the map's frame_id, else it must equal it"),
+    'robot_base_frame': Spec('base_link', 'frame whose TF pose in global_frame is the start '
+                                          'of a request that brings none'),
+    'transform_tolerance': Spec(0.3, 'how long (s) a TF lookup waits, and how old the robot '
+                                     'pose may be before it is refused (TF_ERROR)',
+                                (0.0, 60.0)),
     'progress_period': Spec(0.1, 'minimum interval (s) between plan_progress messages; 0 = '
                                  'every improvement', (0.0, 10.0)),
     'planner_ids': Spec(['GridBased'], 'planner_id values the Nav2 actions accept (an empty '

@@ -26,9 +26,17 @@ as in :mod:`~igwo_planner.ros.diagnostics`. No plan runs inside an executor call
 the executor (a MultiThreadedExecutor) keeps serving the services, cancel requests,
 parameter changes and new goals while a plan runs.
 
-:class:`PlannerBase` is the node's body; :class:`PlannerNode` puts it on a plain rclpy
-Node (the default), :class:`~igwo_planner.ros.lifecycle.ManagedPlannerNode` on a
-LifecycleNode (``managed:=true``), which plans only while active.
+The start of a request that brings none is the one of :meth:`PlannerBase.tracked_start`,
+in this order: odom with ``use_odom_start``; else the TF pose of ``robot_base_frame`` in
+the map frame (:mod:`~igwo_planner.ros.transforms`) once TF knows that frame; else the
+latest ``start_pose`` / ``initialpose``. Poses in other frames are transformed in
+:func:`~igwo_planner.ros.request.attempt`, nowhere else.
+
+:class:`PlannerBase` is the node's body and :class:`PlannerNode` puts it on a plain rclpy
+Node. Dependencies point one way: :mod:`~igwo_planner.ros.lifecycle` (the LifecycleNode
+variant, ``managed:=true``, and the executable's ``main``) builds on this module, which
+builds on :mod:`~igwo_planner.ros.nav2_actions`, :mod:`~igwo_planner.ros.transforms` and
+:mod:`~igwo_planner.ros.inputs`; none of those imports it.
 
 Topics, the service, parameters and QoS are listed in the README; the QoS choices are
 explained in :mod:`~igwo_planner.ros.qos`.
@@ -42,7 +50,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from igwo_planner.ros import convert, entry, parameter_table, parameters
+from igwo_planner.ros import convert, parameter_table, parameters
 from igwo_planner.ros.diagnostics import Status
 from igwo_planner.ros.inputs import DIAGNOSTICS_PERIOD, PlannerInputs
 from igwo_planner.ros.map_snapshot import MapSnapshot
@@ -50,10 +58,12 @@ from igwo_planner.ros.nav2_actions import Nav2Server
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.publishing import publish
 from igwo_planner.ros.qos import (
-    DIAGNOSTICS_QOS, MAP_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
+    DIAGNOSTICS_QOS, MAP_QOS, MAP_UPDATES_QOS, ODOM_QOS, PATH_QOS, POSE_QOS, publisher_events,
     subscription_events)
 from igwo_planner.ros.request import attempt, Outcome, Start, throttled
 from igwo_planner.ros.scheduling import Job, Scheduler
+from igwo_planner.ros.transforms import TransformError, Transforms
+from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
@@ -65,6 +75,9 @@ NODE_NAME = 'igwo_planner'
 # Executor threads: make_plan and each running or preempted action goal block one while
 # they wait for the worker; the rest serve inputs, cancel requests and the lifecycle.
 EXECUTOR_THREADS = 8
+# How often a goal waiting for the robot pose checks whether TF has it now (a transform
+# arriving has no callback of the node's own when tf2_ros fills the buffer).
+ROBOT_POSE_POLL_S = 0.1
 
 
 class PlannerBase(PlannerInputs):
@@ -104,17 +117,28 @@ class PlannerBase(PlannerInputs):
                 msg_type, topic, callback, MAP_QOS if topic == 'map' else POSE_QOS,
                 callback_group=group, event_callbacks=subscription_events(log, topic))
         self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS, callback_group=inputs)
+        # Nav2's costmap convention: the updates of map topic X are on X_updates (after
+        # remapping, so `map:=global_costmap/costmap` gets its updates too).
+        updates = self.resolve_topic_name('map') + '_updates'
+        self.create_subscription(
+            OccupancyGridUpdate, updates, self._on_map_update, MAP_UPDATES_QOS,
+            callback_group=map_group, event_callbacks=subscription_events(log, updates))
         self.create_service(GetPlan, 'make_plan', self._on_make_plan,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics, callback_group=inputs)
+        self.frames = Transforms(self)
+        self._robot_pose_known = False
+        self.create_timer(ROBOT_POSE_POLL_S, self._watch_robot_pose, callback_group=inputs)
         self.nav2 = Nav2Server(self)
 
         self.jobs.start()
+        log.info(f'TF: {self.frames.backend}; robot pose: '
+                 f"'{self.param_values()['robot_base_frame']}' in the map frame")
         log.info(
             f"ready: map '{self.resolve_topic_name('map')}', goals "
             f"'{self.resolve_topic_name('goal_pose')}', plans "
             f"'{self.resolve_topic_name('plan')}', service "
-            f"'{self.resolve_service_name('make_plan')}', actions "
+            f"'{self.resolve_service_name('make_plan')}', map updates '{updates}', actions "
             f"'{self.resolve_topic_name('compute_path_to_pose')}' and "
             f"'{self.resolve_topic_name('compute_path_through_poses')}'"
             + ('' if active else ' (managed: inactive until activated)'))
@@ -128,9 +152,10 @@ class PlannerBase(PlannerInputs):
     def _on_make_plan(self, request: GetPlan.Request,
                       response: GetPlan.Response) -> GetPlan.Response:
         """Hand the request to the worker and wait for it (this group runs one at a time)."""
+        start = None if convert.is_unset(request.start) else request.start
         try:
             answer = self.jobs.call(Job(
-                goal=request.goal, source='make_plan', service=True, start=request.start,
+                goal=request.goal, source='make_plan', service=True, start=start,
                 tolerance=float(request.tolerance)))
             if answer is not None:
                 response.plan = answer
@@ -145,9 +170,50 @@ class PlannerBase(PlannerInputs):
         """Return the current map (None before the first one); a plan reads it once."""
         return self._map
 
-    def tracked_start(self, params: dict[str, Any]) -> Start | None:
-        """Return the start the node tracks: odom with use_odom_start, else start_pose."""
-        return self._odom if params['use_odom_start'] else self._start
+    def tracked_start(self, params: dict[str, Any],
+                      snapshot: MapSnapshot | None) -> Start | Outcome:
+        """
+        Return the start of a request that brings none, or why there is none (NO_START).
+
+        The one start-source rule (see the module): odom with use_odom_start; else the TF
+        pose of robot_base_frame once TF knows that frame (from then on a missing or stale
+        transform is no start: an older start_pose is not the robot's pose either); else
+        the latest start_pose / initialpose.
+        """
+        if params['use_odom_start']:
+            return self._odom or Outcome('NO_START', 'no robot pose is known: no odom '
+                                         'received yet (use_odom_start is true)')
+        base = params['robot_base_frame']
+        if self._start is not None and not self.frames.knows(base):
+            return self._start
+        if snapshot is None:
+            return Outcome('NO_MAP', 'no map received yet')
+        try:
+            pose = self.frames.robot_pose(snapshot.frame_id, base,
+                                          params['transform_tolerance'])
+        except TransformError as exc:
+            return Outcome('NO_START', f'no robot pose is known: {exc} (broadcast TF to '
+                           f"'{base}', publish start_pose or initialpose, or send a start)")
+        return Start(convert.pose_to_xy(pose.pose, 'robot pose'), pose.header.frame_id, 'tf')
+
+    def _watch_robot_pose(self) -> None:
+        """Wake a goal waiting for its start when the robot pose has become available."""
+        params, snapshot = self.param_values(), self._map
+        if params['use_odom_start'] or snapshot is None:
+            return
+        try:
+            self.frames.robot_pose(snapshot.frame_id, params['robot_base_frame'],
+                                   params['transform_tolerance'], wait=False)
+        except TransformError:
+            self._robot_pose_known = False
+            return
+        if not self._robot_pose_known:
+            self._robot_pose_known = True
+            self.jobs.wake_waiting()
+
+    def to_map(self, pose: PoseStamped, frame: str) -> PoseStamped:
+        """Return `pose` transformed into `frame` through TF (see request.attempt)."""
+        return self.frames.to_frame(pose, frame, self.param_values()['transform_tolerance'])
 
     def inactive(self) -> Outcome | None:
         """Return the refusal of a request while the node is not active, else None."""
@@ -156,29 +222,39 @@ class PlannerBase(PlannerInputs):
         return Outcome('INACTIVE', 'the planner is not active: configure and activate it '
                        f"through '{self.get_fully_qualified_name()}/change_state'")
 
-    def plan_leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | None,
+    def plan_leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | Outcome,
                  snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
         """Plan `goal` from `start` for `job`: canceled with it, progress on plan_progress."""
-        frame = snapshot.frame_id if snapshot is not None else ''
-
         def publish_progress(path: np.ndarray) -> None:
-            self._safe_publish(self._progress_pub, convert.path_msg(
-                path, frame, self.get_clock().now().to_msg(), goal.pose.orientation))
+            self._safe_publish(self._progress_pub,
+                               self.path_message(path, snapshot, goal.pose.orientation))
         canceled = functools.partial(self.jobs.canceled, job)
         return attempt(goal, start, job.tolerance, snapshot, params, canceled,
-                       throttled(publish_progress, params['progress_period'], canceled))
+                       throttled(publish_progress, params['progress_period'], canceled),
+                       self.to_map)
+
+    def path_message(self, path: np.ndarray, snapshot: MapSnapshot | None,
+                     orientation: Any) -> Path:
+        """Return `path` as the Path the node sends: in the map's frame, stamped now."""
+        return convert.path_msg(path, snapshot.frame_id if snapshot is not None else '',
+                                self.get_clock().now().to_msg(), orientation)
+
+    def result_path(self, outcome: Outcome, snapshot: MapSnapshot | None,
+                    orientation: Any) -> Path:
+        """Return the Path of a finished plan: the one found, or an empty one."""
+        return self.path_message(outcome.path if outcome.found else np.empty((0, 2)),
+                                 snapshot, orientation)
 
     def _run(self, job: Job) -> None:
         """Plan one goal or make_plan request (on the scheduler's worker thread)."""
         params, snapshot = self.param_values(), self._map
-        outcome = self.inactive() or self.plan_leg(
-            job, job.goal, job.start if job.service else self.tracked_start(params),
-            snapshot, params)
+        start = job.start if job.start is not None else self.tracked_start(params, snapshot)
+        outcome = self.inactive() or self.plan_leg(job, job.goal, start, snapshot, params)
         if job.service or not outcome.waiting:
-            self._finish(job, outcome, snapshot.frame_id if snapshot is not None else '')
+            self._finish(job, outcome, snapshot)
             return
-        self.jobs.park(job, lambda: self._map is not None
-                       and self.tracked_start(params) is not None)
+        self.jobs.park(job, lambda: self._map is not None and isinstance(
+            self.tracked_start(params, self._map), Start))
         if not self._shutting_down():
             self.get_logger().warn(f'goal kept until it can be planned: {outcome.message}')
         self._set_status(DiagnosticStatus.WARN, outcome.message)
@@ -188,10 +264,9 @@ class PlannerBase(PlannerInputs):
         if snapshot is self._map:
             snapshot.prepare(parameters.grid_options(self.param_values()))
 
-    def _finish(self, job: Job, outcome: Outcome, frame: str) -> None:
+    def _finish(self, job: Job, outcome: Outcome, snapshot: MapSnapshot | None) -> None:
         """Publish (or answer) the result, then report it."""
-        msg = convert.path_msg(outcome.path if outcome.found else np.empty((0, 2)), frame,
-                               self.get_clock().now().to_msg(), job.goal.pose.orientation)
+        msg = self.result_path(outcome, snapshot, job.goal.pose.orientation)
 
         def deliver() -> bool:
             if job.service:
@@ -259,17 +334,3 @@ class PlannerBase(PlannerInputs):
 
 class PlannerNode(PlannerBase, Node):
     """The planner on a plain rclpy Node (the default, ``managed:=false``): always active."""
-
-
-def main(args: list[str] | None = None) -> None:
-    """
-    Entry point of `ros2 run igwo_planner planner`; exits cleanly on SIGINT / SIGTERM.
-
-    ``managed:=true`` starts the lifecycle variant (see :mod:`~igwo_planner.ros.lifecycle`).
-    """
-    from igwo_planner.ros.lifecycle import make_planner  # it builds on this module
-    entry.run(make_planner, NODE_NAME, num_threads=EXECUTOR_THREADS, args=args)
-
-
-if __name__ == '__main__':
-    main()

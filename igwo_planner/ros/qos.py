@@ -33,6 +33,11 @@ from rclpy.qos import (
 MAP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# What nav2_costmap_2d offers on `<costmap>_updates` (reliable, transient local), with a
+# deeper queue: every window counts, since each changes only its part of the map.
+MAP_UPDATES_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Goals and starts must not be lost (RViz's tools publish reliable, volatile); a short queue
 # is enough because only the newest one counts.
 POSE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

@@ -16,13 +16,15 @@
 One plan request as the planner node's worker runs it, and its :class:`Outcome`.
 
 :func:`attempt` checks the request against the map snapshot it runs on (the goal and
-start must be finite and in the map's frame: the map may have arrived, or changed frame,
-after the goal was accepted), builds the Grid and the PlanConfig from the parameters, and
-calls the core. Every refusal is an Outcome with a reason in Nav2's vocabulary, never an
-exception, so the node logs and reports a refused request like any other plan; without a
-map or a start the node lets a topic goal wait, and fails a service request.
+start must be finite; a pose in another frame than the map's is transformed into it through
+TF, here and nowhere else: the map may have arrived, or changed frame, after the goal was
+accepted), builds the Grid and the PlanConfig from the parameters, and calls the core.
+Every refusal is an Outcome with a reason in Nav2's vocabulary, never an exception, so the
+node logs and reports a refused request like any other plan; without a map or a start the
+node lets a topic goal wait, and fails a service request.
 
-No node here: messages are read, not sent, so all of it is tested without a ROS graph.
+No node here: messages are read, not sent, and TF comes in as a function, so all of it is
+tested without a ROS graph.
 """
 
 from __future__ import annotations
@@ -33,11 +35,13 @@ import math
 import time
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from igwo_planner.grid import InvalidMapError
 from igwo_planner.planning import plan, PlanResult, Reason
 from igwo_planner.ros import convert, parameters
 from igwo_planner.ros.map_snapshot import MapSnapshot
+from igwo_planner.ros.transforms import TransformError
 import numpy as np
 
 # Reasons that mean the input was refused (diagnostics ERROR) rather than a plan that did
@@ -48,13 +52,30 @@ INPUT_ERRORS = {Reason.INVALID_MAP.value, Reason.INVALID_POSE.value, 'INVALID_CO
 WAITING = {'NO_MAP', 'NO_START'}
 
 
+# A pose into a frame: (pose, frame) -> the pose in that frame; raises TransformError.
+ToFrame = Callable[[PoseStamped, str], PoseStamped]
+
+
 @dataclass(frozen=True)
 class Start:
-    """A start position already checked to be finite, and where it came from."""
+    """A start position already checked to be finite, its frame and where it came from."""
 
     xy: np.ndarray
     frame_id: str
-    source: str  # 'start_pose', 'initialpose', 'odom' or 'make_plan'
+    source: str  # 'start_pose', 'initialpose', 'odom', 'tf', 'make_plan' or a leg
+    stamp: Time = field(default_factory=Time)  # zero: transform at the latest time
+
+    def pose(self) -> PoseStamped:
+        """Return the start as a PoseStamped (to transform it)."""
+        msg = PoseStamped()
+        msg.header.frame_id, msg.header.stamp = self.frame_id, self.stamp
+        msg.pose.position.x, msg.pose.position.y = float(self.xy[0]), float(self.xy[1])
+        return msg
+
+
+def no_transforms(pose: PoseStamped, frame: str) -> PoseStamped:
+    """Refuse every transform: a caller without TF."""
+    raise TransformError('no TF buffer')
 
 
 @dataclass
@@ -138,33 +159,39 @@ def throttled(send: Callable[[np.ndarray], Any], period: float,
     return progress
 
 
-def attempt(goal: PoseStamped, start: Start | PoseStamped | None, tolerance: float,
+def attempt(goal: PoseStamped, start: Start | PoseStamped | Outcome, tolerance: float,
             snapshot: MapSnapshot | None, values: dict[str, Any], cancel: Callable[[], bool],
-            progress: Callable[[np.ndarray], None]) -> Outcome:
+            progress: Callable[[np.ndarray], None],
+            to_frame: ToFrame = no_transforms) -> Outcome:
     """
     Plan from `start` to `goal` on `snapshot` with parameter `values`; refusals are Outcomes.
 
-    `start` is a topic start (checked when it arrived) or a make_plan request's message,
+    `start` is a topic start (checked finite when it arrived), a request's message, or the
+    Outcome that says why there is none (NO_START: :attr:`Outcome.waiting`; TF_ERROR);
     `tolerance` a make_plan request's (0 for topic goals: :meth:`Grid.nearest_free` in
-    plan()). The first problem found is reported, in this order: no map, no start (NO_MAP,
-    NO_START: :attr:`Outcome.waiting`), the goal, its frame, the start, its frame, the
-    tolerance (INVALID_POSE), the Grid for the grid parameters (INVALID_MAP), the
-    PlanConfig (INVALID_CONFIG).
+    plan()). A goal or start in another frame than the map's goes through `to_frame`. The
+    first problem found is reported, in this order: no map (NO_MAP), no start, the goal
+    (INVALID_POSE), its transform (TF_ERROR), the start, its transform, the tolerance, the
+    Grid for the grid parameters (INVALID_MAP), the PlanConfig (INVALID_CONFIG).
     """
     if snapshot is None:
         return Outcome('NO_MAP', 'no map received yet')
-    if start is None:
-        return Outcome('NO_START', 'no start pose yet (publish ' + (
-            'odom' if values['use_odom_start'] else 'start_pose or initialpose') + ')')
+    if isinstance(start, Outcome):
+        return start
     frame, goal_xy = snapshot.frame_id, None
     try:
-        goal_xy = convert.pose_to_xy(goal.pose, 'goal')
-        convert.check_frame(goal.header.frame_id, frame, 'goal')
-        if not isinstance(start, Start):
-            start = Start(convert.pose_to_xy(start.pose, 'start'), start.header.frame_id,
-                          'make_plan')
-        convert.check_frame(start.frame_id, frame, f'start ({start.source})')
+        convert.pose_to_xy(goal.pose, 'goal')
+        goal_xy = convert.pose_to_xy(in_frame(goal, frame, 'goal', to_frame).pose, 'goal')
+        if isinstance(start, Start):
+            what = f'start ({start.source})'
+            start = start.pose()
+        else:
+            what = 'start (make_plan)'
+            convert.pose_to_xy(start.pose, 'start')
+        start_xy = convert.pose_to_xy(in_frame(start, frame, what, to_frame).pose, 'start')
         tolerance = convert.tolerance(tolerance)
+    except TransformError as exc:
+        return Outcome('TF_ERROR', str(exc), goal_xy)
     except convert.MessageError as exc:
         return Outcome(Reason.INVALID_POSE.value, str(exc), goal_xy)
     try:
@@ -175,4 +202,21 @@ def attempt(goal: PoseStamped, start: Start | PoseStamped | None, tolerance: flo
         config = parameters.plan_config(values, tolerance, cancel, progress)
     except ValueError as exc:  # parameters the validation let through
         return Outcome('INVALID_CONFIG', str(exc), goal_xy)
-    return Outcome.from_result(plan(grid, start.xy, goal_xy, config), goal_xy)
+    return Outcome.from_result(plan(grid, start_xy, goal_xy, config), goal_xy)
+
+
+def in_frame(pose: PoseStamped, frame: str, what: str, to_frame: ToFrame) -> PoseStamped:
+    """
+    Return `pose` in `frame`: as it is when it is in `frame` (or in none), else transformed.
+
+    An empty frame_id is taken to mean `frame` (what `ros2 topic pub` and `ros2 service
+    call` send when the field is left out). A failed transform raises TransformError naming
+    `what` and both frames.
+    """
+    if not pose.header.frame_id or pose.header.frame_id == frame:
+        return pose
+    try:
+        return to_frame(pose, frame)
+    except TransformError as exc:
+        raise TransformError(f"{what} is in frame '{pose.header.frame_id}' and cannot be "
+                             f"transformed into the map frame '{frame}': {exc}") from exc
