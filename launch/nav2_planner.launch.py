@@ -23,7 +23,8 @@ and ``global_costmap/costmap_updates``) with a lifecycle manager of its own, and
 named ``planner_server`` (managed: the bringup's lifecycle manager, which lists
 ``planner_server``, configures and activates it and keeps a bond with it). The planner
 reads the robot pose from TF with the costmap's defaults (``global_frame`` the costmap's
-frame, ``robot_base_frame`` base_link, ``transform_tolerance`` 0.3 s); nothing else needs
+frame, ``robot_base_frame`` base_link, ``transform_tolerance`` 0.3 s) and blocks lethal and
+inscribed cells (``occupied_threshold`` 99), as Nav2's planners do; nothing else needs
 configuring. The arguments are navigation_launch.py's.
 """
 
@@ -76,7 +77,8 @@ def generate_launch_description() -> LaunchDescription:
             name='planner_server',
             namespace=namespace,
             output='screen',
-            parameters=[params_file, {'use_sim_time': use_sim_time, 'managed': True}],
+            parameters=[params_file, {'use_sim_time': use_sim_time, 'managed': True,
+                                      'occupied_threshold': 99}],
             remappings=[*REMAPPINGS, ('map', 'global_costmap/costmap')],
         ),
     ])

@@ -20,7 +20,7 @@ from typing import Any
 from igwo_planner.grid import InvalidMapError
 from igwo_planner.planning import seeding
 from igwo_planner.ros import convert
-from igwo_planner.ros.map_snapshot import MapSnapshot
+from igwo_planner.ros.map_snapshot import grid_from_message, MapSnapshot, UpdateError
 import numpy as np
 import pytest
 
@@ -94,3 +94,46 @@ def test_prepare_builds_the_cores_per_map_caches_of_the_grid_in_use() -> None:
     assert seeding.grid_index.cached(grid) is not None, \
         'prepare() did not build the index of the grid in use'
     assert snapshot.grid(dict(OPTIONS)) is grid
+
+
+def test_an_update_window_makes_a_new_snapshot_and_leaves_the_old_one() -> None:
+    old = MapSnapshot(grid_args(), 'map', OPTIONS, stamp_ns=5)
+    old_grid = old.grid(OPTIONS)
+    new = old.updated(1, 3, 3, 2, [100, 0, 100, 0, 100, 0], stamp_ns=6)
+    cells = np.asarray(new.args['data']).reshape(5, 5)
+    expected = np.zeros((5, 5), dtype=np.int8)
+    expected[2, 2] = 100  # the map's own obstacle (cell 12)
+    expected[3, 1:4] = [100, 0, 100]
+    expected[4, 1:4] = [0, 100, 0]
+    np.testing.assert_array_equal(cells, expected)
+    assert (new.frame_id, new.stamp_ns, new.description) == ('map', 6, old.description)
+    assert new.grid(OPTIONS).blocked.sum() == 4
+    assert old.grid(OPTIONS) is old_grid and old_grid.blocked.sum() == 1
+    np.testing.assert_array_equal(np.asarray(old.args['data']), grid_args()['data'])
+
+
+@pytest.mark.parametrize('x, y, width, height, data, stamp, needle', [
+    (4, 0, 2, 1, [0, 0], 6, r'\[4, 6\) x \[0, 1\) does not fit the 5 x 5 map'),
+    (-1, 0, 1, 1, [0], 6, 'does not fit'),
+    (0, 4, 1, 2, [0, 0], 6, 'does not fit'),
+    (0, 0, 0, 3, [], 6, r'empty \(0 x 3 cells\)'),
+    (0, 0, 2, 2, [0, 0, 0], 6, 'has 3 cells but its window is 2 x 2 = 4'),
+    (0, 0, 1, 1, [0], 4, r'0\.000 s older than the map'),
+])
+def test_an_update_that_does_not_fit_is_refused_whole(
+        x: int, y: int, width: int, height: int, data: list[int], stamp: int,
+        needle: str) -> None:
+    old = MapSnapshot(grid_args(), 'map', OPTIONS, stamp_ns=5)
+    with pytest.raises(UpdateError, match=needle):
+        old.updated(x, y, width, height, data, stamp_ns=stamp)
+    np.testing.assert_array_equal(np.asarray(old.args['data']), grid_args()['data'])
+
+
+def test_grid_from_message_is_the_grid_the_snapshot_builds() -> None:
+    data = np.zeros(25, dtype=np.int8)
+    data[7] = 100
+    msg = convert.occupancy_grid_msg(data, 5, 5, 0.1)
+    grid = grid_from_message(msg, OPTIONS)
+    snapshot_grid = MapSnapshot(convert.occupancy_grid_args(msg), 'map', OPTIONS).grid(OPTIONS)
+    np.testing.assert_array_equal(grid.blocked, snapshot_grid.blocked)
+    assert grid.resolution == snapshot_grid.resolution == 0.1

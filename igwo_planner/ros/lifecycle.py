@@ -18,10 +18,11 @@ The managed planner: the same node as a LifecycleNode, for ``nav2_lifecycle_mana
 ``planner --ros-args -p managed:=true`` starts :class:`ManagedPlannerNode`: same name,
 parameters, topics, services and actions, plus the standard ``<node>/change_state``,
 ``<node>/get_state`` (and the other lifecycle_msgs) services. It plans only while
-*active*: before that, and after a deactivate, a goal_pose is refused, and make_plan and
-both actions answer at once with a failure whose message says the node is not active
+*active*: before that, and after a deactivate, both actions reject goals (as Nav2's
+SimpleActionServer does), a goal_pose is refused and make_plan answers at once with an
+empty path, each with a message saying the node is not active
 (:meth:`PlannerBase.inactive`), as a client of a Nav2 server that is not up must see a
-failure, not a hang. Everything is created at construction so that such a request gets
+refusal, not a hang. Everything is created at construction so that such a request gets
 that answer rather than no server at all; the transitions only move the node between
 planning and not planning:
 
