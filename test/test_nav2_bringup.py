@@ -126,7 +126,8 @@ def test_without_a_start_the_robot_pose_comes_from_tf(
     """No TF: TF_ERROR; then every plan starts at base_link's map pose, as the robot moves."""
     probe, planners, nav2 = graph.probe, graph.planners, graph.nav2
     map_msg = make_map()
-    up(probe, planners, map_msg)
+    process = up(probe, planners, map_msg)
+    assert 'TF: igwo_planner.ros.tf_buffer' in process.log() or 'TF: tf2_ros' in process.log()
     status, result = nav2.plan(to_pose(GOAL, start=None))
     assert (status, result.error_code) == (GoalStatus.STATUS_ABORTED, TO_POSE.TF_ERROR)
     assert "'base_link'" in result.error_msg and 'use_start is false' in result.error_msg
