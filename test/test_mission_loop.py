@@ -24,14 +24,15 @@ held-out judge's parameters (connection, origin, ``autopilot: generic``,
 from __future__ import annotations
 
 from collections.abc import Iterator
+import math
 from pathlib import Path
 import time
 from typing import Any
 
 from igwo_planner.ros import convert
-from igwo_planner.testing.flying_vehicle import FlightOptions
+from igwo_planner.testing.flying_vehicle import FlightOptions, Track
 from igwo_planner.testing.mission_loop import (
-    demo_map, Loop, map_with_blocks, values)
+    demo_map, Loop, map_with_blocks, values, wait_until)
 import numpy as np
 import pytest
 
@@ -55,6 +56,17 @@ def loop_factory(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Any]:
     for loop in loops:
         print(loop.logs())
         loop.stop()
+
+
+def _inside(box: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    """
+    Return the box less 2 cm each side: its inside.
+
+    The planner (inflation 0, as the judge runs it) may pass an obstacle's corner at
+    distance 0, and a waypoint moves by up to 0.8 cm in the mission's degrees x 1e7.
+    """
+    x0, x1, y0, y1 = box
+    return x0 + 0.02, x1 - 0.02, y0 + 0.02, y1 - 0.02
 
 
 def _vehicle_xy(loop: Loop) -> np.ndarray:
@@ -113,3 +125,90 @@ def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
     assert values(status)['replans'] == '0' and values(status)['replan_state'] == 'idle'
     assert len(vehicle.log.of('mission')) == 1
     assert np.allclose(_vehicle_xy(loop), VALID[-1], atol=1.0)
+
+
+def _arc_point(path: np.ndarray, distance: float) -> np.ndarray:
+    """Return the point ``distance`` metres along ``path``."""
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    ends = np.cumsum(steps)
+    i = min(int(np.searchsorted(ends, distance)), len(steps) - 1)
+    t = 1.0 - (ends[i] - distance) / steps[i]
+    return path[i] + np.clip(t, 0.0, 1.0) * (path[i + 1] - path[i])
+
+
+def _flown(loop: Loop) -> float:
+    xy = loop.vehicle.track().xy
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+
+
+def _fly_to(loop: Loop, goal: tuple[float, float]) -> np.ndarray:
+    """Send a goal with no start; return the plan, checked to start at the vehicle."""
+    probe = loop.probe
+    probe.map_pub.publish(demo_map())
+    probe.status('vehicle', lambda v: v['x'] != '', 20.0)
+    probe.status('mission upload', lambda v: v['map_cells'] == '40000', 10.0)
+    probe.send_goal(*goal)
+    plan = probe.wait_for(lambda: probe.plans and probe.plans[-1], 30.0, 'a plan')
+    path = convert.path_to_array(plan)
+    assert np.allclose(path[0], START, atol=0.3), 'the plan does not start at the vehicle'
+    assert np.allclose(path[-1], goal, atol=0.3)
+    loop.vehicle.log.wait('started', 20.0)
+    return path
+
+
+@pytest.mark.parametrize('current_on_upload, loss, pty', [
+    ('keep', 0.0, False), ('reset', 0.0, True), ('keep', 0.2, False)],
+    ids=['ardupilot-keep', 'px4-reset-pty', 'keep-20%-loss'])
+def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached(
+        loop_factory: Any, current_on_upload: str, loss: float, pty: bool) -> None:
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0,
+                           current_on_upload=current_on_upload)
+    loop = loop_factory(flight=flight, loss=loss, pty=pty)
+    goal = (18.0, 3.0)
+    path = _fly_to(loop, goal)
+    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    wait_until(lambda: _flown(loop) >= 0.35 * length, 60.0, '35 % of the flight')
+    # A 1 m block on the route 4 m ahead of the vehicle (2 s at 2 m/s), on cell edges.
+    cx, cy = np.round(_arc_point(path, 0.35 * length + 4.0), 1)
+    block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
+    loop.probe.map_pub.publish(map_with_blocks(demo_map(), [block]))
+    loop.vehicle.log.wait('done', 90.0)
+    assert not loop.vehicle.track().enters(*_inside(block)), f'the track entered {block}'
+    assert np.allclose(_vehicle_xy(loop), goal, atol=0.5)
+    status = loop.probe.status('vehicle', lambda v: v['replans'] == '1', 10.0)
+    assert values(status)['paused'] == 'false'
+    missions = loop.vehicle.log.of('mission')
+    assert len(missions) == 2, f'{len(missions)} missions uploaded (the replan once)'
+
+
+@pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
+def test_a_walled_in_goal_pauses_the_vehicle_before_the_wall_and_it_resumes_when_it_opens(
+        loop_factory: Any, loss: float) -> None:
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0)
+    loop = loop_factory(flight=flight, loss=loss)
+    goal = (18.0, 3.0)
+    _fly_to(loop, goal)
+    wait_until(lambda: _flown(loop) >= 3.0, 60.0, '3 m of the flight')
+    # A closed ring around the goal, 1.5 m from it: no path to it is left.
+    gx, gy = goal
+    walls = [(gx - 1.5, gx + 1.5, gy - 1.5, gy - 1.2), (gx - 1.5, gx + 1.5, gy + 1.2, gy + 1.5),
+             (gx - 1.5, gx - 1.2, gy - 1.5, gy + 1.5), (gx + 1.2, gx + 1.5, gy - 1.5, gy + 1.5)]
+    loop.probe.map_pub.publish(map_with_blocks(demo_map(), walls))
+    paused = loop.vehicle.log.wait('paused', 30.0)
+    assert math.hypot(paused['x'] - gx, paused['y'] - gy) > 1.5, 'paused inside the wall'
+    status = loop.probe.status('vehicle', lambda v: v['paused'] == 'true', 10.0)
+    assert 'paused' in status.message
+    time.sleep(1.0)
+    assert loop.vehicle.state == 'paused'  # it holds, and nothing else went up
+    assert len(loop.vehicle.log.of('mission')) == 1
+    loop.probe.map_pub.publish(demo_map())  # the wall opens
+    resumed = loop.vehicle.log.wait('resumed', 30.0)
+    loop.vehicle.log.wait('done', 90.0)
+    assert np.allclose(_vehicle_xy(loop), goal, atol=0.5)
+    track = loop.vehicle.track()
+    walled = Track(track.t[track.t <= resumed['t']], track.xy[track.t <= resumed['t']],
+                   track.alt[track.t <= resumed['t']])
+    for wall in walls:
+        assert not walled.enters(*_inside(wall)), 'the track entered the wall while it stood'
+    status = loop.probe.status('vehicle', lambda v: v['paused'] == 'false', 10.0)
+    assert values(status)['pauses'] == '1'

@@ -93,11 +93,14 @@ from igwo_planner.mission.upload import upload_fence, upload_path
 from igwo_planner.ros import bridge_parameters, convert, entry, parameter_table
 from igwo_planner.ros.bridge_diagnostics import UploadStatus, VehicleStatus
 from igwo_planner.ros.bridge_parameters import PARAMETERS
-from igwo_planner.ros.map_snapshot import MapSnapshot
+from igwo_planner.ros.map_snapshot import MapSnapshot, UpdateError
 from igwo_planner.ros.publishing import publish
-from igwo_planner.ros.qos import DIAGNOSTICS_QOS, MAP_QOS, PATH_QOS, POSE_QOS
+from igwo_planner.ros.qos import (
+    DIAGNOSTICS_QOS, MAP_QOS, MAP_UPDATES_QOS, PATH_QOS, POSE_QOS)
 from igwo_planner.ros.scheduling import Job, Scheduler
+from igwo_planner.ros.tf_buffer import stamp_ns
 from igwo_planner.ros.vehicle_pose import pose_msg, tf_msg, TF_QOS
+from map_msgs.msg import OccupancyGridUpdate
 from nav2_msgs.action import ComputePathToPose
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
@@ -155,7 +158,6 @@ class MissionBridgeNode(Node):
         self._values = parameter_table.declare(self, PARAMETERS, bridge_parameters.refusal)
         values = self._values()
         self._plan: np.ndarray | None = None
-        self._map: OccupancyGrid | None = None
         self._snapshot: MapSnapshot | None = None
         self._map_version = 0
         self._replan_path: np.ndarray | None = None  # the replacement being uploaded
@@ -185,6 +187,10 @@ class MissionBridgeNode(Node):
         # and its futures are polled there (a done callback would run on any thread).
         replan_group = MutuallyExclusiveCallbackGroup()
         self.create_subscription(OccupancyGrid, 'map', self._on_map, MAP_QOS,
+                                 callback_group=replan_group)
+        # Nav2's costmap convention, as the planner: the updates of map topic X on X_updates.
+        self.create_subscription(OccupancyGridUpdate, self.resolve_topic_name('map') +
+                                 '_updates', self._on_map_update, MAP_UPDATES_QOS,
                                  callback_group=replan_group)
         for service, kind in (('upload_mission', 'plan'), ('upload_fence', 'fence')):
             self.create_service(Trigger, service, partial(self._on_service, kind),
@@ -226,19 +232,40 @@ class MissionBridgeNode(Node):
             self._jobs.submit(Upload('plan', points), 'auto_upload')
 
     def _on_map(self, msg: OccupancyGrid) -> None:
+        """Take a full map as the planner does (same snapshot, same Grid options)."""
         values = self._values()
+        frame_id = msg.header.frame_id or values['map_frame']
         try:
             args = convert.occupancy_grid_args(msg)
-            if self._snapshot is not None and self._snapshot.same(args, msg.header.frame_id):
+            if self._snapshot is not None and self._snapshot.same(args, frame_id):
                 return  # a re-publication: nothing changed
-            snapshot = MapSnapshot(args, msg.header.frame_id,
-                                   bridge_parameters.grid_options(values))
+            snapshot = MapSnapshot(args, frame_id, bridge_parameters.grid_options(values),
+                                   stamp_ns(msg.header.stamp))
         except ValueError as exc:  # MessageError, InvalidMapError
             self.get_logger().error(f'map refused: {exc}')
             return
-        self._map, self._snapshot = msg, snapshot
+        self._use_map(snapshot, values)
+
+    def _on_map_update(self, msg: OccupancyGridUpdate) -> None:
+        """Apply a costmap update window, as the planner does (MapSnapshot.updated)."""
+        current, values = self._snapshot, self._values()
+        try:
+            if current is None:
+                raise UpdateError('no full map received yet')
+            if (msg.header.frame_id or current.frame_id) != current.frame_id:
+                raise UpdateError(f"it is in frame '{msg.header.frame_id}' but the map is in "
+                                  f"'{current.frame_id}'")
+            snapshot = current.updated(int(msg.x), int(msg.y), int(msg.width),
+                                       int(msg.height), msg.data, stamp_ns(msg.header.stamp))
+        except UpdateError as exc:
+            self.get_logger().error(f'map update refused: {exc}')
+            return
+        self._use_map(snapshot, values)
+
+    def _use_map(self, snapshot: MapSnapshot, values: dict[str, Any]) -> None:
+        self._snapshot = snapshot
         self._map_version += 1
-        self._status.map_received(len(msg.data))
+        self._status.map_received(int(snapshot.args['width'] * snapshot.args['height']))
         if values['replan_on_map_change']:
             self._check_route(values)
 
@@ -523,9 +550,11 @@ class MissionBridgeNode(Node):
                           cancel)
         except MissionError as exc:
             self.get_logger().error(f'{what} failed: {exc}')
-        else:
-            (self.get_logger().warning if hold else self.get_logger().info)(
-                f'vehicle told to {what}')
+        else:  # rclpy fixes the severity of a log call site: two calls
+            if hold:
+                self.get_logger().warning(f'vehicle told to {what}')
+            else:
+                self.get_logger().info(f'vehicle told to {what}')
         self._publish_diagnostics()
 
     def _refuse(self, job: Job, message: str) -> None:
