@@ -18,7 +18,7 @@ On the demo map, with the real planner and mission_bridge (the held-out judge's 
 parameters) and the harness's flying vehicle (3 m/s, GLOBAL_POSITION_INT at 10 Hz, in
 this process), each trial sends a goal with no start (planned from the vehicle's TF),
 lets the vehicle fly 1 s of it, then publishes a map change and times, on the vehicle's
-side:
+side (each trial ends at the goal, where the next one starts):
 
 - *replace*: a 1 m block dropped on the route 3 m ahead -> the MISSION_SET_CURRENT the
   bridge sends once the replacement mission is uploaded and read back identical (the
@@ -64,8 +64,11 @@ def _arc(path: np.ndarray) -> np.ndarray:
 def _ahead(path: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray | None:
     """Return the point ``distance`` along ``path`` beyond the vehicle, None past the end."""
     arc = _arc(path)
-    nearest = int(np.argmin(np.hypot(*(path - xy).T)))
-    target = arc[nearest] + distance
+    starts, steps = path[:-1], np.diff(path, axis=0)
+    lengths = np.maximum(np.hypot(*steps.T), 1e-12)
+    along = np.clip(np.einsum('ij,ij->i', xy - starts, steps) / lengths ** 2, 0.0, 1.0)
+    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * steps - xy).T)))
+    target = arc[nearest] + along[nearest] * lengths[nearest] + distance
     if target > arc[-1] - 1.5:
         return None
     i = int(np.searchsorted(arc, target)) - 1
@@ -117,6 +120,7 @@ def replace_trial(loop: Loop, goal: tuple[float, float], timeout: float) -> dict
     except AssertionError as exc:
         return {'ok': False, 'error': str(exc)}
     loop.probe.map_pub.publish(demo_map())  # clear it for the next trial
+    _event_after(loop, 'done', started, timeout)  # the next trial starts from the far end
     return {'ok': True, 'latency_s': current - started, 'stored_s': stored - started}
 
 
@@ -133,6 +137,7 @@ def pause_trial(loop: Loop, goal: tuple[float, float], timeout: float) -> dict[s
         opened = time.time()
         loop.probe.map_pub.publish(demo_map())
         resumed = _event_after(loop, 'resumed', opened, timeout)
+        _event_after(loop, 'done', opened, timeout)
     except AssertionError as exc:
         loop.probe.map_pub.publish(demo_map())
         return {'ok': False, 'error': str(exc)}
@@ -224,9 +229,11 @@ def main(argv: list[str] | None = None) -> int:
                         help='trials of each kind (replace, pause) per case (default 20)')
     parser.add_argument('--loss', type=float, default=0.2,
                         help='fraction dropped each way in the lossy case (default 0.2)')
-    parser.add_argument('--timeout', type=float, default=20.0,
-                        help='seconds a trial may wait for each step (default 20)')
+    parser.add_argument('--timeout', type=float, default=30.0,
+                        help='seconds a trial may wait for each step (default 30)')
     parser.add_argument('--quick', action='store_true', help='2 trials per kind and case')
+    parser.add_argument('--logs', type=Path, default=None,
+                        help='keep the node logs in this directory (default: a temporary one)')
     parser.add_argument('--out', type=Path, default=ROOT / 'results' / 'bench',
                         help='directory for replan.json (default: results/bench)')
     parser.add_argument('--report', type=Path, default=None,
@@ -235,10 +242,10 @@ def main(argv: list[str] | None = None) -> int:
     trials = 2 if args.quick else args.trials
     load = ', '.join(f'{v:.1f}' for v in os.getloadavg())
     records: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory(prefix='replan-bench-') as logs:
+    with tempfile.TemporaryDirectory(prefix='replan-bench-') as scratch:
         for loss in (0.0, args.loss):
-            case_dir = Path(logs) / f'loss{loss:g}'
-            case_dir.mkdir()
+            case_dir = (args.logs or Path(scratch)) / f'loss{loss:g}'
+            case_dir.mkdir(parents=True, exist_ok=True)
             records += run_case(loss, trials, args.timeout, case_dir)
     summaries = summarize(records)
     print(f'\nmap change -> vehicle on the demo map (load {load}; p50 / p90 / max s)')

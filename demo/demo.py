@@ -28,7 +28,12 @@ start) is drawn on the PNG and written with the plan as one QGroundControl ``dem
 then fence + mission go in ONE ``upload_mission`` call (``fence_on_upload``) to the
 harness's pymavlink FenceVehicle, since the MAVSDK autopilot stores no fences and no PyPI
 package ships a real PX4 or ArduPilot SITL (dronekit-sitl downloads its binaries at run
-time); both are read back.
+time); both are read back. Last, the closed loop (``--no-loop`` skips it): the harness's
+flying vehicle starts at the start, the goal goes to the planner with no start (it plans
+from the TF the bridge publishes from the vehicle's telemetry), the bridge uploads the
+plan, an obstacle is dropped on the route at 35 % of the flight, the bridge replans and
+uploads the replacement, and ``demo_loop.png`` shows the first plan, the obstacle, the
+replanned route and the flown track.
 """
 
 from __future__ import annotations
@@ -44,10 +49,11 @@ from igwo_planner.fence import build_fence, DEFAULT_MAX_VERTICES, Fence
 from igwo_planner.grid import Grid
 from igwo_planner.mission import files
 from igwo_planner.mission.fence_items import fence_items, fence_to_polygons
-from igwo_planner.mission.items import GeoOrigin, MissionConfig, path_to_items
+from igwo_planner.mission.items import MissionConfig, path_to_items
 from igwo_planner.ros import convert
 from igwo_planner.testing.messages import load_map_msg
-from igwo_planner.testing.mission_demo import run_fence_demo, run_mission_demo
+from igwo_planner.testing.mission_demo import run_fence_demo, run_loop_demo, run_mission_demo
+from igwo_planner.testing.mission_loop import DEMO_ORIGIN
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.planner_client import PlannerClient, PlanReceived
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -58,8 +64,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MAP = ROOT / 'maps' / 'demo.yaml'
 DEMO_SIZE_M = 20.0
 DEMO_RESOLUTION = 0.1
-#: The demo map's geodetic origin (PX4 SITL's default home, as the mission demo uses).
-DEMO_ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 
 
 class DemoError(RuntimeError):
@@ -205,7 +209,61 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         summary['mission'] = upload_mission(received.path, out, args.timeout)
         summary['fence_mission'] = upload_fence_and_mission(
             received.path, map_msg, fence, args.inflation_radius, out, args.timeout)
+    if args.loop:
+        summary['loop'] = fly_loop(map_msg, tuple(args.start), tuple(args.goal),
+                                   args.inflation_radius, out, args.timeout)
     return summary
+
+
+def fly_loop(map_msg: Any, start: tuple[float, float], goal: tuple[float, float],
+             inflation_radius: float, out: Path, timeout: float) -> dict[str, Any]:
+    """
+    Fly the closed loop: from the vehicle's own position; an obstacle appears; replan.
+
+    run_loop_demo starts planner, ``mission_bridge`` (``replan_on_map_change``) and the
+    harness's flying vehicle; the picture shows the first plan, the obstacle, the
+    replacement route and the track the vehicle flew.
+    """
+    loop_dir = out / 'loop'
+    loop_dir.mkdir(parents=True, exist_ok=True)
+    outcome = run_loop_demo(map_msg, start, goal, inflation_radius, loop_dir, timeout)
+    if not (outcome['avoided'] and outcome['reached']):
+        raise DemoError(f"closed loop: obstacle avoided {outcome['avoided']}, goal reached "
+                        f"{outcome['reached']} (logs in {loop_dir})")
+    outcome['png'] = str(draw_loop(map_msg, outcome, start, goal, out / 'demo_loop.png'))
+    return outcome
+
+
+def draw_loop(map_msg: Any, outcome: dict[str, Any], start: tuple[float, float],
+              goal: tuple[float, float], out_png: Path) -> Path:
+    """Draw the map, the dropped obstacle, both routes and the flown track to a PNG."""
+    info = map_msg.info
+    cells = np.frombuffer(map_msg.data, dtype=np.int8).reshape(info.height, info.width)
+    x0, y0 = info.origin.position.x, info.origin.position.y
+    extent = (x0, x0 + info.width * info.resolution, y0, y0 + info.height * info.resolution)
+    fig = Figure(figsize=(6, 6), dpi=120)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.imshow(np.where(cells < 0, 0.5, 1.0 - cells / 100.0), cmap='gray', vmin=0.0, vmax=1.0,
+              origin='lower', extent=extent)
+    bx0, bx1, by0, by1 = outcome['block']
+    ax.fill([bx0, bx1, bx1, bx0], [by0, by0, by1, by1], color='tab:red', alpha=0.6,
+            label='obstacle that appeared')
+    first, replanned, track = outcome['first_plan'], outcome['replanned'], outcome['track']
+    ax.plot(first[:, 0], first[:, 1], '--', color='tab:blue', lw=1.5, label='first plan')
+    ax.plot(replanned[:, 0], replanned[:, 1], '-', color='tab:purple', lw=1.5,
+            label='replanned route')
+    ax.plot(track[:, 0], track[:, 1], '-', color='tab:green', lw=2.5, alpha=0.7,
+            label='flown track')
+    ax.plot(*start, 'o', color='tab:green', ms=9, label='vehicle start')
+    ax.plot(*goal, '*', color='tab:red', ms=13, label='goal')
+    ax.set_title(f"closed loop: replanned in flight, {outcome['missions']} missions "
+                 f"uploaded, obstacle avoided: {'yes' if outcome['avoided'] else 'NO'}")
+    ax.set_xlabel('x [m] (map)')
+    ax.set_ylabel('y [m]')
+    ax.legend(loc='lower right', fontsize=8)
+    fig.savefig(out_png, bbox_inches='tight')
+    return out_png
 
 
 def upload_mission(path: np.ndarray, out: Path, timeout: float) -> dict[str, Any]:
@@ -269,6 +327,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--no-mission', dest='mission', action='store_false',
                         help='stop after the plan: do not upload it through mission_bridge '
                              'to the MAVSDK autopilot')
+    parser.add_argument('--no-loop', dest='loop', action='store_false',
+                        help='skip the closed loop (a flying vehicle planned for from its '
+                             'position, an obstacle dropped on its route, the replan)')
     parser.add_argument('--write-map', type=Path, metavar='DIR',
                         help='only (re)write demo.yaml + demo.pgm into DIR and exit')
     return parser.parse_args(argv)
@@ -316,6 +377,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{'yes' if both['fence_identical'] else 'NO'}) and "
               f"{len(both['received'])} mission items, largest error "
               f"{both['max_error_m'] * 100:.2f} cm")
+    if 'loop' in summary:
+        loop = summary['loop']
+        print('closed loop (flying vehicle, planned from its TF): an obstacle dropped on '
+              'the route at 35 % of the flight was avoided, goal reached; '
+              f"{loop['missions']} missions uploaded; picture: {loop['png']}")
     return 0 if summary['collision_free'] else 1
 
 

@@ -98,9 +98,10 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     assert len(probe.transforms) == count  # no TF from an old pose
 
 
+@pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
-        loop_factory: Any) -> None:
-    loop = loop_factory()
+        loop_factory: Any, loss: float) -> None:
+    loop = loop_factory(loss=loss)
     probe, vehicle = loop.probe, loop.vehicle
     probe.map_pub.publish(demo_map())
     probe.status('vehicle', lambda v: v['x'] != '', 20.0)

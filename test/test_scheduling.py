@@ -427,3 +427,22 @@ def test_without_preemption_pending_jobs_run_in_the_order_they_arrived(
         assert answer == ['path to S2']
     finally:
         worker.scheduler.stop()
+
+
+def test_a_newer_route_with_cancel_service_cancels_a_running_service_request() -> None:
+    """The mission bridge's replan must not wait for an upload of a route the map blocks."""
+    worker = Worker(preempt=False)
+    try:
+        thread, answer = worker.call('upload')
+        assert worker.next_started().goal == 'upload'
+        worker.scheduler.submit('plain', 'auto_upload')  # a newer route waits its turn
+        worker.assert_idle()
+        worker.scheduler.submit('replan', 'replan', cancel_service=True)
+        thread.join(WAIT_S)
+        assert answer == ['path to upload']
+        assert worker.next_started().goal == 'replan'
+        worker.release('replan')
+        wait_until(lambda: len(worker.ended) == 2, 'the replan to end')
+        assert worker.ended == [('upload', 'make_plan', True), ('replan', 'replan', False)]
+    finally:
+        worker.scheduler.stop()

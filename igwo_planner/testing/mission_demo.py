@@ -13,18 +13,21 @@
 # limitations under the License.
 
 """
-The demo's last steps: a map-frame path through ``mission_bridge`` to a vehicle.
+The demo's last steps: a map-frame path through ``mission_bridge`` to a vehicle, and the loop.
 
 What a ground station does with a plan, end to end over real processes: a vehicle, the
 installed ``mission_bridge`` node pointed at it, and a probe node that publishes the path on
 ``plan`` (and the map on ``map``) and calls ``upload_mission``. The mission alone goes to the
 harness's MAVSDK autopilot (:func:`run_mission_demo`); fence + mission in one call go to the
-pymavlink FenceVehicle, the vehicle here that stores fences (:func:`run_fence_demo`).
+pymavlink FenceVehicle, the vehicle here that stores fences (:func:`run_fence_demo`). Then
+the closed loop (:func:`run_loop_demo`): a flying vehicle, planned for from its own
+position, replanned for when an obstacle appears on its route.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 import time
 from typing import Any
@@ -36,6 +39,8 @@ from igwo_planner.ros import convert
 from igwo_planner.ros.bridge_node import PLAN_QOS
 from igwo_planner.ros.qos import MAP_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess
+from igwo_planner.testing.flying_vehicle import FlightOptions
+from igwo_planner.testing.mission_loop import DEMO_ORIGIN, Loop, map_with_blocks
 from igwo_planner.testing.missions import ORIGIN
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.probe import ProbeNode
@@ -179,3 +184,53 @@ def _bridge_upload(outcome: dict, connection: str, points: np.ndarray, origin: G
     finally:
         probe.close()
         outcome['bridge_exit'] = bridge.stop()
+
+
+def run_loop_demo(map_msg: Any, start: tuple[float, float], goal: tuple[float, float],
+                  inflation_radius: float, log_dir: Path, timeout: float = 60.0,
+                  env: dict | None = None) -> dict:
+    """
+    Fly the closed loop once: plan from the vehicle, an obstacle appears, the route changes.
+
+    A :class:`~igwo_planner.testing.mission_loop.Loop` (planner, ``mission_bridge`` with
+    ``replan_on_map_change``, the flying vehicle at ``start``) gets ``map_msg`` and a goal
+    with no start; when the vehicle has flown 35 % of the plan, a 1 m block is dropped on
+    the route 4 m ahead. Returns the first plan, the replacement route, the block, the
+    flown track, whether it stayed out of the block and reached the goal, the number of
+    missions the vehicle received and the bridge's log lines about the replan.
+    """
+    flight = FlightOptions(origin=DEMO_ORIGIN, start=start, speed=2.0,
+                           position_rate=10.0, acceptance_radius=0.1)
+    grid = {'inflation_radius': float(inflation_radius)}
+    with Loop(dict(os.environ) if env is None else env, log_dir, flight=flight,
+              bridge_params=grid, planner_params=grid) as loop:
+        probe, vehicle = loop.probe, loop.vehicle
+        probe.map_pub.publish(map_msg)
+        probe.status('vehicle', lambda v: v['x'] != '', timeout)
+        probe.send_goal(*goal)
+        first = convert.path_to_array(probe.wait_for(
+            lambda: probe.plans and probe.plans[0], timeout, 'the plan'))
+        vehicle.log.wait('started', timeout)
+        steps = np.hypot(*np.diff(first, axis=0).T)
+        arc = np.concatenate([[0.0], np.cumsum(steps)])
+        probe.wait_for(lambda: _flown(vehicle.track().xy) >= 0.35 * arc[-1], timeout,
+                       '35 % of the flight')
+        i = int(np.searchsorted(arc, 0.35 * arc[-1] + 4.0)) - 1
+        t = (0.35 * arc[-1] + 4.0 - arc[i]) / steps[i]
+        cx, cy = np.round(first[i] + t * (first[i + 1] - first[i]), 1)
+        block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
+        probe.map_pub.publish(map_with_blocks(map_msg, [block]))
+        vehicle.log.wait('done', 3 * timeout)
+        track = vehicle.track()
+        replanned = convert.path_to_array(probe.plans[-1])
+        missions = len(vehicle.log.of('mission'))
+        log = [line for line in loop.bridge.log().splitlines()
+               if 'replan' in line or 'route blocked' in line]
+    return {'first_plan': first, 'replanned': replanned, 'block': block, 'track': track.xy,
+            'avoided': not track.enters(*block), 'missions': missions,
+            'reached': bool(math.hypot(*(track.xy[-1] - np.asarray(goal))) < 0.5),
+            'log': log}
+
+
+def _flown(xy: np.ndarray) -> float:
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
