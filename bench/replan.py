@@ -155,7 +155,10 @@ def run_case(loss: float, trials: int, timeout: float, log_dir: Path) -> list[di
         end = 1
         for kind, trial in (('replace', replace_trial), ('pause', pause_trial)):
             for index in range(trials):
-                record = trial(loop, ENDS[end], timeout)
+                try:
+                    record = trial(loop, ENDS[end], timeout)
+                except AssertionError as exc:  # the goal's own plan or upload did not come
+                    record = {'ok': False, 'error': str(exc)}
                 end = 1 - end
                 record.update(kind=kind, loss=loss, trial=index)
                 records.append(record)

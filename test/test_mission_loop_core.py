@@ -143,6 +143,17 @@ def test_no_path_pauses_once_and_a_later_path_goes_up_and_continues() -> None:
     assert not replanner.paused and replanner.pauses == 1
 
 
+def test_while_no_path_is_left_a_retry_asks_again_and_only_then() -> None:
+    replanner = Replanner()
+    assert replanner.retry(1) == NOTHING
+    replanner.mission_started()
+    replanner.map_changed(2, blocked=True)
+    assert replanner.retry(2) == NOTHING  # planning: the answer is awaited
+    replanner.plan_result(2, found=False, valid=False, newest=2)
+    assert replanner.retry(2) == PLAN
+    assert replanner.plan_result(2, found=True, valid=True, newest=2) == UPLOAD
+
+
 def test_without_pause_on_no_path_the_vehicle_is_never_paused() -> None:
     replanner = Replanner(pause_on_no_path=False)
     replanner.mission_started()

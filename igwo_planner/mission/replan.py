@@ -33,7 +33,10 @@ or an upload ended) and does what it answers (:data:`NOTHING`, :data:`PLAN`,
   upload is then superseded); one that leaves it valid lets it finish. Verified: the
   vehicle flies it (``flying``; continued if it was paused). Failed: the vehicle would
   fly the blocked route, so it is paused as with no path.
-- ``no_path``: every map starts a plan (it may have opened a way).
+- ``no_path``: every map starts a plan (it may have opened a way), and so does
+  :meth:`Replanner.retry`, which the node calls every second or so: the planner may have
+  answered "no path" on the map before the one that opened the way, if that map reached
+  the bridge first.
 
 ``paused`` says whether the vehicle holds position on the bridge's command; the upload
 that ends it continues the mission (the node sends DO_PAUSE_CONTINUE 1 after it).
@@ -87,6 +90,14 @@ class Replanner:
                 return NOTHING
             if self.state == 'flying':
                 self.replans += 1
+            self.state, self.version, self._stale = 'planning', version, 0
+            return PLAN
+
+    def retry(self, version: int) -> str:
+        """Ask again on map ``version`` while no path is left; return what to do."""
+        with self._lock:
+            if self.state != 'no_path':
+                return NOTHING
             self.state, self.version, self._stale = 'planning', version, 0
             return PLAN
 

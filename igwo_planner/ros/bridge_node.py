@@ -116,6 +116,7 @@ NODE_NAME = 'mission_bridge'
 PLAN_QOS = PATH_QOS
 TF_PERIOD = 0.05  # s between re-stamped TFs (see the module docstring)
 REPLAN_POLL = 0.02  # s between looks at the planner's answer
+NO_PATH_RETRY = 1.0  # s between plans asked while no path is left (see mission.replan)
 
 
 @dataclass(frozen=True)
@@ -531,6 +532,9 @@ class MissionBridgeNode(Node):
         progress = MissionProgress.of_items(items, origin, autopilot)
         self._session.progress = progress
         if upload.kind != 'replan':
+            if self._replanner.paused:  # paused for want of a path: a new mission flies
+                self._command(values, hold=False, cancel=cancel)
+                lines.append('mission continued')
             self._replanner.mission_started()
             return
         first = int(progress.seqs[0])
@@ -578,9 +582,11 @@ class MissionBridgeNode(Node):
         self._session.keep_streaming(values['telemetry_rate'])
         if self._session.current_link is None or self._session.filter is None:
             self._jobs.background('link', self._open_link)
-        if self._replanner.state == 'planning' and (
-                time.monotonic() - self._replan_asked > values['replan_timeout']):
+        waited = time.monotonic() - self._replan_asked
+        if self._replanner.state == 'planning' and waited > values['replan_timeout']:
             self._plan_done(self._replanner.version, None, 'the planner did not answer')
+        elif waited >= NO_PATH_RETRY and self._replanner.retry(self._map_version) == PLAN:
+            self._ask_planner(self._map_version)  # no path yet: maybe on an older map
         self._publish_diagnostics()
 
     def _vehicle_values(self) -> tuple[int, str, dict[str, str]]:
