@@ -83,6 +83,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/optim.py --out $(RESULTS)/bench
 	$(BIN)/python bench/planning.py --out $(RESULTS)/bench
 	$(BIN)/python bench/node_latency.py --out $(RESULTS)/bench
+	$(BIN)/python bench/costmap_update.py --out $(RESULTS)/bench --plot
 	$(BIN)/python bench/mission.py --out $(RESULTS)/bench
 	$(BIN)/python bench/properties.py --out $(RESULTS)/bench --report docs/results/reliability.md
 	$(BIN)/python bench/node_load.py --out $(RESULTS)/bench --report docs/results/reliability.md
@@ -95,7 +96,8 @@ bench: $(STAMP)
 	cp $(RESULTS)/benchmarks/benchmarks.md $(RESULTS)/maps/maps.md docs/results/
 	rm -rf docs/results/benchmarks_figures docs/results/maps_figures
 	cp -r $(RESULTS)/benchmarks/benchmarks_figures $(RESULTS)/maps/maps_figures docs/results/
-	mkdir -p docs/results/bench && cp $(RESULTS)/bench/*.json docs/results/bench/
+	mkdir -p docs/results/bench && cp $(RESULTS)/bench/*.json $(RESULTS)/bench/costmap_update.png \
+		docs/results/bench/
 
 # Regenerate the transitive lock after changing a pin (run in a venv made from the pins);
 # the interface packages are built here, not wheels.
