@@ -19,17 +19,15 @@ Each input is checked (:mod:`~igwo_planner.ros.convert`), refused with a log lin
 ERROR status when it cannot be used, and otherwise stored whole as one attribute (the map
 as a :class:`~igwo_planner.ros.map_snapshot.MapSnapshot`, a start as a
 :class:`~igwo_planner.ros.request.Start`, in the frame it came in: the worker transforms
-it) that the worker reads once per plan. Whoever
-stores one tells the scheduler after storing it, which is what :meth:`Scheduler.park`
-relies on. A mixin of :class:`~igwo_planner.ros.planner_node.PlannerBase`, whose
-``jobs``, ``param_values``, ``frames``, ``_refuse``, ``_set_status`` and ``_prepare`` it
-uses.
+it) that the worker reads once per plan. Whoever stores one tells the scheduler after
+storing it, which is what :meth:`Scheduler.park` relies on. A mixin of
+:class:`~igwo_planner.ros.planner_node.PlannerBase`, whose ``jobs``, ``param_values``,
+``frames``, ``_refuse``, ``_set_status`` and ``_prepare`` it uses.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 import functools
 import time
 from typing import Any
@@ -44,7 +42,6 @@ from igwo_planner.ros.tf_buffer import stamp_ns
 from igwo_planner.ros.transforms import TransformError
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Odometry
-import numpy as np
 
 DIAGNOSTICS_PERIOD = 1.0  # s, the diagnostic_updater default
 
@@ -181,10 +178,11 @@ class PlannerInputs:
         """
         if not self.param_values()['use_odom_start']:
             return
-        start = Start(np.zeros(2), msg.header.frame_id, 'odom')  # transformed at the latest
         try:
-            start = replace(start, xy=convert.pose_to_xy(msg.pose.pose, 'odom'))
-            if self._map is not None:
+            # stamp zero: transformed at the latest time, as the robot's current pose
+            start = Start(convert.pose_to_xy(msg.pose.pose, 'odom'), msg.header.frame_id,
+                          'odom')
+            if self._map is not None:  # no waiting in a callback: TF has it now, or not
                 in_frame(start.pose(), self._map.frame_id, 'odom',
                          lambda pose, frame: self.frames.to_frame(pose, frame, 0.0))
         except (convert.MessageError, TransformError) as exc:

@@ -106,7 +106,7 @@ def dense(values: dict[str, Any], snapshot: MapSnapshot) -> dict[str, Any]:
     return {**values, 'path_resolution': spacing}
 
 
-class PlannerNode(Protocol):
+class PlannerHost(Protocol):
     """What the actions use of the planner node, which builds on this module (not back)."""
 
     jobs: Any  # the node's Scheduler
@@ -155,7 +155,7 @@ class _Goal:
 class Nav2Server:
     """The two Nav2 actions and ``is_path_valid`` of `node`; see the module docstring."""
 
-    def __init__(self, node: PlannerNode) -> None:
+    def __init__(self, node: PlannerHost) -> None:
         self._node = node
         self._lock = threading.Lock()
         self._goals: dict[bytes, _Goal] = {}     # accepted and not finished, by goal id
@@ -260,11 +260,12 @@ class Nav2Server:
         """Plan `goals` in order for an action goal; return the outcome and its Path."""
         node, request = self._node, job.goal
         params, snapshot = node.param_values(), node.snapshot
-        outcome = node.inactive() or self._refusal(request, goals, params, snapshot)
+        outcome = node.inactive()
         if outcome is None:
             start = (request.start if request.use_start
                      else node.tracked_start(params, snapshot))
-            outcome = self._legs(job, goals, start, snapshot, params)
+            outcome = self._refusal(request, goals, params, start) or self._legs(
+                job, goals, start, snapshot, params)
         path = node.result_path(outcome, snapshot,
                                 goals[-1].pose.orientation if goals else None)
         published = outcome.found and node.publish_plan(path)
@@ -292,14 +293,13 @@ class Nav2Server:
                        evaluations=sum(leg.evaluations for leg in legs))
 
     def _refusal(self, request: Any, goals: list[PoseStamped], params: dict[str, Any],
-                 snapshot: MapSnapshot | None) -> Outcome | None:
+                 start: Start | PoseStamped | Outcome) -> Outcome | None:
         """Return what refuses an action goal before any leg is planned, in Nav2's order."""
         if not goals:
             return Outcome('NO_VIAPOINTS_GIVEN', 'no viapoints given: goals is empty')
-        if not request.use_start and snapshot is not None:
-            start = self._node.tracked_start(params, snapshot)
-            if isinstance(start, Outcome):  # TF_ERROR, as planner_server's getStartPose
-                return replace(start, message=f'use_start is false and {start.message}')
+        if isinstance(start, Outcome) and start.reason == 'NO_START':
+            # TF_ERROR, as planner_server's getStartPose ("Unable to get start pose")
+            return replace(start, message=f'use_start is false and {start.message}')
         if request.planner_id and request.planner_id not in params['planner_ids']:
             return Outcome('INVALID_PLANNER', f"planner_id '{request.planner_id}' is not one "
                                               f"of {', '.join(params['planner_ids'])}")

@@ -170,15 +170,16 @@ class PlannerBase(PlannerInputs):
         """Return the current map (None before the first one); a plan reads it once."""
         return self._map
 
-    def tracked_start(self, params: dict[str, Any],
-                      snapshot: MapSnapshot | None) -> Start | Outcome:
+    def tracked_start(self, params: dict[str, Any], snapshot: MapSnapshot | None,
+                      wait: bool = True) -> Start | Outcome:
         """
         Return the start of a request that brings none, or why there is none (NO_START).
 
         The one start-source rule (see the module): odom with use_odom_start; else the TF
         pose of robot_base_frame once TF knows that frame (from then on a missing or stale
         transform is no start: an older start_pose is not the robot's pose either); else
-        the latest start_pose / initialpose.
+        the latest start_pose / initialpose. The TF lookup waits up to transform_tolerance
+        unless `wait` is False.
         """
         if params['use_odom_start']:
             return self._odom or Outcome('NO_START', 'no robot pose is known: no odom '
@@ -190,7 +191,7 @@ class PlannerBase(PlannerInputs):
             return Outcome('NO_MAP', 'no map received yet')
         try:
             pose = self.frames.robot_pose(snapshot.frame_id, base,
-                                          params['transform_tolerance'])
+                                          params['transform_tolerance'], wait)
         except TransformError as exc:
             return Outcome('NO_START', f'no robot pose is known: {exc} (broadcast TF to '
                            f"'{base}', publish start_pose or initialpose, or send a start)")
@@ -248,13 +249,16 @@ class PlannerBase(PlannerInputs):
     def _run(self, job: Job) -> None:
         """Plan one goal or make_plan request (on the scheduler's worker thread)."""
         params, snapshot = self.param_values(), self._map
-        start = job.start if job.start is not None else self.tracked_start(params, snapshot)
-        outcome = self.inactive() or self.plan_leg(job, job.goal, start, snapshot, params)
+        outcome = self.inactive() or self.plan_leg(
+            job, job.goal,
+            job.start if job.start is not None else self.tracked_start(params, snapshot),
+            snapshot, params)
         if job.service or not outcome.waiting:
             self._finish(job, outcome, snapshot)
             return
+        # asked under the scheduler's lock: no waiting for TF there
         self.jobs.park(job, lambda: self._map is not None and isinstance(
-            self.tracked_start(params, self._map), Start))
+            self.tracked_start(params, self._map, wait=False), Start))
         if not self._shutting_down():
             self.get_logger().warn(f'goal kept until it can be planned: {outcome.message}')
         self._set_status(DiagnosticStatus.WARN, outcome.message)
