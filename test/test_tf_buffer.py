@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import threading
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
@@ -188,3 +189,22 @@ def test_a_pose_is_moved_and_turned_into_the_target_frame(transforms: Transforms
         'map', pytest.approx(1.0), pytest.approx(3.0))
     q = moved.pose.orientation
     assert math.degrees(2 * math.atan2(q.z, q.w)) == pytest.approx(100.0)
+
+
+def test_a_stale_robot_pose_waits_for_a_fresh_one_within_the_tolerance(
+        transforms: Transforms) -> None:
+    buffer = transforms._buffer
+    now = transforms._node.get_clock().now().nanoseconds / S
+    buffer.set_transforms([link('map', 'base_link', 1.0, 0.0, t=now - 100.0)], static=False)
+    result: list[Any] = []
+    looking = threading.Event()
+
+    def look() -> None:
+        looking.set()
+        result.append(transforms.robot_pose('map', 'base_link', 30.0))
+    thread = threading.Thread(target=look)
+    thread.start()
+    looking.wait()
+    buffer.set_transforms([link('map', 'base_link', 2.0, 0.0, t=now)], static=False)
+    thread.join(60.0)
+    assert result and result[0].pose.position.x == pytest.approx(2.0)

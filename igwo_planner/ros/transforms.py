@@ -36,6 +36,7 @@ has the same lookup interface; :attr:`Transforms.backend` names the one in use.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
@@ -48,6 +49,9 @@ try:  # a Jazzy install: the real thing
     import tf2_ros
 except ImportError:  # the PyPI set-up: no tf2_ros wheel
     tf2_ros = None
+
+
+STALE_POLL_S = 0.01  # how often a stale robot pose is looked up again while it may wait
 
 
 class TransformError(Exception):
@@ -81,17 +85,26 @@ class Transforms:
         """
         Return the pose of `robot_frame` in `global_frame` now; TransformError if none.
 
-        Waits up to `tolerance` for the transform unless `wait` is False (a poll).
+        Waits up to `tolerance` for the transform, or for a fresh one when the newest is
+        stale (a broadcaster's message delayed on a loaded machine), unless `wait` is False
+        (a poll).
         """
-        msg = self._lookup(global_frame, robot_frame, Time(), tolerance if wait else 0.0)
-        stamp = Time.from_msg(msg.header.stamp)
-        if stamp.nanoseconds:  # zero: static links only, which hold at every time
+        deadline = time.monotonic() + (tolerance if wait else 0.0)
+        while True:
+            left = max(0.0, deadline - time.monotonic())
+            msg = self._lookup(global_frame, robot_frame, Time(), left)
+            stamp = Time.from_msg(msg.header.stamp)
+            if not stamp.nanoseconds:  # static links only, which hold at every time
+                break
             age = (self._node.get_clock().now() - stamp).nanoseconds / 1e9
-            if age > tolerance:
+            if age <= tolerance:
+                break
+            if time.monotonic() >= deadline:
                 raise TransformError(
                     f"the transform from '{robot_frame}' to '{global_frame}' is {age:.2f} s "
                     f'old, more than transform_tolerance ({tolerance:g} s): its broadcaster '
                     'stopped or lags')
+            time.sleep(STALE_POLL_S)
         pose = PoseStamped()
         pose.header.frame_id, pose.header.stamp = global_frame, msg.header.stamp
         t = msg.transform.translation
