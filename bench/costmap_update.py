@@ -16,12 +16,12 @@
 The cost of a costmap update: one 100 x 100 window applied to a 4000 x 4000 map.
 
 What the planner node does with each map_msgs/OccupancyGridUpdate (``<map>_updates``, what
-nav2_costmap_2d sends between full maps): :meth:`MapSnapshot.updated` copies the map's
-cells and writes the window in, making the new snapshot (plans running on the old one keep
-it). The update message is a real one, serialised and deserialised as DDS delivers it.
-Target: under 5 ms per update. Also shown, as context and not part of the target: the Grid
-of the updated map, which the worker builds afterwards in the background (as for a new
-full map) before the next plan needs it.
+nav2_costmap_2d sends between full maps): :meth:`MapSnapshot.updated` writes the window
+into copies of the row blocks it touches, making the new snapshot (plans running on the
+old one keep it). The update message is a real one, serialised and deserialised as DDS
+delivers it. Target: under 5 ms per update. Also shown, as context and not part of the
+target: the worker's later background step for the updated map (joining its blocks and
+building its Grid), as for a new full map, before the next plan needs it.
 
 Prints a table and writes ``<out>/costmap_update.json``; ``--plot`` also a histogram PNG.
 """
@@ -104,7 +104,7 @@ def main() -> None:
           f"(target < {TARGET_MS:g} ms: {'met' if figures['target_met'] else 'MISSED'}) |")
     print(f"| update, max | {figures['update_ms_max']:.2f} ms |")
     if grid_s:
-        print('| Grid of the updated map (worker, background), median | '
+        print('| join + Grid of the updated map (worker, background), median | '
               f"{figures['grid_build_s_median']:.3f} s |")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'costmap_update.json').write_text(json.dumps(figures, indent=2) + '\n')

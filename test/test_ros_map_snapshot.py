@@ -20,7 +20,8 @@ from typing import Any
 from igwo_planner.grid import InvalidMapError
 from igwo_planner.planning import seeding
 from igwo_planner.ros import convert
-from igwo_planner.ros.map_snapshot import grid_from_message, MapSnapshot, UpdateError
+from igwo_planner.ros.map_snapshot import (
+    BLOCK_ROWS, grid_from_message, MapSnapshot, UpdateError)
 import numpy as np
 import pytest
 
@@ -137,3 +138,23 @@ def test_grid_from_message_is_the_grid_the_snapshot_builds() -> None:
     snapshot_grid = MapSnapshot(convert.occupancy_grid_args(msg), 'map', OPTIONS).grid(OPTIONS)
     np.testing.assert_array_equal(grid.blocked, snapshot_grid.blocked)
     assert grid.resolution == snapshot_grid.resolution == 0.1
+
+
+def test_updates_across_row_blocks_match_writing_the_windows_into_a_copy() -> None:
+    """Each window lands where a plain numpy write puts it; earlier snapshots keep theirs."""
+    rng = np.random.default_rng(3)
+    height, width = 3 * BLOCK_ROWS + 5, 70
+    cells = rng.integers(-1, 101, height * width).astype(np.int8)
+    args = convert.occupancy_grid_args(convert.occupancy_grid_msg(cells, width, height, 0.1))
+    snapshots = [MapSnapshot(args, 'map', None)]
+    expected = [cells.reshape(height, width).copy()]
+    for x, y, w, h in [(3, BLOCK_ROWS - 4, 20, 9), (0, 0, width, height), (65, height - 1, 5, 1),
+                       (10, BLOCK_ROWS - 1, 1, BLOCK_ROWS + 2)]:
+        window = rng.integers(-1, 101, w * h).astype(np.int8)
+        snapshots.append(snapshots[-1].updated(x, y, w, h, window.tobytes()))
+        expected.append(expected[-1].copy())
+        expected[-1][y:y + h, x:x + w] = window.reshape(h, w)
+    for snapshot, cells_expected in zip(snapshots, expected, strict=True):
+        np.testing.assert_array_equal(
+            np.asarray(snapshot.args['data']).reshape(height, width), cells_expected)
+    assert not snapshots[-1].args['data'].flags.writeable

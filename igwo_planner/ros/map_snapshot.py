@@ -24,8 +24,9 @@ every plan would dominate the latency of small plans. No rclpy: the map comes as
 keyword arguments :func:`igwo_planner.ros.convert.occupancy_grid_args` returns.
 
 A costmap update (map_msgs/OccupancyGridUpdate, what nav2_costmap_2d sends between full
-maps) makes a new snapshot, :meth:`MapSnapshot.updated`: a copy of the cells with the
-window written in, so a plan running on the previous snapshot is untouched. A window that
+maps) makes a new snapshot, :meth:`MapSnapshot.updated`: the cells with the window written
+into copies of the row blocks it touches (the rest shared, read-only), so a plan running on
+the previous snapshot is untouched and an update costs about its window, not the map. A window that
 does not fit the map is refused whole (:class:`UpdateError`) and changes nothing.
 :func:`grid_from_message` is the one way from an OccupancyGrid message to a Grid, for
 every node that needs one.
@@ -44,8 +45,18 @@ from nav_msgs.msg import OccupancyGrid
 import numpy as np
 
 
+BLOCK_ROWS = 64  # rows of cells per block: what a costmap update copies at least
+
+
 class UpdateError(ValueError):
     """A costmap update window that cannot be applied to the current map."""
+
+
+def _row_blocks(cells: np.ndarray, height: int, width: int) -> list[np.ndarray]:
+    """Return read-only views of `cells` (row-major) as blocks of BLOCK_ROWS rows."""
+    rows = cells.reshape(height, width).view()
+    rows.flags.writeable = False
+    return [rows[top:top + BLOCK_ROWS] for top in range(0, height, BLOCK_ROWS)]
 
 
 def grid_from_message(msg: OccupancyGrid, options: dict[str, Any]) -> Grid:
@@ -66,28 +77,50 @@ class MapSnapshot:
         """
         Build the Grid for grid `options`; raises InvalidMapError for a map it refuses.
 
-        ``options=None`` defers the Grid to the first :meth:`grid` call (an updated
-        snapshot: its map was accepted whole before). `stamp_ns` is the map's header
-        stamp, which an update must not be older than.
+        ``options=None`` defers the Grid to the first :meth:`grid` call. `stamp_ns` is the
+        map's header stamp, which an update must not be older than.
         """
-        self.args, self.frame_id, self.stamp_ns = args, frame_id, stamp_ns
-        self.description = (f"{args['width']} x {args['height']} cells at "
-                            f"{args['resolution']:g} m in '{frame_id}'")
+        cells = np.asarray(args['data'], dtype=np.int8).reshape(-1)
+        self._setup({k: v for k, v in args.items() if k != 'data'}, frame_id, stamp_ns,
+                    _row_blocks(cells, args['height'], args['width']), cells)
+        if options is not None:
+            self._cache = (dict(options), Grid.from_occupancy_grid(**self.args, **options))
+
+    def _setup(self, fields: dict[str, Any], frame_id: str, stamp_ns: int,
+               blocks: list[np.ndarray], cells: np.ndarray | None) -> None:
+        self._fields, self.frame_id, self.stamp_ns = fields, frame_id, stamp_ns
+        self.description = (f"{fields['width']} x {fields['height']} cells at "
+                            f"{fields['resolution']:g} m in '{frame_id}'")
+        # The cells as blocks of BLOCK_ROWS rows, which an update shares but for the ones it
+        # writes, and as one array once something needs it whole (the Grid, a comparison).
+        self._blocks, self._cells = blocks, cells
+        self._cells_lock = threading.Lock()
         self._lock = threading.Lock()
         self._cache: tuple[dict[str, Any] | None, Grid | None] = (None, None)
-        if options is not None:
-            self._cache = (dict(options), Grid.from_occupancy_grid(**args, **options))
+
+    @property
+    def args(self) -> dict[str, Any]:
+        """Return the map as ``Grid.from_occupancy_grid`` keywords (the cells whole)."""
+        with self._cells_lock:
+            if self._cells is None:  # an updated snapshot: join its blocks once
+                self._cells = np.concatenate(self._blocks).reshape(-1)
+                self._cells.flags.writeable = False
+                self._blocks = _row_blocks(self._cells, self._fields['height'],
+                                           self._fields['width'])
+            return {**self._fields, 'data': self._cells}
 
     def updated(self, x: int, y: int, width: int, height: int, data: Any,
                 stamp_ns: int = 0) -> MapSnapshot:
         """
         Return a new snapshot: this map with the `width` x `height` window at cell (x, y).
 
-        `data` is the window's row-major int8 cells. Raises UpdateError, naming what does
-        not fit, for a window outside the map, a data length other than width x height, or
-        an update stamped before this map (nothing is changed).
+        `data` is the window's row-major int8 cells. Only the row blocks the window
+        touches are copied; the others are shared, read-only, with this snapshot. Raises
+        UpdateError, naming what does not fit, for a window outside the map, a data length
+        other than width x height, or an update stamped before this map (nothing is
+        changed).
         """
-        map_width, map_height = self.args['width'], self.args['height']
+        map_width, map_height = self._fields['width'], self._fields['height']
         if width <= 0 or height <= 0:
             raise UpdateError(f'the update window is empty ({width} x {height} cells)')
         if x < 0 or y < 0 or x + width > map_width or y + height > map_height:
@@ -102,11 +135,19 @@ class MapSnapshot:
         if stamp_ns and self.stamp_ns and stamp_ns < self.stamp_ns:
             raise UpdateError(f'the update is {(self.stamp_ns - stamp_ns) / 1e9:.3f} s older '
                               'than the map it would change')
-        cells = np.array(self.args['data'], dtype=np.int8, copy=True)
-        cells.reshape(map_height, map_width)[y:y + height, x:x + width] = \
-            window.reshape(height, width)
-        return MapSnapshot({**self.args, 'data': cells}, self.frame_id, None,
-                           stamp_ns or self.stamp_ns)
+        window = window.reshape(height, width)
+        with self._cells_lock:
+            blocks = list(self._blocks)
+        for index in range(y // BLOCK_ROWS, (y + height - 1) // BLOCK_ROWS + 1):
+            top = index * BLOCK_ROWS
+            first, last = max(y, top), min(y + height, top + BLOCK_ROWS)
+            block = blocks[index].copy()
+            block[first - top:last - top, x:x + width] = window[first - y:last - y]
+            block.flags.writeable = False
+            blocks[index] = block
+        snapshot = MapSnapshot.__new__(MapSnapshot)
+        snapshot._setup(self._fields, self.frame_id, stamp_ns or self.stamp_ns, blocks, None)
+        return snapshot
 
     def same(self, args: dict[str, Any], frame_id: str) -> bool:
         """Return whether a newly received map is this one again (a re-publication)."""
