@@ -157,7 +157,10 @@ def wait_for_planner(probe: Probe, planners: Planners, namespace: str = '') -> N
         if dead:
             raise AssertionError(f'planner exited with {dead[0].returncode}:\n'
                                  + dead[0].log()[-2000:])
-        return bool(goal.get_subscription_count()) and client.service_is_ready()
+        # `plan` discovered too: a plan published before the probe's reader has matched
+        # the planner's writer is lost (volatile), and the first goal may be that quick.
+        return (bool(goal.get_subscription_count()) and client.service_is_ready()
+                and bool(probe.node.count_publishers(f'{namespace}/plan')))
     probe.wait_for(up, STARTUP_S, f'the planner in {namespace or "/"}')
     probe.node.destroy_publisher(goal)
 
