@@ -329,3 +329,15 @@ def test_an_unanswered_bond_dies_at_its_connect_timeout() -> None:
         bond.shutdown()
     finally:
         alone.close()
+
+
+def test_a_map_in_another_frame_than_global_frame_is_refused(
+        graph: Graph) -> None:  # noqa: F811
+    probe, planners = graph.probe, graph.planners
+    probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(make_map(frame_id='world'))
+    process = planners.start(params={'global_frame': 'map'})
+    wait_for_planner(probe, planners)
+    probe.wait_for(lambda: "map refused: it is in frame 'world' but global_frame is 'map'"
+                   in process.log(), PLAN_S, 'the refusal of the map')
+    assert len(probe.make_plan(pose(*START, 'world'), pose(*GOAL, 'world'))) == 0
+    assert 'no map received yet' in process.log()
