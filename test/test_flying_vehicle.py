@@ -34,8 +34,8 @@ from typing import Any
 from igwo_planner.mission.items import (
     geodetic_to_map, MissionConfig, MissionItem, path_to_items)
 from igwo_planner.mission.protocol import LinkConfig, mavutil, MissionClient
-from igwo_planner.testing.flying_vehicle import (
-    FlightOptions, FlyingVehicle, FlyingVehicleProcess, Track)
+from igwo_planner.testing.flight import FlightOptions, Track
+from igwo_planner.testing.flying_vehicle import FlyingVehicle, FlyingVehicleProcess
 from igwo_planner.testing.missions import ORIGIN
 from igwo_planner.testing.pty_cable import PtyCable
 from igwo_planner.testing.vehicle import GCS
@@ -194,7 +194,7 @@ def test_set_current_skips_to_the_item() -> None:
 def test_a_mission_uploaded_in_flight_is_flown_from_where_the_vehicle_is(rule: str) -> None:
     first = mission([(20.0, 0.0), (40.0, 0.0), (60.0, 0.0)])
     second = [(20.0, 20.0), (40.0, 20.0), (60.0, 20.0)]
-    speed = 8.0
+    speed = 15.0
     with FlyingVehicle(FlightOptions(speed=speed, current_on_upload=rule)) as vehicle:
         upload(vehicle.connection, first)
         vehicle.log.wait('reached', WAIT, lambda e: e['seq'] == 0)
