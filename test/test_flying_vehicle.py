@@ -15,10 +15,12 @@
 """
 The flying test vehicle: it flies what is uploaded, streams, reports and obeys.
 
-The ground side is the project's MissionClient for uploads and set-current, and a bare
-pymavlink connection for commands and for reading the streams, over real sockets and
-pseudo-terminals. The flight is checked on the vehicle's own events, by their order and by
-the vehicle's own clock (its track's speed), never by the test's wall clock.
+Both flying vehicles: the pymavlink FlyingVehicle (in a thread, and as its own process)
+and the MAVSDK autopilot with ``flight`` (its own process). The ground side is the
+project's MissionClient for uploads and set-current, and a bare pymavlink connection for
+commands and for reading the streams, over real sockets and pseudo-terminals. The flight
+is checked on the vehicle's own events, by their order and by the vehicle's own clock (its
+track's speed), never by the test's wall clock.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from typing import Any
 from igwo_planner.mission.items import (
     geodetic_to_map, MissionConfig, MissionItem, path_to_items)
 from igwo_planner.mission.protocol import LinkConfig, mavutil, MissionClient
+from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.flight import FlightOptions, Track
 from igwo_planner.testing.flying_vehicle import FlyingVehicle, FlyingVehicleProcess
 from igwo_planner.testing.missions import ORIGIN
@@ -300,3 +303,62 @@ def test_track_enters_is_exact_on_the_segments_between_samples() -> None:
     assert track.enters(4.0, 6.0, 4.0, 6.0)  # no sample inside, the segment crosses it
     assert not track.enters(6.0, 8.0, 0.0, 5.0)
     assert not Track(np.zeros(0), np.zeros((0, 2)), np.zeros(0)).enters(0, 1, 0, 1)
+
+
+# --------------------------------------------------------------------------- MAVSDK
+
+@pytest.fixture
+def mavsdk_flying(tmp_path: Any) -> Iterator[AutopilotProcess]:
+    options = FlightOptions(speed=15.0, position_rate=20.0)
+    with AutopilotProcess(flight=options, log_path=tmp_path / 'autopilot.log') as autopilot:
+        yield autopilot
+
+
+def test_the_mavsdk_autopilot_flies_streams_and_reports_progress(
+        mavsdk_flying: AutopilotProcess) -> None:
+    items = mission([(30.0, 0.0), (30.0, 30.0), (0.0, 30.0)])
+    with ground(mavsdk_flying.connection) as station:
+        upload(mavsdk_flying.connection, items)
+        assert station.receive('MISSION_ITEM_REACHED').seq == 0
+        with MissionClient(LinkConfig(mavsdk_flying.connection)) as client:
+            client.wait_heartbeat()
+            client.set_current(2)  # MissionRawServer answers and reports it: skip item 1
+        # SET_MESSAGE_INTERVAL (1 Hz) is acknowledged, but MAVSDK sends what is published
+        # (20 Hz): several positions come between two of its 1 Hz heartbeats.
+        assert station.command(MAV.MAV_CMD_SET_MESSAGE_INTERVAL,
+                               MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+                               1_000_000) == MAV.MAV_RESULT_ACCEPTED
+        station.receive('HEARTBEAT')
+        assert station.until('HEARTBEAT', 1).count('GLOBAL_POSITION_INT') >= 5
+        streamed = [station.receive('GLOBAL_POSITION_INT') for _ in range(5)]
+        assert station.receive('MISSION_ITEM_REACHED').seq == 2
+        done = mavsdk_flying.wait_event('done', WAIT)
+    track = mavsdk_flying.track()
+    assert done['seq'] == 2 and [e['seq'] for e in mavsdk_flying.log.of('reached')] == [0, 2]
+    assert np.allclose(track.xy[-1], [0.0, 30.0], atol=0.01)
+    assert np.min(np.linalg.norm(track.xy - [30.0, 30.0], axis=1)) > 5.0  # item 1 skipped
+    assert np.all(segment_speeds(track) <= 15.0 * (1 + 1e-6))
+    # The streamed positions, back in the map frame, lie on one straight line to item 2.
+    back = geodetic_to_map(np.array([m.lat for m in streamed]) / 1e7,
+                           np.array([m.lon for m in streamed]) / 1e7, ORIGIN)
+    away = back - [0.0, 30.0]
+    line = away[0] / np.linalg.norm(away[0])
+    assert np.all(np.abs(away[:, 0] * line[1] - away[:, 1] * line[0]) < 0.03)
+    assert np.all(np.diff(np.linalg.norm(away, axis=1)) < 0) and line[0] > 0.5
+
+
+def test_the_mavsdk_autopilot_pauses_and_flies_a_new_mission_from_item_0(
+        mavsdk_flying: AutopilotProcess) -> None:
+    upload(mavsdk_flying.connection, mission([(200.0, 0.0)]))
+    mavsdk_flying.wait_event('position', WAIT, lambda e: e['x'] > 2.0)
+    with ground(mavsdk_flying.connection) as station:
+        assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 0) == MAV.MAV_RESULT_ACCEPTED
+        paused = mavsdk_flying.wait_event('paused', WAIT)
+        held = [mavsdk_flying.wait_event('position', WAIT) for _ in range(5)]
+        upload(mavsdk_flying.connection, mission([(paused['x'], 20.0), (0.0, 20.0)]))
+        assert [e['state'] for e in held] == ['paused'] * 5
+        assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 1) == MAV.MAV_RESULT_ACCEPTED
+        mavsdk_flying.wait_event('done', WAIT)
+    assert all((e['x'], e['y']) == (paused['x'], paused['y']) for e in held)
+    assert [e['seq'] for e in mavsdk_flying.log.of('reached')] == [0, 1]
+    assert np.allclose(mavsdk_flying.track().xy[-1], [0.0, 20.0], atol=0.01)

@@ -40,8 +40,9 @@ vehicle's clock.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import argparse
+from collections.abc import Callable, Collection
+from dataclasses import asdict, dataclass, fields
 import math
 
 from igwo_planner.mission.items import (
@@ -339,3 +340,91 @@ class Flight:
     def mission_state(self) -> str:
         """Return the state, 'none' without a mission."""
         return self.state if self.mission else 'none'
+
+
+# ---------------------------------------------------------------------- as program flags
+
+#: Every option's flag, for the programs that fly.
+ALL_OPTIONS = frozenset(field.name for field in fields(FlightOptions))
+
+
+def add_flight_arguments(parser: argparse.ArgumentParser,
+                         options: Collection[str] = ALL_OPTIONS) -> None:
+    """Add a flag for each of ``options`` (FlightOptions field names) to ``parser``."""
+    defaults = FlightOptions()
+    flags = {
+        'origin': (['--origin'], {
+            'type': float, 'nargs': 3, 'metavar': ('LAT', 'LON', 'ALT'),
+            'default': (defaults.origin.lat, defaults.origin.lon, defaults.origin.alt),
+            'help': 'geodetic position (deg, deg, m AMSL) of the map frame origin (default: '
+                    'the harness ORIGIN)'}),
+        'speed': (['--speed'], {'type': float, 'default': defaults.speed,
+                                'help': 'horizontal speed in m/s (default %(default)s)'}),
+        'climb_rate': (['--climb-rate'], {'type': float, 'default': defaults.climb_rate,
+                                          'help': 'vertical speed in m/s (default %(default)s)'}),
+        'start': (['--start'], {'type': float, 'nargs': 2, 'metavar': ('X', 'Y'),
+                                'default': defaults.start,
+                                'help': 'start (and return-to-launch) position in map metres'}),
+        'start_altitude': (['--start-altitude'], {
+            'type': float, 'default': defaults.start_altitude,
+            'help': 'start altitude in m above the origin (default %(default)s)'}),
+        'position_rate': (['--position-rate'], {
+            'type': float, 'default': defaults.position_rate,
+            'help': 'GLOBAL_POSITION_INT per second; 0 (default): none, unless '
+                    'MAV_CMD_SET_MESSAGE_INTERVAL asks for it (the pymavlink vehicle only)'}),
+        'mission_current_rate': (['--mission-current-rate'], {
+            'type': float, 'default': defaults.mission_current_rate,
+            'help': 'MISSION_CURRENT per second besides those sent on a change '
+                    '(default %(default)s)'}),
+        'track_rate': (['--track-rate'], {
+            'type': float, 'default': defaults.track_rate,
+            'help': "'position' events per second besides those at turns "
+                    '(default %(default)s)'}),
+        'acceptance_radius': (['--acceptance-radius'], {
+            'type': float, 'default': -1.0,
+            'help': "an item is reached this close (m); negative (default): the item's "
+                    'param2'}),
+        'autostart': (['--no-autostart'], {
+            'action': 'store_false', 'dest': 'autostart',
+            'help': 'wait for MAV_CMD_MISSION_START instead of flying a mission as soon as '
+                    'it is uploaded'}),
+        'current_on_upload': (['--current-on-upload'], {
+            'choices': CURRENT_ON_UPLOAD, 'default': defaults.current_on_upload,
+            'help': "the current item when a mission arrives: 'keep' its index (ArduPilot) "
+                    "or 'reset' it to 0 (PX4-like); default %(default)s"}),
+    }
+    for name in sorted(options, key=list(flags).index):
+        names, settings = flags[name]
+        parser.add_argument(*names, **settings)
+
+
+def flight_options(args: argparse.Namespace) -> FlightOptions:
+    """Return the FlightOptions that parsed flags give (defaults for the flags not offered)."""
+    values = {name: getattr(args, name) for name in ALL_OPTIONS if hasattr(args, name)}
+    if 'origin' in values:
+        values['origin'] = GeoOrigin(*values['origin'])
+    if 'start' in values:
+        values['start'] = tuple(values['start'])
+    if 'acceptance_radius' in values and values['acceptance_radius'] < 0:
+        values['acceptance_radius'] = None
+    return FlightOptions(**values)
+
+
+def flight_flags(options: FlightOptions, offered: Collection[str] = ALL_OPTIONS) -> list[str]:
+    """Return the flags that give ``options`` to a program offering ``offered``."""
+    values = {name: value for name, value in asdict(options).items() if name in offered}
+    flags: list[str] = []
+    for name, value in values.items():
+        if name == 'autostart':
+            flags += [] if value else ['--no-autostart']
+            continue
+        flag = f'--{name.replace("_", "-")}'
+        if name == 'origin':
+            flags += [flag, *(repr(float(v)) for v in value.values())]
+        elif name == 'start':
+            flags += [flag, *(repr(float(v)) for v in value)]
+        elif name == 'acceptance_radius':
+            flags += [flag, repr(-1.0 if value is None else float(value))]
+        else:
+            flags += [flag, str(value)]
+    return flags

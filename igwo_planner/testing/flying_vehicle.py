@@ -56,7 +56,6 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from dataclasses import asdict
 import json
 import math
 import os
@@ -66,10 +65,10 @@ import threading
 import time
 from typing import Any
 
-from igwo_planner.mission.items import GeoOrigin
 from igwo_planner.testing.events import EventLog, EventProcess, run_until_signalled
 from igwo_planner.testing.flight import (
-    CURRENT_ON_UPLOAD, Flight, FlightOptions, Periodic, Track)
+    add_flight_arguments, Flight, flight_flags, flight_options, FlightOptions, Periodic,
+    Track)
 from igwo_planner.testing.pty_cable import PtyCable
 from igwo_planner.testing.vehicle import FakeVehicle, MAV
 
@@ -249,33 +248,8 @@ class FlyingVehicle(FakeVehicle):
 
 # ---------------------------------------------------------------------- as a program
 
-def _options_from(args: argparse.Namespace) -> FlightOptions:
-    return FlightOptions(
-        origin=GeoOrigin(*args.origin), speed=args.speed, climb_rate=args.climb_rate,
-        start=tuple(args.start), start_altitude=args.start_altitude,
-        position_rate=args.position_rate, mission_current_rate=args.mission_current_rate,
-        track_rate=args.track_rate,
-        acceptance_radius=None if args.acceptance_radius < 0 else args.acceptance_radius,
-        autostart=not args.no_autostart, current_on_upload=args.current_on_upload)
-
-
-def _option_flags(options: FlightOptions) -> list[str]:
-    """Return the program's flags that give ``options`` (the inverse of the parser)."""
-    values = asdict(options)
-    flags = ['--origin', *(repr(float(v)) for v in values.pop('origin').values()),
-             '--start', *(repr(float(v)) for v in values.pop('start'))]
-    radius = values.pop('acceptance_radius')
-    flags += ['--acceptance-radius', repr(-1.0 if radius is None else float(radius))]
-    if not values.pop('autostart'):
-        flags.append('--no-autostart')
-    for name, value in values.items():
-        flags += [f'--{name.replace("_", "-")}', str(value)]
-    return flags
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Return the program's argument parser: one flag per option."""
-    defaults = FlightOptions()
     parser = argparse.ArgumentParser(
         prog='python -m igwo_planner.testing.flying_vehicle',
         description='A pymavlink test vehicle (sysid 1, compid 1, PX4 heartbeat) that flies '
@@ -292,40 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help='make a pty cable and serve on one end; the ready event gives the '
                            "other end's path as the connection")
     parser.add_argument('--baud', type=int, default=57600, help='baud rate of --device/--pty')
-    parser.add_argument('--origin', type=float, nargs=3, metavar=('LAT', 'LON', 'ALT'),
-                        default=(defaults.origin.lat, defaults.origin.lon,
-                                 defaults.origin.alt),
-                        help='geodetic position (deg, deg, m AMSL) of the map frame origin '
-                             '(default: the harness ORIGIN)')
-    parser.add_argument('--speed', type=float, default=defaults.speed,
-                        help='horizontal speed in m/s (default %(default)s)')
-    parser.add_argument('--climb-rate', type=float, default=defaults.climb_rate,
-                        help='vertical speed in m/s (default %(default)s)')
-    parser.add_argument('--start', type=float, nargs=2, metavar=('X', 'Y'),
-                        default=defaults.start,
-                        help='start (and return-to-launch) position in map metres')
-    parser.add_argument('--start-altitude', type=float, default=defaults.start_altitude,
-                        help='start altitude in m above the origin (default %(default)s)')
-    parser.add_argument('--position-rate', type=float, default=defaults.position_rate,
-                        help='GLOBAL_POSITION_INT per second; 0 (default): none until '
-                             'MAV_CMD_SET_MESSAGE_INTERVAL asks for it')
-    parser.add_argument('--mission-current-rate', type=float,
-                        default=defaults.mission_current_rate,
-                        help='MISSION_CURRENT per second besides those sent on a change '
-                             '(default %(default)s)')
-    parser.add_argument('--track-rate', type=float, default=defaults.track_rate,
-                        help="'position' events per second besides those at turns "
-                             '(default %(default)s)')
-    parser.add_argument('--acceptance-radius', type=float, default=-1.0,
-                        help='an item is reached this close (m); negative (default): the '
-                             "item's param2")
-    parser.add_argument('--no-autostart', action='store_true',
-                        help='wait for MAV_CMD_MISSION_START instead of flying a mission as '
-                             'soon as it is uploaded')
-    parser.add_argument('--current-on-upload', choices=CURRENT_ON_UPLOAD,
-                        default=defaults.current_on_upload,
-                        help="the current item when a mission arrives: 'keep' its index "
-                             "(ArduPilot) or 'reset' it to 0 (PX4-like)")
+    add_flight_arguments(parser)
     return parser
 
 
@@ -333,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     """Fly until SIGINT/SIGTERM, printing the events on stdout."""
     args = build_parser().parse_args(argv)
     try:
-        options = _options_from(args)
+        options = flight_options(args)
         options.validate()
     except ValueError as exc:
         sys.stderr.write(f'flying_vehicle: {exc}\n')
@@ -395,7 +336,7 @@ class FlyingVehicleProcess(EventProcess):
             link = ['--device', self.device]
         else:
             link = ['--port', str(self.requested_port)]
-        return [*link, '--baud', str(self.baud), *_option_flags(self.options)]
+        return [*link, '--baud', str(self.baud), *flight_flags(self.options)]
 
     def on_ready(self, record: dict) -> None:
         """Take what the ground station opens."""
