@@ -236,6 +236,21 @@ def test_set_message_interval_starts_and_stops_the_position_stream() -> None:
     assert [e['rate'] for e in vehicle.log.of('interval')] == [20.0, 0.0, 5.0]
 
 
+def test_a_test_acts_on_the_vehicle_through_its_serving_thread() -> None:
+    position = MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    with FlyingVehicle(FlightOptions(position_rate=20.0)) as vehicle, ground(
+            vehicle.connection) as station:
+        station.receive('GLOBAL_POSITION_INT', lambda m: m.get_srcSystem() == 1)
+        vehicle.call_soon(lambda v: v.send_as(7, v.send_position))
+        vehicle.call_soon(lambda v: v.streams[position].set_rate(0.0))
+        rogue = station.receive('GLOBAL_POSITION_INT', lambda m: m.get_srcSystem() == 7)
+        assert 'GLOBAL_POSITION_INT' not in station.until('HEARTBEAT', 4)
+        station.conn.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        heartbeat = station.receive('HEARTBEAT')
+    assert rogue.lat == round(ORIGIN.lat * 1e7) and heartbeat.get_srcSystem() == 1
+    assert heartbeat.custom_mode == (4 << 16 | 1 << 24)  # PX4 auto ready: no mission yet
+
+
 def test_it_waits_for_mission_start_without_autostart_and_refuses_what_it_cannot_do() -> None:
     with FlyingVehicle(FlightOptions(speed=20.0, autostart=False)) as vehicle, ground(
             vehicle.connection) as station:

@@ -60,6 +60,7 @@ import json
 import math
 import os
 from pathlib import Path
+import queue
 import sys
 import threading
 import time
@@ -77,7 +78,7 @@ DEFAULT_RATES = {MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
                  MAV.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0}
 # PX4's custom mode: main mode << 16 | sub mode << 24 (px4_custom_mode.h).
 _PX4_AUTO = 4
-_PX4_SUB_MODE = {'idle': 2, 'flying': 4, 'paused': 3, 'done': 3}  # ready, mission, loiter
+_PX4_SUB_MODE = {'idle': 1, 'flying': 4, 'paused': 3, 'done': 3}  # ready, mission, loiter
 _MISSION_STATE = {'none': MAV.MISSION_STATE_NO_MISSION,
                   'idle': MAV.MISSION_STATE_NOT_STARTED, 'flying': MAV.MISSION_STATE_ACTIVE,
                   'paused': MAV.MISSION_STATE_PAUSED, 'done': MAV.MISSION_STATE_COMPLETE}
@@ -110,6 +111,7 @@ class FlyingVehicle(FakeVehicle):
                         MAV.MAVLINK_MSG_ID_MISSION_CURRENT: Periodic(
                             self.options.mission_current_rate)}
         self._samples = Periodic(self.options.track_rate)
+        self._calls: queue.SimpleQueue = queue.SimpleQueue()
 
     def __enter__(self) -> FlyingVehicle:
         """Start serving and flying."""
@@ -134,8 +136,30 @@ class FlyingVehicle(FakeVehicle):
 
     # ------------------------------------------------------------------ serving loop
 
+    def call_soon(self, call: Callable[[FlyingVehicle], None]) -> None:
+        """
+        Have the serving thread run ``call(vehicle)`` before its next move.
+
+        The one safe way for a test to act on the vehicle itself while it flies (the link
+        and the flight belong to the serving thread): stop a stream
+        (``v.streams[33].set_rate(0)``), send what an autopilot would not (a position of
+        another system: ``v.send_as(2, v.send_position)``), or move the vehicle at once.
+        """
+        self._calls.put(call)
+
+    def send_as(self, system: int, send: Callable[[], None]) -> None:
+        """Run ``send()`` with the link's messages coming from ``system`` (serving thread)."""
+        mav = self.conn.mav
+        own, mav.srcSystem = mav.srcSystem, system
+        try:
+            send()
+        finally:
+            mav.srcSystem = own
+
     def tick(self, now: float) -> None:
-        """Move, then send the heartbeat and the streams that are due."""
+        """Run the calls asked for, move, then send the heartbeat and the streams due."""
+        while not self._calls.empty():
+            self._calls.get()(self)
         super().tick(now)
         self.flight.advance(now)
         if self._samples.due(now):
