@@ -78,6 +78,9 @@ SEPARABLE_MAX_RADIUS_CELLS = 250
 #: Origin yaw below this magnitude (radians, modulo 2 pi) counts as zero.
 YAW_TOLERANCE = 1e-9
 
+#: :attr:`Grid.values` at or above this are the negative int8 values: unknown cells.
+UNKNOWN_VALUE_MIN = 128
+
 
 class InvalidMapError(ValueError):
     """The map cannot be used: malformed fields, unsupported geometry or bad options."""
@@ -247,6 +250,11 @@ class Grid:
     Identity semantics (``eq=False``): two grids are the same grid only if they are the same
     object, which lets planners cache per-grid preprocessing (connected components, search
     graphs) keyed on the grid.  Both masks are read-only.
+
+    ``values`` (read-only uint8, or None) are the message's cell values as unsigned bytes
+    (-1 unknown reads 255), kept for the cost-aware objective
+    (:mod:`igwo_planner.path_cost`) and only when a traversable cell holds a non-zero value
+    or is unknown: a map of 0 and 100 pays nothing for it, a cost map one byte a cell.
     """
 
     occupied: np.ndarray
@@ -255,6 +263,7 @@ class Grid:
     origin_x: float = 0.0
     origin_y: float = 0.0
     inflation_radius: float = 0.0
+    values: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         """Validate the fields and freeze the masks."""
@@ -285,6 +294,15 @@ class Grid:
         object.__setattr__(self, 'origin_x', _finite_float(self.origin_x, 'origin_x'))
         object.__setattr__(self, 'origin_y', _finite_float(self.origin_y, 'origin_y'))
         object.__setattr__(self, 'inflation_radius', _check_radius(self.inflation_radius))
+        if self.values is not None:
+            values = np.asarray(self.values)
+            if values.dtype != np.uint8 or values.shape != occupied.shape:
+                raise InvalidMapError(f'values must be a uint8 array of shape {occupied.shape}, '
+                                      f'got {values.dtype} {values.shape}')
+            if values.flags.writeable or not values.flags.c_contiguous:
+                values = np.array(values, order='C')
+                values.flags.writeable = False
+            object.__setattr__(self, 'values', values)
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -325,7 +343,11 @@ class Grid:
         occupied = cells >= np.int8(occupied_threshold)
         if unknown_is_occupied:
             occupied |= cells < 0
-        return cls._with_inflation(occupied, resolution, origin_x, origin_y, radius)
+        kept = None
+        if ((cells != 0) & ~occupied).any():
+            kept = cells.view(np.uint8).copy()
+            kept.flags.writeable = False
+        return cls._with_inflation(occupied, resolution, origin_x, origin_y, radius, kept)
 
     @classmethod
     def from_mask(cls, occupied: np.ndarray, resolution: float, origin_x: float = 0.0,
@@ -342,14 +364,15 @@ class Grid:
 
     @classmethod
     def _with_inflation(cls, occupied: np.ndarray, resolution: float, origin_x: float,
-                        origin_y: float, radius: float) -> Grid:
+                        origin_y: float, radius: float,
+                        values: np.ndarray | None = None) -> Grid:
         blocked = inflate(occupied, radius / resolution)
         occupied = np.ascontiguousarray(occupied)
         if blocked is occupied or np.shares_memory(blocked, occupied):
             blocked = blocked.copy()
         occupied.flags.writeable = False  # fresh arrays: freeze instead of copying
         blocked.flags.writeable = False
-        return cls(occupied, blocked, resolution, origin_x, origin_y, radius)
+        return cls(occupied, blocked, resolution, origin_x, origin_y, radius, values)
 
     # ----------------------------------------------------------------- geometry
     @property

@@ -33,35 +33,60 @@ translation invariant, so the search must not depend on where ROS puts the map):
   map's extent.
 
 Objectives (``nO`` as defined in :mod:`igwo_planner.collision`: blocked cells touched,
-counted per segment; ``L`` the Euclidean length in metres):
+counted per segment; ``L`` the Euclidean length in metres; ``J`` the path's cost of
+:mod:`igwo_planner.path_cost`, the integral of ``1 + w v / 100`` along it, which is ``L``
+exactly with the default ``cost_weight`` w = 0).  Each is a scorer in :data:`SCORERS`,
+picked by name:
 
 ``paper``
     Eq. (11) literally: ``L`` if ``nO == 0`` else ``P * nO`` (P = ``penalty``, 10 in the
-    paper).  Its flaw, kept on purpose for the paper-faithful mode: the value of a colliding
-    path does not depend on its length and is *smaller* than many feasible lengths, so a
-    path that crosses one obstacle cell (10) beats every feasible path longer than 10 m,
-    e.g. all of them on the paper's 20 m maps (about 28 m).  The optimizer then converges
-    on a colliding path; only the final feasibility check catches it.
+    paper), with J in place of L when w > 0 (a named departure: the paper has no cost
+    field).  Its flaw, kept on purpose for the paper-faithful mode: the value of a
+    colliding path does not depend on its length and is *smaller* than many feasible
+    lengths, so a path that crosses one obstacle cell (10) beats every feasible path longer
+    than 10 m, e.g. all of them on the paper's 20 m maps (about 28 m).  The optimizer then
+    converges on a colliding path; only the final feasibility check catches it.
 ``default``
-    ``L`` if ``nO == 0`` else ``C + L + P * resolution * nO``, with ``C = (m - 1) * D + 1``
-    and D the map's diagonal.  No feasible path of m points inside the map is longer than
-    ``(m - 1) D``, so every colliding path ranks strictly below every feasible one; among
-    colliding paths the value still decreases with fewer blocked cells touched (about the
-    length inside obstacles, ``resolution * nO``, weighted by P) and with length, which
-    guides the population toward feasibility instead of leaving it on a plateau.
+    ``J`` if ``nO == 0`` else ``C + L + P * resolution * nO``, with
+    ``C = (m - 1) * D * (1 + r) + 1``, D the map's diagonal and r the largest rate
+    ``w v / 100`` of a free cell.  No feasible path of m points inside the map is longer
+    than ``(m - 1) D``, nor costs more than ``(1 + r)`` per metre, so every colliding path
+    ranks strictly below every feasible one; among colliding paths the value still
+    decreases with fewer blocked cells touched (about the length inside obstacles,
+    ``resolution * nO``, weighted by P) and with length, which guides the population toward
+    feasibility instead of leaving it on a plateau.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 import math
 from typing import Any
 
 from igwo_planner.collision import cell_path_counts
 from igwo_planner.grid import Grid
+from igwo_planner.path_cost import PathCost
 import numpy as np
 
-OBJECTIVES = ('default', 'paper')
+
+@dataclass(frozen=True)
+class PathEvaluation:
+    """
+    The ingredients of the objective per agent, each (n,).
+
+    ``length`` in metres, ``cost`` the J of :mod:`igwo_planner.path_cost` (the same array
+    as ``length`` when the objective's cost is inactive, e.g. w = 0), ``n_obstacles`` nO.
+    """
+
+    length: np.ndarray
+    cost: np.ndarray
+    n_obstacles: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Return whether each agent's path is collision-free (nO == 0), (n,) bool."""
+        return self.n_obstacles == 0
 
 
 class PathObjective:
@@ -69,8 +94,11 @@ class PathObjective:
     Vectorized cost of m-point paths from ``start`` to ``goal`` on ``grid``.
 
     ``objective(x)`` maps an ``(n, 2 (m - 2))`` array of agents to ``(n,)`` values in one
-    batched collision test (no loop over agents or segments).  :meth:`evaluate` returns the
-    two ingredients, length and nO, for reporting.  ``region`` (world xmin, xmax, ymin,
+    batched collision test (no loop over agents or segments) plus, when ``cost`` is
+    active, one batched line integral.  :meth:`evaluate` returns the ingredients (a
+    :class:`PathEvaluation`) for reporting.  ``cost`` (a
+    :class:`~igwo_planner.path_cost.PathCost` on the same grid; None: J = L) sets what a
+    feasible path's value is.  ``region`` (world xmin, xmax, ymin,
     ymax) narrows the agents' bounds from the map's extent to a box inside it (the
     planner's informed region, see :class:`igwo_planner.planning.PlanConfig`); paths are
     still evaluated on the whole map.
@@ -78,8 +106,9 @@ class PathObjective:
 
     def __init__(self, grid: Grid, start: Any, goal: Any, waypoints: int,
                  name: str = 'default', penalty: float = 10.0,
-                 reference: Any = None, region: Any = None) -> None:
-        if name not in OBJECTIVES:
+                 reference: Any = None, region: Any = None,
+                 cost: PathCost | None = None) -> None:
+        if name not in SCORERS:
             raise ValueError(f'unknown objective {name!r}; choose from {OBJECTIVES}')
         if isinstance(waypoints, bool) or int(waypoints) != waypoints or waypoints < 2:
             raise ValueError(f'waypoints must be an integer >= 2, got {waypoints!r}')
@@ -88,6 +117,9 @@ class PathObjective:
             raise ValueError(f'penalty must be a finite number >= 0, got {penalty}')
         self.grid = grid
         self.name = name
+        self.cost = PathCost(grid) if cost is None else cost
+        if self.cost.grid is not grid:
+            raise ValueError('cost must be a PathCost of the same grid')
         self.penalty = penalty
         self.waypoints = int(waypoints)
         xmin, xmax, ymin, ymax = grid.extent
@@ -112,15 +144,15 @@ class PathObjective:
         high = np.tile([min(rxmax, xmax), min(rymax, ymax)], self.waypoints - 2)
         self.bounds = np.stack([low - self.origin, high - self.origin], axis=1)
         self._origin_local = self.origin - np.tile(self.corner, self.waypoints - 2)
-        self.infeasible_offset = (self.waypoints - 1) * float(np.hypot(*self.size)) + 1.0
+        self.infeasible_offset = (self.waypoints - 1) * float(np.hypot(*self.size)) * (
+            1.0 + self.cost.max_rate) + 1.0
         res = grid.resolution
         self._limits = np.array([grid.width, grid.height], dtype=float)
         # Start and goal are fixed: clip them once (a point on the far border can round to
         # a hair beyond it), so that only the agents' points are checked against the map.
         self._start_cells = np.clip((self.start - self.corner) / res, 0.0, self._limits)
         self._goal_cells = np.clip((self.goal - self.corner) / res, 0.0, self._limits)
-        self._score: Callable[[np.ndarray, np.ndarray], np.ndarray] = (
-            self._paper if name == 'paper' else self._default)
+        self._score = SCORERS[name]
 
     # ------------------------------------------------------------ encoding
     def paths(self, x: Any) -> np.ndarray:
@@ -151,29 +183,22 @@ class PathObjective:
         return arr[1:-1].reshape(-1) - self.origin
 
     # ------------------------------------------------------------ evaluation
-    def evaluate(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Return (length in metres, nO) per agent, each (n,)."""
+    def evaluate(self, x: Any) -> PathEvaluation:
+        """Return the length, J and nO of each agent's path."""
         arr = np.asarray(x, dtype=float).reshape(-1, self.dim)
         interior = arr + self._origin_local
         interior /= self.grid.resolution
         length, n_obstacles = cell_path_counts(self.grid, interior, self._start_cells,
                                                self._goal_cells)
         length *= self.grid.resolution
-        return length, n_obstacles
+        cost = length
+        if self.cost.active:
+            cost = length + self.cost.extra(interior, self._start_cells, self._goal_cells)
+        return PathEvaluation(length, cost, n_obstacles)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Objective values, (n, d) -> (n,)."""
-        length, n_obstacles = self.evaluate(x)
-        return self._score(length, n_obstacles)
-
-    def _paper(self, length: np.ndarray, n_obstacles: np.ndarray) -> np.ndarray:
-        return np.where(n_obstacles == 0, length, self.penalty * n_obstacles)
-
-    def _default(self, length: np.ndarray, n_obstacles: np.ndarray) -> np.ndarray:
-        extra = self.infeasible_offset + (self.penalty * self.grid.resolution) * n_obstacles
-        extra[n_obstacles == 0] = 0.0
-        extra += length
-        return extra
+        return self._score(self, self.evaluate(x))
 
 
 def paper_objective(length: Any, n_obstacles: Any, penalty: float = 10.0) -> np.ndarray:
@@ -183,8 +208,29 @@ def paper_objective(length: Any, n_obstacles: Any, penalty: float = 10.0) -> np.
     return np.where(n_obstacles == 0, length, penalty * n_obstacles)
 
 
+def _paper_score(objective: PathObjective, evaluation: PathEvaluation) -> np.ndarray:
+    return paper_objective(evaluation.cost, evaluation.n_obstacles, objective.penalty)
+
+
+def _default_score(objective: PathObjective, evaluation: PathEvaluation) -> np.ndarray:
+    extra = objective.infeasible_offset + (
+        objective.penalty * objective.grid.resolution) * evaluation.n_obstacles
+    feasible = evaluation.feasible
+    extra[feasible] = 0.0
+    extra += np.where(feasible, evaluation.cost, evaluation.length)
+    return extra
+
+
+#: The objectives by name (see the module docstring): each scores a PathEvaluation.
+SCORERS: dict[str, Callable[[PathObjective, PathEvaluation], np.ndarray]] = {
+    'default': _default_score,
+    'paper': _paper_score,
+}
+OBJECTIVES = tuple(SCORERS)
+
+
 def make_objective(grid: Grid, start: Any, goal: Any, waypoints: int = 20,
                    name: str = 'default', penalty: float = 10.0,
-                   reference: Any = None) -> PathObjective:
+                   reference: Any = None, cost: PathCost | None = None) -> PathObjective:
     """Return the named objective (see the module docstring) for one planning query."""
-    return PathObjective(grid, start, goal, waypoints, name, penalty, reference)
+    return PathObjective(grid, start, goal, waypoints, name, penalty, reference, cost=cost)

@@ -48,7 +48,8 @@ def test_paper_objective_prefers_a_collision_to_every_feasible_path() -> None:
     grid = _paper_map()
     paper = make_objective(grid, START, GOAL, 20, 'paper')
     crossing = _straight(paper)  # the diagonal touches exactly one blocked cell
-    length, n_obstacles = paper.evaluate(crossing[None])
+    evaluation = paper.evaluate(crossing[None])
+    length, n_obstacles = evaluation.length, evaluation.n_obstacles
     assert n_obstacles.tolist() == [1]
     assert paper(crossing[None])[0] == pytest.approx(10.0)  # P * nO
     # Every feasible path is at least as long as the straight line: about 26.9 m > 10.
@@ -83,7 +84,7 @@ def test_default_ranks_every_feasible_path_first(seed: int) -> None:
     corners = np.tile([[0.0, 0.0], [10.0, 7.5]], (2, 1)).reshape(-1)
     agents = np.vstack([agents, corners[None]])
     values = objective(agents)
-    _, n_obstacles = objective.evaluate(agents)
+    n_obstacles = objective.evaluate(agents).n_obstacles
     feasible = n_obstacles == 0
     if feasible.any() and (~feasible).any():
         assert values[feasible].max() < values[~feasible].min()
@@ -99,7 +100,7 @@ def test_default_guides_toward_fewer_obstacle_cells() -> None:
     slanted = objective.encode([[1.5, 5.5], [10.5, 9.5], [18.5, 5.5]])  # longer, more cells
     thin = objective.encode([[1.5, 5.5], [10.5, 5.5], [18.5, 5.5]])
     values = objective(np.stack([straight, slanted, thin]))
-    _, n_obstacles = objective.evaluate(np.stack([straight, slanted]))
+    n_obstacles = objective.evaluate(np.stack([straight, slanted])).n_obstacles
     assert n_obstacles[0] < n_obstacles[1]
     assert values[0] < values[1]
     assert values[0] == values[2]
@@ -113,7 +114,8 @@ def test_evaluate_matches_the_collision_module() -> None:
     objective = make_objective(grid, start, goal, 8)
     low, high = objective.bounds.T
     agents = low + rng.random((50, objective.dim)) * (high - low)
-    length, n_obstacles = objective.evaluate(agents)
+    evaluation = objective.evaluate(agents)
+    length, n_obstacles = evaluation.length, evaluation.n_obstacles
     paths = objective.paths(agents)
     assert np.allclose(paths[:, 0], start) and np.allclose(paths[:, -1], goal)
     assert np.array_equal(n_obstacles, path_obstacle_counts(grid, paths))
@@ -153,7 +155,7 @@ def test_points_off_the_map_count_as_collisions() -> None:
     grid = Grid.from_mask(np.zeros((20, 20), dtype=bool), 1.0)
     objective = make_objective(grid, START, GOAL, 3)
     values = objective(np.array([[10.0, 10.0], [25.0, 10.0], [math.nan, 1.0]]))
-    _, n_obstacles = objective.evaluate(np.array([[25.0, 10.0]]))
+    n_obstacles = objective.evaluate(np.array([[25.0, 10.0]])).n_obstacles
     assert n_obstacles[0] >= 1
     assert values[0] == pytest.approx(19 * math.sqrt(2))
     assert values[1] > objective.infeasible_offset and values[2] > objective.infeasible_offset
@@ -181,4 +183,5 @@ def test_agents_on_their_bounds_decode_inside_the_map() -> None:
         for agent in objective.bounds.T:
             path = objective.paths(agent)
             assert grid.contains(path).all(), (origin, path.tolist())
-            assert objective.evaluate(agent[None])[1][0] == path_obstacle_counts(grid, path)
+            counts = objective.evaluate(agent[None]).n_obstacles
+            assert counts[0] == path_obstacle_counts(grid, path)

@@ -237,9 +237,11 @@ def test_final_check_catches_an_objective_that_lies(monkeypatch: pytest.MonkeyPa
     # the exact re-check refuses it.
     original = objective_module.PathObjective.evaluate
 
-    def blind(self: objective_module.PathObjective, x: np.ndarray) -> tuple:
-        length, n_obstacles = original(self, x)
-        return length, np.zeros_like(n_obstacles)
+    def blind(self: objective_module.PathObjective,
+              x: np.ndarray) -> objective_module.PathEvaluation:
+        seen = original(self, x)
+        return objective_module.PathEvaluation(seen.length, seen.cost,
+                                               np.zeros_like(seen.n_obstacles))
 
     monkeypatch.setattr(objective_module.PathObjective, 'evaluate', blind)
     result = plan(_blocks(), START, GOAL, PlanConfig(seed=0, iterations=30))

@@ -447,7 +447,7 @@ def test_a_path_the_objective_finds_free_passes_the_final_check(
                                          max_size=objective.dim), label='inside'))
     agent = np.where(np.array(picks) == 'low', low, np.where(
         np.array(picks) == 'high', high, low + inside * (high - low)))
-    _, n_obstacles = objective.evaluate(agent[None])
+    n_obstacles = objective.evaluate(agent[None]).n_obstacles
     if n_obstacles[0] == 0:
         path = objective.paths(agent)
         assert not path_collides(grid, path), (
@@ -461,7 +461,7 @@ def test_an_agent_on_its_lower_bound_decodes_inside_the_map() -> None:
     reference = np.array([[1.5, 1.6], [5.5, 5.5], [18.5, 18.6]])
     objective = PathObjective(grid, reference[0], reference[-1], 3, reference=reference)
     agent = objective.bounds[:, 0]
-    _, n_obstacles = objective.evaluate(agent[None])
+    n_obstacles = objective.evaluate(agent[None]).n_obstacles
     assert n_obstacles[0] == 0
     path = objective.paths(agent)
     assert bool(grid.contains(path[1])), path[1].tolist()

@@ -164,8 +164,9 @@ def run_task(task: tuple[str, str, str], protocol: Protocol) -> list[Run]:
                                     seed=seed)
             elapsed = time.perf_counter() - started
             path = objective.paths(result.x)
-            length, n_obstacles = (float(v[0]) for v in objective.evaluate(result.x[None]))
-            feasible = n_obstacles == 0 and not path_collides(grid, path)
+            evaluation = objective.evaluate(result.x[None])
+            length, n_obstacles = float(evaluation.length[0]), evaluation.n_obstacles[0]
+            feasible = evaluation.feasible[0] and not path_collides(grid, path)
             out.append(Run(name, condition, algorithm, r, seed, bool(feasible), length,
                            int(n_obstacles), float(result.fun), int(result.evaluations),
                            int(result.iterations), protocol.waypoints, elapsed,

@@ -28,6 +28,7 @@ from typing import Any
 
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
+from igwo_planner.path_cost import validate_cost_settings
 import numpy as np
 
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
@@ -52,6 +53,14 @@ class PlanConfig:
         grid path when that is larger.
     objective, penalty
         'default' or 'paper' (eq. 11) and its P; see :mod:`igwo_planner.objective`.
+    cost_weight, unknown_cost
+        w >= 0 of the path cost ``J = integral of (1 + w v / 100) ds``, v the cell value
+        under the path (:mod:`igwo_planner.path_cost`), and the value (0-100) an unknown
+        cell counts as when the grid keeps unknown cells traversable.  Default 0 and 0: J
+        is the length and plans are the shortest-path ones, bit for bit.  At w = 1 a metre
+        through a cell of value 50 costs 1.5 m; on a Nav2 costmap (inflation costs 1-98)
+        w plays the part of Smac 2D's ``cost_penalty`` and NavFn's ``cost_factor`` (see the
+        README).  Blocked cells stay blocked whatever w.
     seed
         int for a reproducible plan (same seed, same path, unless a time limit cut the run
         short); None draws one (reported in :attr:`PlanResult.seed`).
@@ -121,6 +130,8 @@ class PlanConfig:
     waypoints: int = 20
     objective: str = 'default'
     penalty: float = 10.0
+    cost_weight: float = 0.0
+    unknown_cost: float = 0.0
     seed: int | None = None
     max_planning_time: float = 5.0
     cancel: Callable[[], bool] | None = None
@@ -144,6 +155,9 @@ class PlanConfig:
                              f'{tuple(optim.ALGORITHMS)}')
         if self.objective not in OBJECTIVES:
             raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
+        problem = validate_cost_settings(self.cost_weight, self.unknown_cost)
+        if problem is not None:
+            raise ValueError(problem)
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
         if self.search_region not in SEARCH_REGIONS:

@@ -13,9 +13,12 @@
 # limitations under the License.
 
 """
-``plan()``: the shortest collision-free path between two points of a grid, by IGWO.
+``plan()``: the cheapest collision-free path between two points of a grid, by IGWO.
 
-Pipeline, and where it departs from the paper:
+Cheapest by ``J = integral of (1 + w v / 100) ds`` (:mod:`igwo_planner.path_cost`), which
+is the length with the default ``cost_weight`` w = 0: then ``plan()`` is the shortest-path
+planner it always was, bit for bit.  Pipeline (one helper per step), and where it departs
+from the paper:
 
 1. Validate the query (Nav2's result vocabulary, :class:`Reason`).  Start and goal must not
    touch a blocked cell (closed cells, as in :mod:`igwo_planner.collision`).
@@ -23,34 +26,37 @@ Pipeline, and where it departs from the paper:
    :mod:`igwo_planner.planning.seeding`) decide at once whether any collision-free path
    exists.  A goal walled off from the start gives ``NO_VALID_PATH`` without optimizing.
    (Not in the paper.)
-3. Initial population.  ``init='random'`` is the paper: every agent uniform in the map.
+3. Seeding.  ``init='random'`` is the paper: every agent uniform in the map.
    That seldom contains a feasible path on a real map with walls, and IGWO rarely finds one
    from there (see bench/planning.py).  ``init='grid'`` (default) seeds ``seed_fraction`` of
-   the agents from the grid search of :mod:`igwo_planner.planning.seeding` (Dijkstra without
+   the agents from the grid search of :mod:`igwo_planner.planning.seeding` (A* without
    corner cutting, coarse on large maps, shortcut by string pulling with the exact collision
-   test; with ``seed_neighbours`` several searches of 8/16/32 directions, the shortest
+   test; with ``seed_neighbours`` several searches of 8/16/32 directions, the cheapest
    kept, and with ``seed_tighten`` pulled taut onto the obstacle corners: see
    :class:`PlanConfig`), resampled to ``waypoints`` points (raised to the number of
    corners the shortcut path needs, when it needs more: the topology decides m, not a
-   constant).  The agents are
-   displacements from that seed path (see :mod:`igwo_planner.objective`): one agent is the
-   seed itself, the others copies jittered by 0.5 to ``seed_jitter`` cells; the rest stay
-   uniform in the map.  IGWO then does the optimizing; its result is never worse than the
-   seed because the objective ranks feasible paths first and the optimizer keeps the
-   best-so-far.  When the straight segment start -> goal is collision-free it is optimal and
-   is returned without optimizing.
-4. ``minimize`` with the objective of :mod:`igwo_planner.objective`; the per-iteration
-   callback enforces ``max_planning_time`` (anytime: the best feasible path so far is
-   returned when time is up), ``cancel`` and ``progress``.
-5. The final path is re-checked with :func:`igwo_planner.collision.path_collides`;
-   ``feasible`` is True only if it passes.  ``path_resolution > 0`` interpolates poses along
-   it (the geometry does not change).
+   constant).  String pulling and tightening accept only changes that lower J.  When the
+   straight segment start -> goal is collision-free and J is the length it is optimal and
+   is returned without optimizing; with a cost field it competes with the grid seed.
+4. The objective (:mod:`igwo_planner.objective`): the agents are displacements from the
+   seed path, one agent the seed itself, the others copies jittered by 0.5 to
+   ``seed_jitter`` cells; the rest stay uniform in the map (the informed region of
+   ``search_region``).  IGWO's result is never worse than the seed because the objective
+   ranks feasible paths first and the optimizer keeps the best-so-far.
+5. ``minimize``; the per-iteration callback enforces ``max_planning_time`` (anytime: the
+   best feasible path so far is returned when time is up), ``cancel``, ``progress`` and
+   the stall rule.
+6. The result: the final path is re-checked with
+   :func:`igwo_planner.collision.path_collides`; ``feasible`` is True only if it passes.
+   ``path_resolution > 0`` interpolates poses along it (the geometry does not change).
+   Length and J are both reported.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 import math
 import time
 from typing import Any
@@ -59,6 +65,7 @@ from igwo_planner import optim
 from igwo_planner.collision import path_collides, points_collide, segments_collide
 from igwo_planner.grid import Grid
 from igwo_planner.objective import PathObjective
+from igwo_planner.path_cost import PathCost
 from igwo_planner.planning import seeding
 from igwo_planner.planning.config import PlanConfig
 from igwo_planner.planning.polyline import interpolate, path_length, resample
@@ -108,13 +115,14 @@ def _pose(value: Any, name: str) -> np.ndarray:
 
 
 def _failure(reason: Reason, message: str, started: float, **extra: Any) -> PlanResult:
-    return PlanResult(path=np.zeros((0, 2)), length=math.inf, feasible=False, reason=reason,
-                      message=message, time_s=time.perf_counter() - started, **extra)
+    return PlanResult(path=np.zeros((0, 2)), length=math.inf, cost=math.inf, feasible=False,
+                      reason=reason, message=message, time_s=time.perf_counter() - started,
+                      **extra)
 
 
 def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) -> PlanResult:
     """
-    Plan the shortest collision-free path from ``start`` to ``goal`` (world metres).
+    Plan the cheapest (lowest J; at w = 0 the shortest) collision-free path, world metres.
 
     Never raises on bad input: a malformed map, pose or unreachable goal is reported in
     ``reason`` / ``message`` (see the module docstring for the pipeline).
@@ -141,6 +149,49 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
 
 def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
           started: float) -> PlanResult:
+    """Run the pipeline of the module docstring, one step per helper (each may end it)."""
+    start, goal = _validated_query(grid, start, goal, config)
+    index = _reachable(grid, start, goal)
+    seed = config.seed if config.seed is not None else int(
+        np.random.SeedSequence().entropy % (2 ** 63))
+    common = {'algorithm': config.algorithm, 'seed': seed}
+    cost = PathCost(grid, config.cost_weight, config.unknown_cost)
+    if np.array_equal(start, goal):
+        path = np.stack([start, goal])
+        return PlanResult(path=path, length=0.0, cost=0.0, feasible=True, reason=Reason.NONE,
+                          message='start and goal coincide', waypoints=2,
+                          time_s=time.perf_counter() - started, **common)
+    deadline = started + config.max_planning_time if config.max_planning_time > 0 \
+        else math.inf
+    seeded = _seed(index, grid, start, goal, config, cost, started, deadline, common)
+    if isinstance(seeded, PlanResult):
+        return seeded
+    m = seeded.waypoints
+    if config.cancel is not None and config.cancel():
+        raise _StopError(Reason.CANCELED, 'canceled before optimizing')
+    if m == 2:  # no interior point: the straight segment is the only 2-point path
+        if bool(segments_collide(grid, start, goal)):
+            raise _StopError(Reason.NO_VALID_PATH, 'waypoints = 2 leaves only the straight '
+                                                   'segment, and it is blocked')
+        return _finish(grid, np.stack([start, goal]), config, cost, started, Reason.NONE,
+                       'waypoints = 2: the straight segment', waypoints=2, **common)
+    reference = resample(seeded.vertices, m) if seeded.vertices is not None else None
+    region = informed_region(grid, start, goal, seeded.cost) \
+        if reference is not None and config.search_region == 'informed' else None
+    objective = PathObjective(grid, start, goal, m, config.objective, config.penalty,
+                              reference, region, cost)
+    initial = _seed_population(objective, reference, config, seed) \
+        if reference is not None else None
+    result, ended = _optimize(objective, config, initial, seed, deadline)
+    extra = {'evaluations': int(result.evaluations), 'iterations': int(result.iterations),
+             'history': np.asarray(result.history), 'waypoints': m,
+             'initial_length': seeded.length, 'initial_cost': seeded.cost, **common}
+    return _outcome(objective, result, ended, config, cost, started, extra)
+
+
+def _validated_query(grid: Grid, start: Any, goal: Any,
+                     config: PlanConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Return start and goal (the goal moved within ``goal_tolerance``), or stop the plan."""
     if not isinstance(grid, Grid):
         raise _StopError(Reason.INVALID_MAP,
                          f'map must be an igwo_planner.grid.Grid, got '
@@ -166,9 +217,11 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
             raise _StopError(Reason.GOAL_OCCUPIED,
                              f'goal {goal.tolist()} touches an occupied or inflated cell')
         goal = substitute
-    deadline = started + config.max_planning_time if config.max_planning_time > 0 \
-        else math.inf
+    return start, goal
 
+
+def _reachable(grid: Grid, start: np.ndarray, goal: np.ndarray) -> seeding.GridIndex:
+    """Return the grid's index once start and goal share a free region, or stop the plan."""
     index = seeding.grid_index(grid)
     start_cell = grid.world_to_cell(start)
     goal_cell = grid.world_to_cell(goal)
@@ -176,120 +229,142 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
         raise _StopError(Reason.NO_VALID_PATH,
                          'the goal is not reachable from the start: they '
                          'lie in different free regions of the map')
-    seed = config.seed if config.seed is not None else int(
-        np.random.SeedSequence().entropy % (2 ** 63))
-    common = {'algorithm': config.algorithm, 'seed': seed}
+    return index
 
-    if np.array_equal(start, goal):
-        path = np.stack([start, goal])
-        return PlanResult(path=path, length=0.0, feasible=True, reason=Reason.NONE,
-                          message='start and goal coincide', waypoints=2,
-                          time_s=time.perf_counter() - started, **common)
 
-    m = config.waypoints
-    initial = None
-    initial_length = math.nan
-    if config.init == 'grid':
-        if not bool(segments_collide(grid, start, goal)):
-            vertices = np.stack([start, goal])
-        else:
-            vertices = _grid_seed(index, grid, start, goal, start_cell, goal_cell, config)
-        initial_length = path_length(vertices)
-        if vertices.shape[0] == 2:
-            return _finish(grid, vertices, config, started, Reason.NONE,
-                           'the straight segment is collision-free (optimal); not optimized',
-                           waypoints=2, initial_length=initial_length, **common)
-        m = max(m, vertices.shape[0])
-        if time.perf_counter() > deadline:  # anytime: the seed is already collision-free
-            return _finish(grid, vertices, config, started, Reason.NONE,
-                           'time limit reached during the grid search: its path returned, '
-                           'not optimized', waypoints=vertices.shape[0],
-                           initial_length=initial_length, **common)
-    if config.cancel is not None and config.cancel():
-        raise _StopError(Reason.CANCELED, 'canceled before optimizing')
-    if m == 2:  # no interior point: the straight segment is the only 2-point path
-        if bool(segments_collide(grid, start, goal)):
-            raise _StopError(Reason.NO_VALID_PATH, 'waypoints = 2 leaves only the straight '
-                                                   'segment, and it is blocked')
-        return _finish(grid, np.stack([start, goal]), config, started, Reason.NONE,
-                       'waypoints = 2: the straight segment', waypoints=2, **common)
-    reference = resample(vertices, m) if config.init == 'grid' else None
-    region = informed_region(grid, start, goal, initial_length) \
-        if reference is not None and config.search_region == 'informed' else None
-    objective = PathObjective(grid, start, goal, m, config.objective, config.penalty,
-                              reference, region)
-    if reference is not None:
-        initial = _seed_population(objective, reference, config, seed)
+@dataclass(frozen=True)
+class _Seed:
+    """The seed of the optimization: its polyline (None with init='random'), L, J and m."""
 
+    vertices: np.ndarray | None
+    length: float
+    cost: float
+    waypoints: int
+
+
+def _seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
+          config: PlanConfig, cost: PathCost, started: float, deadline: float,
+          common: dict[str, Any]) -> _Seed | PlanResult:
+    """
+    Return the seed, or the finished plan when the seed is the answer.
+
+    It is when the straight segment is free and J is the length (then it is optimal) or
+    when the time ran out during the grid search (anytime: the seed is collision-free).
+    With a cost field a free straight segment can still cost more than a detour round a
+    costly area, so it only competes with the grid search's seed, the cheaper one kept.
+    """
+    if config.init != 'grid':
+        return _Seed(None, math.nan, math.nan, config.waypoints)
+    straight = np.stack([start, goal])
+    straight_free = not bool(segments_collide(grid, start, goal))
+    if straight_free and not cost.active:
+        vertices = straight
+    else:
+        vertices = _grid_seed(index, grid, start, goal, grid.world_to_cell(start),
+                              grid.world_to_cell(goal), config, cost)
+        if straight_free and cost.polyline(straight) <= cost.polyline(vertices):
+            vertices = straight
+    length = path_length(vertices)
+    seed_cost = cost.polyline(vertices) if cost.active else length
+    done = {'waypoints': vertices.shape[0], 'initial_length': length,
+            'initial_cost': seed_cost, **common}
+    if vertices.shape[0] == 2 and not cost.active:
+        return _finish(grid, vertices, config, cost, started, Reason.NONE,
+                       'the straight segment is collision-free (optimal); not optimized',
+                       **done)
+    if time.perf_counter() > deadline:
+        return _finish(grid, vertices, config, cost, started, Reason.NONE,
+                       'time limit reached during the grid search: its path returned, '
+                       'not optimized', **done)
+    return _Seed(vertices, length, seed_cost, max(config.waypoints, vertices.shape[0]))
+
+
+@dataclass
+class _Ending:
+    """Why the optimizer's callback stopped the run (all False: it ran its iterations)."""
+
+    canceled: bool = False
+    timeout: bool = False
+    stalled: bool = False
+
+
+def _optimize(objective: PathObjective, config: PlanConfig, initial: np.ndarray | None,
+              seed: int, deadline: float) -> tuple[Any, _Ending]:
+    """Run the optimizer with the per-iteration callback: progress, cancel, time, stall."""
     best_seen = [math.inf]
-    state_box: dict[str, Any] = {'canceled': False, 'timeout': False, 'stalled': False}
-    stalled = _stall_rule(config, grid.resolution)
+    ended = _Ending()
+    stalled = _stall_rule(config, objective.grid.resolution)
+
+    def feasible(x: np.ndarray) -> bool:
+        return bool(objective.evaluate(x[None]).feasible[0])
 
     def callback(state: Any) -> bool:
         if config.progress is not None and state.fun < best_seen[0]:
             best_seen[0] = state.fun
-            _, n_obstacles = objective.evaluate(state.x[None])
-            if n_obstacles[0] == 0:
+            if feasible(state.x):
                 config.progress(objective.paths(state.x))
         if config.cancel is not None and config.cancel():
-            state_box['canceled'] = True
+            ended.canceled = True
             return True
         if time.perf_counter() > deadline:
-            state_box['timeout'] = True
+            ended.timeout = True
             return True
-        if stalled is not None and stalled(
-                state.fun, lambda: objective.evaluate(state.x[None])[1][0] == 0):
-            state_box['stalled'] = True
+        if stalled is not None and stalled(state.fun, lambda: feasible(state.x)):
+            ended.stalled = True
             return True
         return False
 
     result = optim.minimize(objective, objective.bounds, algorithm=config.algorithm,
                             agents=config.agents, iterations=config.iterations, seed=seed,
                             callback=callback, initial_population=initial, **config.options)
-    extra = {'evaluations': int(result.evaluations), 'iterations': int(result.iterations),
-             'history': np.asarray(result.history), 'waypoints': m,
-             'initial_length': initial_length, **common}
-    if state_box['canceled']:
+    return result, ended
+
+
+def _outcome(objective: PathObjective, result: Any, ended: _Ending, config: PlanConfig,
+             cost: PathCost, started: float, extra: dict[str, Any]) -> PlanResult:
+    """Turn the optimizer's best agent into the plan's result."""
+    if ended.canceled:
         return _failure(Reason.CANCELED, f'canceled after {result.iterations} iterations',
                         started, **extra)
-    path = objective.paths(result.x)
-    _, n_obstacles = objective.evaluate(result.x[None])
-    if n_obstacles[0] == 0:
+    evaluation = objective.evaluate(result.x[None])
+    if evaluation.feasible[0]:
         note = (f'time limit reached after {result.iterations} of {config.iterations} '
-                f'iterations; best path so far' if state_box['timeout'] else
+                f'iterations; best path so far' if ended.timeout else
                 f'{result.iterations} iterations (converged: stall rule)'
-                if state_box['stalled'] else f'{result.iterations} iterations')
-        return _finish(grid, path, config, started, Reason.NONE, note, **extra)
-    if state_box['timeout']:
+                if ended.stalled else f'{result.iterations} iterations')
+        return _finish(objective.grid, objective.paths(result.x), config, cost, started,
+                       Reason.NONE, note, **extra)
+    if ended.timeout:
         return _failure(Reason.TIMEOUT, f'time limit ({config.max_planning_time:g} s) '
                                         f'reached after {result.iterations} iterations '
                                         f'without a collision-free path', started, **extra)
     return _failure(Reason.NO_VALID_PATH, f'the optimizer found no collision-free path in '
                                           f'{result.iterations} iterations (best touches '
-                                          f'{int(n_obstacles[0])} blocked cells)',
+                                          f'{int(evaluation.n_obstacles[0])} blocked cells)',
                     started, **extra)
 
 
 def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
-               start_cell: np.ndarray, goal_cell: np.ndarray,
-               config: PlanConfig) -> np.ndarray:
+               start_cell: np.ndarray, goal_cell: np.ndarray, config: PlanConfig,
+               cost: PathCost) -> np.ndarray:
     """
     Return the seed path: per ``seed_neighbours`` a grid search, string-pulled, tightened.
 
     Searches of different connectivity weigh the two sides of an obstacle differently, so
-    when they are close they can pick different homotopy classes; the shortest candidate
-    after pulling and tightening is the one IGWO refines (a wrong side is the one thing its
-    local refinement cannot undo).
+    when they are close they can pick different homotopy classes; the cheapest candidate
+    (lowest J, the length at w = 0) after pulling and tightening is the one IGWO refines
+    (a wrong side is the one thing its local refinement cannot undo).
     """
-    best = None
+    best, best_cost = None, math.inf
     for neighbours in config.seed_neighbours:
         polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
                                          neighbours)
-        vertices = seeding.string_pull(grid, polyline)
+        vertices = seeding.string_pull(grid, polyline, cost=cost)
         if config.seed_tighten > 0:
-            vertices = seeding.tighten(grid, vertices, config.seed_tighten)
-        if best is None or path_length(vertices) < path_length(best):
-            best = vertices
+            vertices = seeding.tighten(grid, vertices, config.seed_tighten, cost)
+        value = cost.polyline(vertices)
+        if best is None or value < best_cost:
+            best, best_cost = vertices, value
     return best
 
 
@@ -302,7 +377,9 @@ def informed_region(grid: Grid, start: np.ndarray, goal: np.ndarray,
     this is its axis-aligned bounding box (semi-axes a = length / 2 and
     b = sqrt(a^2 - c^2), c half the start-goal distance, rotated by the start-goal angle)
     grown by two cells so that a seed on its rim keeps room for jitter, and clipped to the
-    map.  See ``PlanConfig.search_region``.
+    map.  See ``PlanConfig.search_region``.  plan() passes the seed's J: since J >= L for
+    every path, a path cheaper than the seed is no longer than the seed's J, so the box
+    still holds every path the plan could return.
     """
     centre = 0.5 * (start + goal)
     dx, dy = goal - start
@@ -326,7 +403,9 @@ def _stall_rule(config: PlanConfig,
     Fed the best value once per iteration (and how to tell whether the best path is
     feasible, asked only when the values say stop): True once the last
     ``stall_iterations`` iterations improved the best by less than ``stall_tolerance *
-    resolution`` and the best path is collision-free.
+    resolution`` and the best path is collision-free.  The best is J, in metres of
+    length-equivalent cost (1 + w v / 100 per metre), so the tolerance keeps its meaning
+    of a length gained at w = 0 and of that much cost saved otherwise.
     """
     window = config.stall_iterations
     if window <= 0:
@@ -354,17 +433,18 @@ def _seed_population(objective: PathObjective, path: np.ndarray, config: PlanCon
     return np.vstack([base[None], jittered])
 
 
-def _finish(grid: Grid, path: np.ndarray, config: PlanConfig, started: float,
-            reason: Reason, message: str, **extra: Any) -> PlanResult:
+def _finish(grid: Grid, path: np.ndarray, config: PlanConfig, cost: PathCost,
+            started: float, reason: Reason, message: str, **extra: Any) -> PlanResult:
     """Re-check the final path exactly, interpolate it if asked, and build the result."""
     if path_collides(grid, path):
         return _failure(Reason.NO_VALID_PATH, 'the final path failed the exact collision '
                                               're-check', started, **extra)
     length = path_length(path)
+    path_cost = cost.polyline(path) if cost.active else length
     if config.path_resolution > 0:
         path = interpolate(path, config.path_resolution)
         if path_collides(grid, path):
             return _failure(Reason.NO_VALID_PATH, 'the interpolated path failed the exact '
                                                   'collision re-check', started, **extra)
-    return PlanResult(path=path, length=length, feasible=True, reason=reason, message=message,
-                      time_s=time.perf_counter() - started, **extra)
+    return PlanResult(path=path, length=length, cost=path_cost, feasible=True, reason=reason,
+                      message=message, time_s=time.perf_counter() - started, **extra)

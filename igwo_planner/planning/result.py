@@ -50,9 +50,12 @@ class PlanResult:
 
     ``path`` is (k, 2) world metres from start to goal, or (0, 2) when there is none;
     ``feasible`` is True only when it passed the final exact collision check.  ``length``
-    is the path's length (inf without a path).  ``history`` is the optimizer's best-so-far
+    is the path's length (inf without a path), ``cost`` its J
+    (:mod:`igwo_planner.path_cost`: the length itself at ``cost_weight`` 0, inf without a
+    path).  ``history`` is the optimizer's best-so-far
     objective per iteration.  ``waypoints`` is the m actually optimized, ``initial_length``
-    the length of the grid-search seed (nan with ``init='random'``), ``seed`` the seed used.
+    and ``initial_cost`` the length and J of the grid-search seed (nan with
+    ``init='random'``), ``seed`` the seed used.
     ``time_s`` is the planning time; ``setup_s`` the one-time set-up done before it in the
     same call (loading kernels and scipy in a fresh process, the per-map caches of a new
     grid; ~0 once done, see :func:`igwo_planner.planning.prepare`).
@@ -72,3 +75,5 @@ class PlanResult:
     waypoints: int = 0
     initial_length: float = math.nan
     setup_s: float = 0.0
+    cost: float = math.inf
+    initial_cost: float = math.nan

@@ -37,10 +37,12 @@ polyline with the exact collision test.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import math
 
 from igwo_planner.collision import segments_collide
 from igwo_planner.grid import Grid
+from igwo_planner.path_cost import PathCost
 from igwo_planner.per_grid import PerGrid
 from igwo_planner.planning import _grid_search
 import numpy as np
@@ -274,16 +276,20 @@ def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndar
     return np.vstack([start, middle, goal])
 
 
-def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.ndarray:
+def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None,
+                cost: PathCost | None = None) -> np.ndarray:
     """
     Shortcut a feasible polyline greedily (string pulling with the exact test).
 
     From each kept vertex, jump to the farthest later vertex in view (no more than
     ``reach`` vertices on, when given).  Candidates are tested in one batch per vertex
     (offsets growing by about 1.5x, then every index between the farthest visible candidate
-    and the next one), so the loop runs once per *output* vertex.
+    and the next one), so the loop runs once per *output* vertex.  With an active ``cost``
+    a shortcut must also cost no more J than the stretch of polyline it replaces: on a cost
+    field the straight chord can cross what the grid search went round.
     """
     count = points.shape[0]
+    acceptable = _acceptable_shortcuts(grid, points, cost)
     keep = [0]
     i = 0
     growth = np.unique(np.round(1.5 ** np.arange(60)).astype(np.int64))
@@ -293,8 +299,7 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.
         last = count - 1 if reach is None else min(count - 1, i + reach)
         cand = i + growth
         cand = np.unique(np.append(cand[cand < last], last))
-        visible = ~segments_collide(grid, np.broadcast_to(points[i], (cand.size, 2)),
-                                    points[cand])
+        visible = acceptable(i, cand)
         best_pos = int(np.flatnonzero(visible).max()) if visible.any() else -1
         best = int(cand[best_pos]) if best_pos >= 0 else i + 1
         upper = int(cand[best_pos + 1]) if 0 <= best_pos < cand.size - 1 else best + 1
@@ -302,13 +307,35 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.
             between = np.arange(best + 1, upper)
             if between.size > 512:
                 between = between[np.linspace(0, between.size - 1, 512).astype(np.int64)]
-            seen = ~segments_collide(grid, np.broadcast_to(points[i], (between.size, 2)),
-                                     points[between])
+            seen = acceptable(i, between)
             if seen.any():
                 best = int(between[np.flatnonzero(seen).max()])
         keep.append(best)
         i = best
     return points[np.array(keep)]
+
+
+def _acceptable_shortcuts(grid: Grid, points: np.ndarray,
+                          cost: PathCost | None) -> Callable[[int, np.ndarray], np.ndarray]:
+    """
+    Return the test of :func:`string_pull`: may vertex i jump straight to each of ``later``.
+
+    Collision-free, and with an active cost no dearer than the polyline between them
+    (prefix sums of its segments' J).
+    """
+    def free(i: int, later: np.ndarray) -> np.ndarray:
+        return ~segments_collide(grid, np.broadcast_to(points[i], (later.size, 2)),
+                                 points[later])
+
+    if cost is None or not cost.active:
+        return free
+    along = np.concatenate([[0.0], np.cumsum(cost.segments(points[:-1], points[1:]))])
+
+    def free_and_cheaper(i: int, later: np.ndarray) -> np.ndarray:
+        chord = cost.segments(np.broadcast_to(points[i], (later.size, 2)), points[later])
+        return free(i, later) & (chord <= along[later] - along[i])
+
+    return free_and_cheaper
 
 
 #: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
@@ -329,7 +356,8 @@ TIGHTEN_REACH = 16
 TIGHTEN_ROUNDS = 6
 
 
-def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
+def tighten(grid: Grid, points: np.ndarray, passes: int,
+            cost: PathCost | None = None) -> np.ndarray:
     """
     Pull a feasible polyline taut within its homotopy class (an elastic band), keep it feasible.
 
@@ -338,34 +366,34 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
     IGWO's jitter seldom wins back in its iteration budget.  Each of up to
     :data:`TIGHTEN_ROUNDS` rounds splits the segments in two (spare vertices, so that one
     vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
-    redundant with :func:`string_pull`; the rounds stop once the length gains less than a
-    hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The length never grows and
-    every segment stays collision-free.
+    redundant with :func:`string_pull`; the rounds stop once the value gains less than a
+    hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The value is J with an
+    active ``cost`` (a move is kept only if it lowers J), the length otherwise; it never
+    grows and every segment stays collision-free.
     """
+    cost = PathCost(grid) if cost is None else cost
     pts = points
-    length = _length(pts)
+    value = cost.polyline(pts)
     for _ in range(TIGHTEN_ROUNDS):
         mids = 0.5 * (pts[:-1] + pts[1:])
         split = np.empty((2 * pts.shape[0] - 1, 2))
         split[0::2], split[1::2] = pts, mids
-        pts = string_pull(grid, _band(grid, split, passes), TIGHTEN_REACH)
-        before, length = length, _length(pts)
-        if before - length < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * length):
+        pts = string_pull(grid, _band(grid, split, passes, cost), TIGHTEN_REACH, cost)
+        before, value = value, cost.polyline(pts)
+        if before - value < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * value):
             break
     return pts
 
 
-def _length(points: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(points, axis=0).T).sum())
-
-
-def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
+def _band(grid: Grid, pts: np.ndarray, passes: int, cost: PathCost) -> np.ndarray:
     """
-    Shorten every other interior vertex's two segments, ``passes`` times.
+    Lower the J (the length at w = 0) of every other interior vertex's two segments.
+
+    ``passes`` times.
 
     Candidate moves go towards the foot of the vertex's perpendicular on the chord of its
     neighbours and towards each neighbour (which lets a vertex slide round a corner whose
-    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the shortest candidate whose two
+    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the cheapest candidate whose two
     segments are collision-free wins (exact test, one batch per pass and parity).  Stops
     early when no vertex gained :data:`TIGHTEN_SETTLED` cells.
     """
@@ -389,12 +417,12 @@ def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
             ends_a, ends_b = np.repeat(a, per, axis=0), np.repeat(b, per, axis=0)
             bad = segments_collide(grid, np.vstack([ends_a, ends_b]), np.vstack([flat, flat]))
             bad = (bad[:flat.shape[0]] | bad[flat.shape[0]:]).reshape(idx.size, per)
-            length = (np.hypot(*(flat - ends_a).T) + np.hypot(*(ends_b - flat).T)).reshape(
+            value = (cost.segments(ends_a, flat) + cost.segments(flat, ends_b)).reshape(
                 idx.size, per)
-            length[bad] = np.inf
-            pick = np.argmin(length, axis=1)
-            best = length[np.arange(idx.size), pick]
-            now = np.hypot(*(v - a).T) + np.hypot(*(b - v).T)
+            value[bad] = np.inf
+            pick = np.argmin(value, axis=1)
+            best = value[np.arange(idx.size), pick]
+            now = cost.segments(a, v) + cost.segments(v, b)
             better = best < now
             pts[idx[better]] = cand[np.flatnonzero(better), pick[better]]
             if better.any():
