@@ -10,6 +10,8 @@
     waypoints: 20               # waypoints the optimizer places (the paper's m = 20)
     objective: default          # 'default' or the paper's Eq. (11) 'paper'
     penalty: 10.0               # penalty per obstacle crossing (P = 10 in the paper)
+    cost_weight: 0.0            # w of J = integral of (1 + w v/100) ds; 0 = shortest path
+    unknown_cost: 0.0           # value v of unknown cells in J (unknown_is_occupied false)
     seed: -1                    # -1 = a fresh random seed per plan
     seed_neighbours: 32         # seed grid search: 8-, 16- or 32-connected
     seed_tighten: 20            # elastic-band passes onto obstacle corners; 0 = off

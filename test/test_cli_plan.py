@@ -27,8 +27,8 @@ import numpy as np
 from PIL import Image
 import pytest
 
-KEYS = {'feasible', 'reason', 'length', 'path', 'evaluations', 'iterations', 'time_s',
-        'setup_s', 'algorithm', 'seed'}
+KEYS = {'feasible', 'reason', 'length', 'cost', 'path', 'evaluations', 'iterations',
+        'time_s', 'setup_s', 'algorithm', 'seed'}
 
 
 def _run(*args: str | Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
@@ -67,7 +67,7 @@ def test_help_explains_every_flag() -> None:
     assert proc.returncode == 0
     for flag in ('--start', '--goal', '--algorithm', '--seed', '--waypoints', '--agents',
                  '--iterations', '--objective', '--inflation', '--max-time', '--json',
-                 '--plot'):
+                 '--plot', '--cost-weight', '--unknown-cost'):
         assert flag in proc.stdout
 
 
@@ -83,6 +83,7 @@ def test_json_result_on_a_paper_map_is_repeatable(map1: Path) -> None:
     path = np.array(doc['path'])
     assert np.allclose(path[0], [0.5, 0.5]) and np.allclose(path[-1], [19.5, 19.5])
     assert doc['length'] == pytest.approx(np.hypot(*np.diff(path, axis=0).T).sum())
+    assert doc['cost'] == doc['length']  # no cost field, weight 0: J is the length
     shortest, _ = paper_maps.paper_map('map1').shortest()
     assert shortest <= doc['length'] < 1.05 * shortest
     assert doc['evaluations'] > 0 and doc['iterations'] > 0 and doc['time_s'] > 0
@@ -100,6 +101,31 @@ def test_text_output_and_plot(map1: Path, tmp_path: Path) -> None:
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     with Image.open(png) as image:
         assert image.width > 300 and image.height > 300
+
+
+def test_cost_weight_plans_round_a_costly_band_and_plots_the_field(tmp_path: Path) -> None:
+    # a 'scale' map: grey 128 reads as occupancy 50 (below the threshold 65), a band across
+    # the middle with a wall through it, so the path must cross the band
+    picture = np.full((20, 24), 254, dtype=np.uint8)
+    picture[8:12, :] = 128
+    picture[2:18, 12] = 0
+    Image.fromarray(picture).save(tmp_path / 'band.pgm')
+    yaml = tmp_path / 'band.yaml'
+    yaml.write_text('image: band.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0]\nmode: scale\n'
+                    'negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n')
+    args = (yaml, '--start', '2.0', '1.0', '--goal', '10.0', '9.0', '--seed', '1',
+            '--max-time', '0', '--json')
+    plain = json.loads(_run(*args).stdout)
+    png = tmp_path / 'band.png'
+    proc = _run(*args, '--cost-weight', '4', '--plot', png)
+    assert proc.returncode == 0, proc.stderr
+    costly = json.loads(proc.stdout)
+    assert set(costly) == KEYS and costly['feasible']
+    assert costly['cost'] > costly['length']  # the band costs 1 + 4 * 0.5 per metre
+    assert plain['cost'] == plain['length']
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    refused = _run(*args, '--cost-weight', '-1')
+    assert refused.returncode == 2 and '--cost-weight' in refused.stderr
 
 
 def test_no_path_exits_1(tmp_path: Path) -> None:

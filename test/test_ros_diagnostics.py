@@ -41,12 +41,13 @@ def test_a_finished_plan_sets_its_values_in_order_and_is_counted() -> None:
     status = Status('/igwo_planner')
     found = Outcome('NONE', goal_xy=np.array([9.0, 1.0]), path=np.zeros((3, 2)),
                     feasible=True, length=12.3456, waypoints=3, time_s=0.12345,
-                    evaluations=77)
+                    evaluations=77, cost=20.5)
     status.plan_finished(found, 'goal_pose', True, MAP)
     [msg] = status.array(Time()).status
     assert (msg.level, msg.message) == (DiagnosticStatus.OK, 'NONE')
     assert [(v.key, v.value) for v in msg.values] == [
-        ('plan', '1'), ('reason', 'NONE'), ('length', '12.346'), ('waypoints', '3'),
+        ('plan', '1'), ('reason', 'NONE'), ('length', '12.346'), ('cost', '20.500'),
+        ('waypoints', '3'),
         ('time_s', '0.1235'), ('evaluations', '77'), ('source', 'goal_pose'),
         ('goal', 'goal=(9.00, 1.00)'), ('published', 'true'), ('map', MAP)]
     status.plan_finished(Outcome('NO_VALID_PATH', 'goal unreachable'), 'make_plan', False,

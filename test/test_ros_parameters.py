@@ -104,7 +104,8 @@ def test_plan_config_maps_the_values_and_a_negative_seed_to_a_fresh_one() -> Non
         pass
     config = parameters.plan_config(DEFAULTS, 0.5, cancel, progress)
     for name in ('algorithm', 'agents', 'iterations', 'waypoints', 'objective', 'penalty',
-                 'max_planning_time', 'path_resolution', 'seed_tighten', 'stall_iterations'):
+                 'max_planning_time', 'path_resolution', 'seed_tighten', 'stall_iterations',
+                 'cost_weight', 'unknown_cost'):
         assert getattr(config, name) == DEFAULTS[name], name
     assert config.seed_neighbours == (DEFAULTS['seed_neighbours'],)
     # the node's defaults are the library's (issue 12 part 3's seeding and stall rule)
@@ -116,6 +117,10 @@ def test_plan_config_maps_the_values_and_a_negative_seed_to_a_fresh_one() -> Non
     assert parameters.plan_config({**DEFAULTS, 'seed': 0}, 0.0, cancel, progress).seed == 0
     with pytest.raises(ValueError, match='waypoints'):
         parameters.plan_config({**DEFAULTS, 'waypoints': 1}, 0.0, cancel, progress)
+    costly = parameters.plan_config({**DEFAULTS, 'cost_weight': 4.0, 'unknown_cost': 30.0},
+                                    0.0, cancel, progress)
+    assert (costly.cost_weight, costly.unknown_cost) == (4.0, 30.0)
+    assert (config.cost_weight, config.unknown_cost) == (0.0, 0.0)  # shortest by default
 
 
 def test_grid_options_are_the_grid_keywords_and_change_the_grid() -> None:

@@ -133,13 +133,15 @@ def test_the_log_line_says_what_happened() -> None:
     outcome = run(pose(9.0, 1.0))
     line = outcome.log_line('goal_pose', 0.25, current=True)
     assert re.fullmatch(r'plan goal=\(9\.00, 1\.00\) \[goal_pose\]: NONE length=\d+\.\d\d m '
-                        r'waypoints=\d+ time=\d\.\d{3} s evaluations=\d+ latency=0\.250 s',
+                        r'cost=\d+\.\d\d waypoints=\d+ time=\d\.\d{3} s evaluations=\d+ '
+                        r'latency=0\.250 s',
                         line), line
     assert outcome.log_line('goal_pose', 0.25, current=False).endswith(
         ' (superseded, not published)')
     refused = Outcome('INVALID_POSE', 'goal position is not finite')
     assert refused.log_line('make_plan', 0.0, current=True) == (
-        'plan goal=(?) [make_plan]: INVALID_POSE length=nan m waypoints=0 time=0.000 s '
+        'plan goal=(?) [make_plan]: INVALID_POSE length=nan m cost=nan waypoints=0 '
+        'time=0.000 s '
         'evaluations=0 latency=0.000 s (goal position is not finite)')
     assert not refused.log_line('make_plan', 0.0, current=False).endswith('published)')
 

@@ -37,7 +37,7 @@ from typing import Any
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive_int, run_command)
-from igwo_planner.grid import Grid, InvalidMapError
+from igwo_planner.grid import Grid, InvalidMapError, UNKNOWN_VALUE_MIN
 from igwo_planner.planning import plan, PlanConfig
 from igwo_planner.planning.config import SEED_NEIGHBOURS
 import numpy as np
@@ -99,6 +99,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
                         'P x number of obstacle crossings)')
+    p.add_argument('--cost-weight', type=non_negative, default=library.cost_weight,
+                   metavar='W',
+                   help='plan the cheapest path by J = integral of (1 + W v / 100) ds, v the '
+                        'map value (0-100) of the cell under the path: W = 1 makes a metre '
+                        'through a cell of value 50 cost 1.5 m; 0 = the shortest path '
+                        f'(default {library.cost_weight:g})')
+    p.add_argument('--unknown-cost', type=non_negative, default=library.unknown_cost,
+                   metavar='C',
+                   help='the value v (0-100) unknown cells count as in J, when they are '
+                        f'not treated as obstacles (default {library.unknown_cost:g})')
     p.add_argument('--inflation', type=non_negative, default=0.0, metavar='METRES',
                    help='grow obstacles by this radius (vehicle radius + margin) before '
                         'planning (default 0)')
@@ -107,16 +117,17 @@ def build_parser() -> argparse.ArgumentParser:
                         'found so far is returned when it runs out; <= 0: no limit '
                         '(default 5)')
     p.add_argument('--json', action='store_true',
-                   help='print one JSON object: feasible, reason, length, path, evaluations, '
-                        'iterations, time_s, setup_s, algorithm, seed')
+                   help='print one JSON object: feasible, reason, length, cost (J), path, '
+                        'evaluations, iterations, time_s, setup_s, algorithm, seed')
     p.add_argument('--plot', metavar='PNG', type=Path, default=None,
-                   help='write a PNG of the map, inflated cells, the path, start and goal')
+                   help='write a PNG of the map, inflated cells, the cost field (the cell '
+                        'values J charges, as a colour map), the path, start and goal')
     return p
 
 
 def _plot(path: Path, grid: Any, data: mapfile.MapData, start: np.ndarray, goal: np.ndarray,
-          result: Any, title: str) -> None:
-    """Draw map, inflated cells, path, start and goal into a PNG (matplotlib Agg)."""
+          result: Any, title: str, unknown_cost: float) -> None:
+    """Draw map, inflated cells, cost field, path, start and goal into a PNG (Agg)."""
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.colors import ListedColormap
@@ -134,6 +145,11 @@ def _plot(path: Path, grid: Any, data: mapfile.MapData, start: np.ndarray, goal:
               vmin=0, vmax=3, interpolation='nearest')
     handles = [Patch(color=colours[2], label='occupied'), Patch(color=colours[1],
                label='inflated'), Patch(facecolor=colours[3], label='unknown')]
+    field = _cost_layer(grid, unknown_cost)
+    if field is not None:
+        shown = ax.imshow(field, origin='lower', extent=grid.extent, cmap='YlOrRd', vmin=0,
+                          vmax=100, interpolation='nearest')
+        fig.colorbar(shown, ax=ax, shrink=0.6, pad=0.02, label='cell value v in J')
     pts = np.asarray(result.path)
     if len(pts):
         ax.plot(pts[:, 0], pts[:, 1], '-', color='#1565c0', lw=2, label='path')
@@ -149,6 +165,15 @@ def _plot(path: Path, grid: Any, data: mapfile.MapData, start: np.ndarray, goal:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _cost_layer(grid: Any, unknown_cost: float) -> np.ma.MaskedArray | None:
+    """Return the values J charges on the free cells (masked where 0 or blocked), or None."""
+    if grid.values is None:
+        return None
+    values = grid.values.astype(float)
+    values[grid.values >= UNKNOWN_VALUE_MIN] = unknown_cost
+    return np.ma.masked_where(grid.blocked | (values == 0), values)
 
 
 def _emit(lines: list[str]) -> None:
@@ -184,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
         config = PlanConfig(algorithm=args.algorithm, agents=args.agents,
                             iterations=args.iterations, waypoints=args.waypoints,
                             objective=args.objective, seed=seed,
+                            cost_weight=args.cost_weight, unknown_cost=args.unknown_cost,
                             max_planning_time=args.max_time,
                             stall_iterations=args.stall_iterations,
                             seed_neighbours=(args.seed_neighbours,),
@@ -201,6 +227,7 @@ def run(args: argparse.Namespace) -> int:
             'feasible': bool(result.feasible),
             'reason': reason,
             'length': _json_number(result.length) if result.feasible else None,
+            'cost': _json_number(result.cost) if result.feasible else None,
             'path': path.tolist(),
             'evaluations': int(result.evaluations),
             'iterations': int(result.iterations),
@@ -210,7 +237,8 @@ def run(args: argparse.Namespace) -> int:
             'seed': seed,
         })]
     elif result.feasible:
-        lines = [f'path found: length {result.length:.3f} m, {len(path)} points, '
+        lines = [f'path found: length {result.length:.3f} m, cost {result.cost:.3f}, '
+                 f'{len(path)} points, '
                  f'{result.iterations} iterations, {result.evaluations} evaluations, '
                  f'{result.time_s:.3f} s ({args.algorithm}, seed {seed})']
         lines += [f'{x:.4f} {y:.4f}' for x, y in path]
@@ -221,9 +249,10 @@ def run(args: argparse.Namespace) -> int:
     _emit(lines)
     if args.plot is not None:
         title = (f'{Path(args.map).name}: {args.algorithm}, seed {seed}, '
-                 + (f'length {result.length:.2f} m' if result.feasible else f'no path ({reason})'))
+                 + (f'length {result.length:.2f} m, cost {result.cost:.2f} '
+                    f'(w {args.cost_weight:g})' if result.feasible else f'no path ({reason})'))
         try:
-            _plot(args.plot, grid, data, start, goal, result, title)
+            _plot(args.plot, grid, data, start, goal, result, title, args.unknown_cost)
         except OSError as exc:
             raise BadInputError(f'cannot write plot {args.plot}: {exc.strerror or exc}') from None
     return EXIT_FOUND if result.feasible else EXIT_NOT_FOUND

@@ -60,7 +60,7 @@ class Status(NodeStatus):
             self._plans += 1
             count = self._plans
         values = {'plan': str(count), 'reason': outcome.reason,
-                  'length': f'{outcome.length:.3f}',
+                  'length': f'{outcome.length:.3f}', 'cost': f'{outcome.cost:.3f}',
                   'waypoints': str(outcome.waypoints), 'time_s': f'{outcome.time_s:.4f}',
                   'evaluations': str(outcome.evaluations), 'source': source,
                   'goal': outcome.goal, 'published': str(published).lower()}

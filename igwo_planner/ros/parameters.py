@@ -47,6 +47,11 @@ PARAMETERS: dict[str, Spec] = {
                           'map needs more corners)', (2, 500)),
     'objective': Spec('default', "path objective: 'default' or the paper's Eq. (11) 'paper'"),
     'penalty': Spec(10.0, 'penalty per obstacle crossing (P in the paper)', (0.0, 1.0e9)),
+    'cost_weight': Spec(0.0, 'w of the path cost J = integral of (1 + w v / 100) ds, v the '
+                             'cell value under the path (on a Nav2 costmap the inflation '
+                             'cost); 0 = the shortest path', (0.0, 1000.0)),
+    'unknown_cost': Spec(0.0, 'the value v (0-100) of an unknown cell in J when '
+                              'unknown_is_occupied is false', (0.0, 100.0)),
     'seed': Spec(-1, 'random seed of each plan; -1 draws a fresh random seed', (-1, 2**31 - 1)),
     'seed_neighbours': Spec(32, "directions of the seed's grid search: 8, 16 or 32 (more: "
                                 'closer to Euclidean, the right side of an obstacle)', (8, 32)),
@@ -127,6 +132,7 @@ def plan_config(values: Mapping[str, Any], tolerance: float, cancel: Callable[[]
         algorithm=values['algorithm'], agents=values['agents'],
         iterations=values['iterations'], waypoints=values['waypoints'],
         objective=values['objective'], penalty=values['penalty'],
+        cost_weight=values['cost_weight'], unknown_cost=values['unknown_cost'],
         seed=None if values['seed'] < 0 else values['seed'],
         seed_neighbours=(values['seed_neighbours'],), seed_tighten=values['seed_tighten'],
         stall_iterations=values['stall_iterations'],

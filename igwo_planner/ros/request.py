@@ -70,6 +70,7 @@ class Outcome:
     waypoints: int = 0
     time_s: float = 0.0
     evaluations: int = 0
+    cost: float = math.nan  # J (PlanResult.cost): the length at cost_weight 0
 
     @classmethod
     def from_result(cls, result: PlanResult, goal_xy: np.ndarray) -> Outcome:
@@ -78,7 +79,7 @@ class Outcome:
         return cls(reason=reason, message=result.message, goal_xy=goal_xy, path=result.path,
                    feasible=bool(result.feasible), length=float(result.length),
                    waypoints=len(result.path), time_s=float(result.time_s),
-                   evaluations=int(result.evaluations))
+                   evaluations=int(result.evaluations), cost=float(result.cost))
 
     @property
     def found(self) -> bool:
@@ -110,7 +111,7 @@ class Outcome:
     def log_line(self, source: str, latency: float, current: bool) -> str:
         """Return the plan's log line; `current` is False for a superseded topic goal."""
         line = (f'plan {self.goal} [{source}]: {self.reason} length={self.length:.2f} m '
-                f'waypoints={self.waypoints} time={self.time_s:.3f} s '
+                f'cost={self.cost:.2f} waypoints={self.waypoints} time={self.time_s:.3f} s '
                 f'evaluations={self.evaluations} latency={latency:.3f} s')
         if self.message and not self.feasible:
             line += f' ({self.message})'
