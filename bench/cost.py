@@ -1,0 +1,320 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Cost-aware planning on Nav2-style inflation costmaps: J of IGWO against grid Dijkstra.
+
+The maps: depot, tb3_sandbox and the four paper maps, each turned into the OccupancyGrid a
+Nav2 global costmap publishes (:func:`nav2_costmap`): the lethal cells (occupied or
+unknown) at 100, the cells within the inscribed radius at 99, the inflation layer's
+exponential decay ``252 exp(-k (d - r_inscribed))`` (d the distance to the nearest lethal
+cell centre, up to ``inflation_radius``) squeezed into 1..98 by costmap_2d's translation
+table, as ``nav2_costmap_2d``'s InflationLayer and Costmap2DPublisher compute them.  The
+planner reads it the way the README says to use a Nav2 costmap: ``occupied_threshold: 99``
+(lethal and inscribed blocked), no extra inflation, a ``cost_weight``.
+
+Per query and weight w in {1, 4}: J of IGWO's path, and J of two Dijkstra baselines on the
+cell centres without corner cutting (8-connected, NavFn-like; 32-connected), each edge
+costed by the exact J of its move (length + w / 100 x the footprint integral, the same
+edge rule as the planner, :func:`igwo_planner.path_cost.move_footprint`); the ratio is
+against the better of the two.  Figures: median and p90 of the ratio, the share of queries
+no worse than the 8-connected baseline, the share collision-free; and the planning time at
+w > 0 against w = 0 on the same queries.  A figure of one query at w = 0, 1, 4 goes to
+docs/results/cost_figures/ (the README's).
+
+    python bench/cost.py [--queries N] [--quick] [--out docs/results]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import sys
+from typing import Any
+
+from igwo_planner import mapfile
+from igwo_planner.collision import path_collides, segments_collide
+from igwo_planner.experiments import paper_maps
+from igwo_planner.grid import Grid
+from igwo_planner.path_cost import move_footprint, PathCost
+from igwo_planner.planning import plan, PlanConfig, prepare, seeding
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+WEIGHTS = (1.0, 4.0)
+#: Nav2's costmap values (nav2_costmap_2d/cost_values.hpp).
+LETHAL, INSCRIBED = 254, 253
+#: Inflation settings per map kind: inscribed radius (m), inflation radius (m), cost
+#: scaling factor (1/m).  The Nav2 maps use nav2_params.yaml's global costmap values
+#: (inflation_radius 0.55, cost_scaling_factor 3.0) with a 0.1 m inscribed radius; the
+#: paper maps (1 m cells, 20 m) the same shape scaled by 20 x their resolution.
+NAV2_INFLATION = (0.1, 0.55, 3.0)
+PAPER_INFLATION = (0.0, 3.0, 1.0)
+TARGETS = {'median': 1.00, 'p90': 1.01, 'no_worse_than_8': 0.95, 'collision_free': 1.0,
+           'time_ratio': 2.0}
+
+
+def nav2_costmap(occupied: np.ndarray, resolution: float, inscribed: float, radius: float,
+                 scaling: float) -> np.ndarray:
+    """
+    Return the int8 OccupancyGrid values a Nav2 global costmap publishes for ``occupied``.
+
+    InflationLayer::computeCost on the distance (cells, centre to centre) to the nearest
+    lethal cell: 254 on it, 253 within ``inscribed`` metres, else
+    ``int(252 exp(-scaling (d res - inscribed)))`` up to ``radius`` metres, 0 beyond; then
+    Costmap2DPublisher's table: 0 -> 0, 1..252 -> 1 + 97 (c - 1) // 251, 253 -> 99,
+    254 -> 100.
+    """
+    distance = ndimage.distance_transform_edt(~occupied) * resolution
+    cost = np.zeros(occupied.shape, dtype=np.int64)
+    decay = distance <= radius
+    cost[decay] = (252.0 * np.exp(-scaling * (distance[decay] - inscribed))).astype(np.int64)
+    cost[distance <= inscribed] = INSCRIBED
+    cost[occupied] = LETHAL
+    table = np.zeros(256, dtype=np.int8)
+    table[1:253] = 1 + (97 * (np.arange(1, 253) - 1)) // 251
+    table[INSCRIBED], table[LETHAL] = 99, 100
+    return table[np.minimum(cost, LETHAL)]
+
+
+def cost_maps() -> dict[str, Grid]:
+    """Return the benchmark's costmap grids: depot, tb3_sandbox, map1..map4."""
+    out = {}
+    for name in ('depot', 'tb3_sandbox'):
+        data = mapfile.load_map(ROOT / 'maps' / f'{name}.yaml')
+        cells = np.asarray(data.data).reshape(data.height, data.width)
+        values = nav2_costmap((cells >= 65) | (cells < 0), data.resolution, *NAV2_INFLATION)
+        out[name] = Grid.from_occupancy_grid(values.reshape(-1), data.width, data.height,
+                                             data.resolution, data.origin_x, data.origin_y,
+                                             occupied_threshold=99)
+    for m in paper_maps.paper_maps():
+        values = nav2_costmap(np.asarray(m.occupied), m.resolution, *PAPER_INFLATION)
+        height, width = values.shape
+        out[m.name] = Grid.from_occupancy_grid(values.reshape(-1), width, height,
+                                               m.resolution, 0.0, 0.0, occupied_threshold=99)
+    return out
+
+
+def sample_queries(grid: Grid, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Seeded (start, goal) cell centres of one free region, the straight line blocked."""
+    labels = seeding.grid_index(grid).labels
+    rng = np.random.default_rng(seed)
+    largest = int(np.argmax(np.bincount(labels.ravel())[1:])) + 1
+    rows, cols = np.nonzero(labels == largest)
+    centres = grid.cell_to_world(np.column_stack([cols, rows]))
+    far = 0.3 * math.hypot(*(centres.max(axis=0) - centres.min(axis=0)))
+    out: list[tuple[np.ndarray, np.ndarray]] = []
+    for _ in range(1000 * count):
+        if len(out) == count:
+            break
+        a, b = centres[rng.integers(len(centres), size=2)]
+        if math.dist(a, b) >= far and bool(segments_collide(grid, a, b)):
+            out.append((a, b))
+    return out
+
+
+class LatticeDijkstra:
+    """
+    Dijkstra over the cell centres with 8 or 32 directions, edges costed by their exact J.
+
+    The moves are the planner's own :class:`~igwo_planner.planning.seeding.SearchGraph`'s
+    (a move exists when the centre-to-centre segment touches no blocked cell: no corner
+    cutting under the closed-cell rule); an edge costs ``resolution x (hypot(dc, dr) +
+    sum of footprint length x rate)``, which is the J of the segment.
+    """
+
+    def __init__(self, grid: Grid, neighbours: int, weight: float) -> None:
+        graph = seeding.SearchGraph(~grid.blocked, neighbours)
+        rate = PathCost(grid, weight).rate
+        values = (grid.values if grid.values is not None else
+                  np.zeros(grid.blocked.shape, dtype=np.uint8)).reshape(-1)
+        width = grid.width
+        rows, cols, weights = [], [], []
+        for mask, (dc, dr) in zip(graph.masks, graph.moves, strict=True):
+            source = np.flatnonzero(mask)
+            offsets, lengths = move_footprint(int(dc), int(dr))
+            edge = np.full(source.size, math.hypot(dc, dr))
+            for (oc, orow), piece in zip(offsets, lengths, strict=True):
+                edge += piece * rate[values[source + orow * width + oc]]
+            rows.append(source)
+            cols.append(source + dr * width + dc)
+            weights.append(edge * grid.resolution)
+        size = grid.width * grid.height
+        self.matrix = coo_matrix((np.concatenate(weights),
+                                  (np.concatenate(rows), np.concatenate(cols))),
+                                 shape=(size, size)).tocsr()
+        self.grid = grid
+
+    def path(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+        """Return the world polyline of the cheapest lattice path between two cells."""
+        grid = self.grid
+        s, g = (int(c[1]) * grid.width + int(c[0]) for c in
+                (grid.world_to_cell(start), grid.world_to_cell(goal)))
+        distance, previous = dijkstra(self.matrix, directed=False, indices=s,
+                                      return_predecessors=True)
+        if not math.isfinite(distance[g]):
+            return None
+        nodes = [g]
+        while nodes[-1] != s:
+            nodes.append(int(previous[nodes[-1]]))
+        nodes = np.array(nodes[::-1])
+        cells = np.column_stack([nodes % grid.width, nodes // grid.width])
+        return np.vstack([start, grid.cell_to_world(cells)[1:-1], goal])
+
+
+def _percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else math.nan
+
+
+def bench_map(name: str, grid: Grid, count: int, seed: int) -> dict[str, Any]:
+    """Plan each query at w = 0 and each weight; return the rows and the map's figures."""
+    prepare(grid)
+    pairs = sample_queries(grid, count, seed)
+    rows: list[dict[str, Any]] = []
+    baselines = {(n, w): LatticeDijkstra(grid, n, w) for n in (8, 32) for w in WEIGHTS}
+    for i, (start, goal) in enumerate(tqdm(pairs, desc=name, leave=False)):
+        times = {}
+        for weight in (0.0, *WEIGHTS):
+            config = PlanConfig(seed=1000 + i, cost_weight=weight, max_planning_time=0)
+            result = plan(grid, start, goal, config)
+            times[weight] = result.time_s
+            if weight == 0.0:
+                continue
+            cost = PathCost(grid, weight)
+            lattice = {n: cost.polyline(baselines[(n, weight)].path(start, goal))
+                       for n in (8, 32)}
+            ours = cost.polyline(result.path) if result.feasible else math.inf
+            rows.append({
+                'map': name, 'query': i, 'weight': weight, 'start': start.tolist(),
+                'goal': goal.tolist(), 'feasible': bool(result.feasible),
+                'collision_free': bool(result.feasible and not path_collides(grid,
+                                                                             result.path)),
+                'cost': ours, 'reported_cost': result.cost, 'length': result.length,
+                'dijkstra8': lattice[8], 'dijkstra32': lattice[32],
+                'ratio': ours / min(lattice.values()),
+                'ratio8': ours / lattice[8], 'time_s': result.time_s,
+                'time_w0_s': times[0.0], 'waypoints': result.waypoints,
+                'iterations': result.iterations, 'initial_cost': result.initial_cost})
+    return {'rows': rows}
+
+
+def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Return the figures of a set of rows (see the module docstring)."""
+    ratios = [r['ratio'] for r in rows]
+    time_w = sum(r['time_s'] for r in rows)
+    time_0 = sum(r['time_w0_s'] for r in rows)  # each row carries its query's w = 0 time
+    return {'queries': len(rows), 'median': _percentile(ratios, 50),
+            'p90': _percentile(ratios, 90), 'worst': max(ratios) if ratios else math.nan,
+            'no_worse_than_8': float(np.mean([r['ratio8'] <= 1.0 + 1e-9 for r in rows])),
+            'collision_free': float(np.mean([r['collision_free'] for r in rows])),
+            'time_ratio': time_w / time_0 if time_0 > 0 else math.nan,
+            'median_time_s': _percentile([r['time_s'] for r in rows], 50),
+            'median_time_w0_s': _percentile([r['time_w0_s'] for r in rows], 50)}
+
+
+def figure(grid: Grid, start: np.ndarray, goal: np.ndarray, out: Path, title: str) -> None:
+    """Draw one query planned at w = 0, 1, 4 over the cost field (the README's figure)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    values = np.ma.masked_where(grid.blocked, grid.values.astype(float))
+    fig, ax = plt.subplots(figsize=(8, 8 * grid.height / grid.width + 0.8))
+    ax.imshow(np.where(grid.blocked, 1.0, np.nan), origin='lower', extent=grid.extent,
+              cmap='Greys', vmin=0, vmax=1.2, interpolation='nearest')
+    shown = ax.imshow(values, origin='lower', extent=grid.extent, cmap='YlOrRd', vmin=0,
+                      vmax=100, interpolation='nearest')
+    fig.colorbar(shown, ax=ax, shrink=0.7, label='costmap value v')
+    for weight, colour in ((0.0, '#1565c0'), (1.0, '#2e7d32'), (4.0, '#6a1b9a')):
+        result = plan(grid, start, goal, PlanConfig(seed=1, cost_weight=weight,
+                                                    max_planning_time=0))
+        j4 = PathCost(grid, 4.0).polyline(result.path)
+        ax.plot(*result.path.T, '-', color=colour, lw=2,
+                label=f'w = {weight:g}: L {result.length:.2f} m, J(w=4) {j4:.2f}')
+    ax.plot(*start, 'o', color='k', ms=8)
+    ax.plot(*goal, '*', color='k', ms=12)
+    ax.legend(loc='upper left', fontsize=8)
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """Return docs/results/cost.md."""
+    lines = ['# Cost-aware planning on Nav2-style inflation costmaps', '',
+             f'`{result["command"]}`; machine load (1-min average) {result["load"]:.1f} on '
+             f'{os.cpu_count()} cores.', '',
+             'Ratio = J(IGWO) / J(best of the 8- and 32-connected Dijkstra, edges costed by '
+             'exact J); targets: median <= 1.00, p90 <= 1.01, no worse than 8-connected in '
+             '>= 95 %, 100 % collision-free, time(w > 0) <= 2 x time(w = 0).', '',
+             '| maps | w | queries | median | p90 | worst | <= 8-conn. | collision-free '
+             '| time w / w=0 | median time (s) |',
+             '|---|---|---|---|---|---|---|---|---|---|']
+    for key, s in result['summary'].items():
+        group, weight = key.split('@')
+        lines.append(f'| {group} | {weight} | {s["queries"]} | {s["median"]:.4f} | '
+                     f'{s["p90"]:.4f} | {s["worst"]:.4f} | {100 * s["no_worse_than_8"]:.0f} % '
+                     f'| {100 * s["collision_free"]:.0f} % | {s["time_ratio"]:.2f} | '
+                     f'{s["median_time_s"]:.3f} |')
+    lines += ['', '![one query at w = 0, 1, 4](cost_figures/query.png)', '']
+    return '\n'.join(lines)
+
+
+def main() -> int:
+    """Run the benchmark, print the figures, write JSON, markdown and the figure."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--queries', type=int, default=12,
+                        help='queries per map (default 12; each planned at w = 0, 1, 4)')
+    parser.add_argument('--quick', action='store_true',
+                        help='3 queries per map: a smoke run, not a result')
+    parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'results',
+                        help='where cost.md, cost_figures/ and bench/cost.json go')
+    args = parser.parse_args()
+    count = 3 if args.quick else args.queries
+    grids = cost_maps()
+    rows: list[dict[str, Any]] = []
+    for k, (name, grid) in enumerate(grids.items()):
+        rows += bench_map(name, grid, count, seed=k)['rows']
+    groups = {'all': rows, 'nav2': [r for r in rows if r['map'] in ('depot', 'tb3_sandbox')],
+              'paper': [r for r in rows if r['map'].startswith('map')]}
+    result = {'command': 'python bench/cost.py ' + ' '.join(sys.argv[1:]),
+              'load': os.getloadavg()[0], 'targets': TARGETS,
+              'summary': {f'{g}@{w:g}': summary([r for r in group if r['weight'] == w])
+                          for g, group in groups.items() for w in WEIGHTS},
+              'rows': rows}
+    result['summary']['all@1,4'] = summary(rows)
+    (args.out / 'bench').mkdir(parents=True, exist_ok=True)
+    (args.out / 'cost_figures').mkdir(parents=True, exist_ok=True)
+    (args.out / 'bench' / 'cost.json').write_text(json.dumps(result, indent=1) + '\n')
+    depot = grids['depot']
+    start, goal = sample_queries(depot, 1, seed=0)[0]
+    figure(depot, start, goal, args.out / 'cost_figures' / 'query.png',
+           'depot with Nav2 inflation costs: the same query at w = 0, 1, 4')
+    (args.out / 'cost.md').write_text(markdown(result))
+    print(markdown(result))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
