@@ -12,7 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The seeding options of issue 12: seed_neighbours (homotopy) and seed_tighten."""
+"""The seed's grid search (moves, costs, components), seed_neighbours and seed_tighten."""
+
+import itertools
 
 from igwo_planner import visibility
 from igwo_planner.collision import path_collides, segments_collide
@@ -44,14 +46,71 @@ def _seed(grid: Grid, start: np.ndarray, goal: np.ndarray, neighbours: int) -> n
 
 
 def _edges(graph: seeding.SearchGraph) -> tuple[np.ndarray, np.ndarray]:
-    """Return the forward moves of a search graph as (from, to) (col, row) cell arrays."""
+    """
+    Return the forward moves of a search graph as (from, to) (col, row) cell arrays.
+
+    The numpy reference of the compiled footprint check: a move is allowed from the cells
+    whose shifted footprint cells are all free, its target on the map.
+    """
+    free = ~graph.blocked
+    height, width = free.shape
+    pad = 3
+    padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
+    padded[pad:pad + height, pad:pad + width] = free
+    table = graph._table
     sources, targets = [], []
-    for mask, move in zip(graph.masks, graph.moves, strict=True):
-        nodes = np.flatnonzero(mask)
-        cells = np.column_stack([nodes % graph.width, nodes // graph.width])
+    for m, move in enumerate(table.moves):
+        allowed = free.copy()
+        dc, dr = move
+        allowed &= padded[pad + dr:pad + dr + height, pad + dc:pad + dc + width]
+        for col, row in table.cells[table.first[m]:table.first[m + 1]]:
+            allowed &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
+        rows, cols = np.nonzero(allowed)
+        cells = np.column_stack([cols, rows])
         sources.append(cells)
         targets.append(cells + move)
     return np.vstack(sources), np.vstack(targets)
+
+
+def _cell_lengths(a: np.ndarray, b: np.ndarray) -> list[tuple[int, int, float]]:
+    """
+    Return (col, row, length inside) of the cells a cell-unit segment a -> b crosses.
+
+    Independent of the planner's clipping: the segment is cut at every grid line it
+    crosses, and each piece (of positive length) lies in the cell of its midpoint.
+    """
+    delta = b - a
+    cuts = [0.0, 1.0]
+    for axis in range(2):
+        if delta[axis] != 0:
+            lo, hi = sorted((a[axis], b[axis]))
+            for line in range(int(np.ceil(lo)), int(np.floor(hi)) + 1):
+                cuts.append((line - a[axis]) / delta[axis])
+    cuts = np.unique(np.clip(cuts, 0.0, 1.0))
+    out = []
+    for t0, t1 in itertools.pairwise(cuts):
+        if t1 > t0:
+            mid = a + 0.5 * (t0 + t1) * delta
+            out.append((int(np.floor(mid[0])), int(np.floor(mid[1])),
+                        (t1 - t0) * float(np.hypot(*delta))))
+    return out
+
+
+def _reference_costs(a: np.ndarray, b: np.ndarray, values: np.ndarray | None,
+                     scale: float) -> np.ndarray:
+    """Return each move's cost: length + scale * (sum of length inside x value)."""
+    lengths = np.hypot(*(b - a).T)
+    if values is None:
+        return lengths
+    out = lengths.copy()
+    for i, (p, q) in enumerate(zip(a, b, strict=True)):
+        for col, row, inside in _cell_lengths(p + 0.5, q + 0.5):
+            out[i] += scale * inside * float(values[row, col])
+    return out
+
+
+def _path_cost(cells: np.ndarray, values: np.ndarray | None, scale: float) -> float:
+    return float(_reference_costs(cells[:-1], cells[1:], values, scale).sum())
 
 
 @pytest.mark.parametrize('neighbours', [8, 16, 32])
@@ -64,16 +123,13 @@ def test_every_search_move_is_collision_free(neighbours: int, seed: int) -> None
     assert not segments_collide(grid, a, b).any()
 
 
-@pytest.mark.parametrize('neighbours', [8, 16, 32])
-@pytest.mark.parametrize('seed', [0, 1, 2])
-def test_search_is_shortest_against_scipy_dijkstra(neighbours: int, seed: int) -> None:
-    """The compiled A* (both move directions) against scipy's Dijkstra on the same edges."""
-    grid = _random_grid(seed, density=0.2)
-    graph = seeding.grid_index(grid).graph_of(neighbours)
+def _check_against_dijkstra(graph: seeding.SearchGraph, grid: Grid,
+                            values: np.ndarray | None, scale: float) -> None:
+    """Check the compiled A* (both move directions) against scipy's Dijkstra, same edges."""
     a, b = _edges(graph)
     ids = np.concatenate([a[:, 1] * grid.width + a[:, 0], b[:, 1] * grid.width + b[:, 0]])
     other = np.concatenate([ids[len(a):], ids[:len(a)]])
-    weights = np.tile(np.hypot(*(b - a).T), 2)
+    weights = np.tile(_reference_costs(a, b, values, scale), 2)
     n = grid.width * grid.height
     labels = seeding.grid_index(grid).labels.ravel()
     source = int(np.flatnonzero(labels == np.argmax(np.bincount(labels)[1:]) + 1)[0])
@@ -81,37 +137,111 @@ def test_search_is_shortest_against_scipy_dijkstra(neighbours: int, seed: int) -
     source_cell = np.array([source % grid.width, source // grid.width])
     reachable = np.flatnonzero(labels == labels[source])
     assert reachable.size > 100
+    moves = {tuple(m) for m in graph.moves} | {tuple(-m) for m in graph.moves}
     for target in reachable[::7]:
         cells = graph.shortest(source_cell, np.array([target % grid.width,
                                                       target // grid.width]))
-        steps = np.diff(cells, axis=0)
-        assert {tuple(s) for s in np.abs(steps)} <= {tuple(np.abs(m)) for m in graph.moves}
-        assert np.hypot(*steps.T).sum() == pytest.approx(dist[target], abs=1e-9)
+        assert {tuple(s) for s in np.diff(cells, axis=0)} <= moves
+        assert not segments_collide(grid, grid.cell_to_world(cells[:-1]),
+                                    grid.cell_to_world(cells[1:])).any()
+        assert _path_cost(cells, values, scale) == pytest.approx(dist[target], abs=1e-9)
     for target in np.flatnonzero((labels != labels[source]) & (labels > 0))[:5]:
         assert graph.shortest(source_cell, np.array([target % grid.width,
                                                      target // grid.width])) is None
 
 
+@pytest.mark.parametrize('neighbours', [8, 16, 32])
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_search_is_shortest_against_scipy_dijkstra(neighbours: int, seed: int) -> None:
+    grid = _random_grid(seed, density=0.2)
+    _check_against_dijkstra(seeding.grid_index(grid).graph_of(neighbours), grid, None, 0.0)
+
+
+@pytest.mark.parametrize('dtype', [np.uint8, np.float32])
+@pytest.mark.parametrize('neighbours', [8, 32])
+@pytest.mark.parametrize('seed', [0, 1])
+def test_costed_search_is_cheapest_against_scipy_dijkstra(
+        dtype: type, neighbours: int, seed: int) -> None:
+    """Edge cost = length + w / 100 * the exact line integral of the values (w = 4)."""
+    grid = _random_grid(seed, density=0.2)
+    rng = np.random.default_rng(seed + 10)
+    values = rng.integers(0, 99, grid.blocked.shape).astype(dtype)
+    graph = seeding.SearchGraph(grid.blocked, neighbours, values, 0.04)
+    _check_against_dijkstra(graph, grid, values, 0.04)
+    plain = seeding.SearchGraph(grid.blocked, neighbours)
+    labels = seeding.grid_index(grid).labels
+    largest = np.argwhere(labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1)
+    ends = largest[[0, -1]][:, ::-1]
+    costed, shortest = graph.shortest(*ends), plain.shortest(*ends)
+    # the costed path is the cheaper on the values, the plain one the shorter, and they differ
+    assert _path_cost(costed, values, 0.04) < _path_cost(shortest, values, 0.04) - 1e-6
+    assert _path_cost(shortest, None, 0.0) <= _path_cost(costed, None, 0.0) + 1e-9
+
+
+@pytest.mark.parametrize('neighbours', [8, 16, 32])
+def test_footprint_lengths_are_the_cells_crossed(neighbours: int) -> None:
+    table = seeding.MOVES[neighbours]
+    for m, (dc, dr) in enumerate(table.moves):
+        span = slice(table.first[m], table.first[m + 1])
+        with_length = {(int(c), int(r)): float(x) for (c, r), x in
+                       zip(table.cells[span], table.lengths[span], strict=True) if x > 0}
+        expected = {(c, r): x for c, r, x in _cell_lengths(np.array([0.5, 0.5]),
+                                                           np.array([dc + 0.5, dr + 0.5]))}
+        assert with_length.keys() == expected.keys()
+        for cell, length in expected.items():
+            assert with_length[cell] == pytest.approx(length, abs=1e-12)
+        assert table.lengths[span].sum() == pytest.approx(np.hypot(dc, dr), abs=1e-12)
+
+
+def test_costed_search_refuses_bad_values() -> None:
+    blocked = np.zeros((4, 5), dtype=bool)
+    for bad in (np.zeros((4, 5), dtype=np.int16), np.zeros((5, 4), dtype=np.uint8),
+                np.full((4, 5), -1.0, dtype=np.float32),
+                np.full((4, 5), np.nan, dtype=np.float32)):
+        with pytest.raises(ValueError, match='values'):
+            seeding.SearchGraph(blocked, 8, bad, 0.01)
+    with pytest.raises(ValueError, match='cost_scale'):
+        seeding.SearchGraph(blocked, 8, np.zeros((4, 5), dtype=np.uint8), -1.0)
+
+
 @pytest.mark.parametrize('seed', [0, 1, 2, 3])
 def test_components_are_scipys_four_connected_labels(seed: int) -> None:
-    free = ~_random_grid(seed, size=60, density=0.4).blocked
-    expected, count = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
-    labels = seeding._components(free)
+    blocked = _random_grid(seed, size=60, density=0.4).blocked
+    expected, count = ndimage.label(~blocked, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    labels = seeding._components(blocked)
     assert labels.max() == count
     assert np.array_equal(labels, expected)
 
 
 def test_the_compiled_search_refuses_bad_arguments_with_a_clear_error() -> None:
-    graph = seeding.SearchGraph(np.ones((4, 5), dtype=bool))
+    graph = seeding.SearchGraph(np.zeros((4, 5), dtype=bool))
     native = seeding._grid_search
+    t = graph._table
+    names = ('blocked', 'moves', 'first', 'cells', 'lengths', 'source', 'target', 'targets',
+             'values', 'scale')
+    good = (graph.blocked, t.moves, t.first, t.cells, t.lengths, 0, 3, None, None, 0.0)
+
+    def call(**changes: object) -> object:
+        args = dict(zip(names, good, strict=True))
+        args.update(changes)
+        return native.shortest(*args.values())
+
     with pytest.raises(ValueError, match='source'):
-        native.shortest(graph.masks, graph.moves, 5, 4, 20, 0, None)
+        call(source=20)
     with pytest.raises(TypeError, match='moves'):
-        native.shortest(graph.masks, graph.moves.astype(np.int64), 5, 4, 0, 3, None)
-    with pytest.raises(ValueError, match='masks'):
-        native.shortest(np.ascontiguousarray(graph.masks[:, :-1]), graph.moves, 5, 4, 0, 3, None)
+        call(moves=t.moves.astype(np.int64))
+    with pytest.raises(ValueError, match='cells'):
+        call(cells=t.cells + 2)  # a footprint outside its move's box would read off the map
+    with pytest.raises(ValueError, match='first'):
+        call(first=t.first[:-1])
+    with pytest.raises(ValueError, match='shape'):
+        call(targets=np.ones((5, 4), dtype=bool))
+    with pytest.raises(TypeError, match='values'):
+        call(values=np.zeros((4, 5), dtype=np.float64), scale=1.0)
+    with pytest.raises(ValueError, match='scale'):
+        call(values=np.zeros((4, 5), dtype=np.uint8), scale=-1.0)
     with pytest.raises(TypeError, match='labels'):
-        native.label4(np.ones((4, 5), dtype=bool), np.zeros((4, 5), dtype=np.int64))
+        native.label4(np.zeros((4, 5), dtype=bool), np.zeros((4, 5), dtype=np.int64))
     assert graph.shortest(np.array([0, 0]), np.array([4, 3])).tolist()[-1] == [4, 3]
 
 

@@ -15,14 +15,17 @@
 /*
  * igwo_planner.planning._grid_search: the seed's grid search and free-space components.
  *
- * Why here and not scipy: scipy.ndimage and scipy.sparse.csgraph cost ~0.5 s to import,
- * and a CSR graph of the moves costs more to build than the search that uses it; a
- * first plan should cost about what the next one does (issue 12, part 2).  The graph is
- * implicit: seeding.py computes, with numpy, one mask per half-move (dc, dr) saying from
- * which cells that move is collision-free (it sweeps only free cells, the target is on the
- * map); the reverse move from cell c is allowed exactly when the forward one is from its
- * target.  Moves cost their Euclidean length, so the straight-line distance is a
- * consistent A* heuristic.  The GIL is released while searching.
+ * The search graph is implicit: a move (dc, dr) from a cell is allowed when every cell of
+ * its footprint (the closed cells its centre-to-centre segment meets, offsets from the
+ * move's source) is free and the target is on the map; the reverse move from c is allowed
+ * exactly when the forward one is from its target.  Checking the footprint on the fly
+ * costs a few byte reads per move and no memory, where a precomputed mask per move and
+ * cell cost one byte per cell per move (16 per cell at 32 directions).  A move costs its
+ * length plus, with a cost field v and a scale s, s * sum_k len_k * v[cell_k] over the
+ * footprint (len_k: the length of the segment inside cell k); with v >= 0 the
+ * straight-line distance stays a consistent A* heuristic.  Per query the search holds 9
+ * bytes per cell (g as double, one byte of closed flag and parent move).  The GIL is
+ * released while searching and labelling.
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -102,87 +105,210 @@ static Entry heap_pop(Heap * h)
 }
 
 PyDoc_STRVAR(shortest_doc,
-  "shortest(masks, moves, width, height, source, target, targets)\n\n"
+  "shortest(blocked, moves, first, cells, lengths, source, target, targets, values, scale)\n\n"
   "Shortest path over the grid's moves, as bytes of int64 node ids (row * width + col)\n"
-  "from source to the end, or None when no path exists.  ``masks`` (M, width * height)\n"
-  "uint8/bool says from which cells each half-move ``moves[m] = (dc, dr)`` (int32) is\n"
-  "allowed.  With ``targets`` None: A* to node ``target``; else ``targets`` is a\n"
-  "(width * height,) mask and the search (Dijkstra) ends at the nearest node in it.");
+  "from source to the end, or None when no path exists.  ``blocked`` (H, W) uint8/bool:\n"
+  "the cells no move may touch.  ``moves`` (M, 2) int32: the half-moves (dc, dr), their\n"
+  "reverses implied; move m's footprint is ``cells[first[m]:first[m + 1]]`` ((F, 2) int32\n"
+  "offsets (dc, dr) from its source, inside the move's bounding box; ``first`` (M + 1,)\n"
+  "int32) with ``lengths`` (F,) float64 the segment's length inside each.  With\n"
+  "``targets`` None: A* to node ``target``; else ``targets`` is an (H, W) mask and the\n"
+  "search (Dijkstra) ends at the nearest node in it.  ``values`` None or an (H, W) uint8 or\n"
+  "float32 cost field (>= 0): a move costs its length + scale * sum(lengths * values) over\n"
+  "its footprint; None or scale 0 give the plain lengths.");
+
+// The flag bit of a node's state byte: popped (its g is final).  The low bits hold the
+// directed move that reached it (0 .. 2M - 1), NO_MOVE for the source / not reached.
+#define CLOSED 0x80
+#define NO_MOVE 0x7F
+
+// Whether the footprint cells at ``base`` + offsets are all free.
+static inline int footprint_free(const uint8_t * blocked, Py_ssize_t base,
+  const Py_ssize_t * offset, Py_ssize_t begin, Py_ssize_t end)
+{
+  for (Py_ssize_t f = begin; f < end; ++f) {
+    if (blocked[base + offset[f]]) {
+      return 0;
+    }
+  }
+  return 1;
+}
+
+// sum_k lengths[k] * values[base + offset[k]] over a footprint (uint8 or float32 values).
+static inline double footprint_cost(const uint8_t * v8, const float * v32, Py_ssize_t base,
+  const Py_ssize_t * offset, const double * lengths, Py_ssize_t begin, Py_ssize_t end)
+{
+  double sum = 0.0;
+  for (Py_ssize_t f = begin; f < end; ++f) {
+    const Py_ssize_t cell = base + offset[f];
+    sum += lengths[f] * (v8 ? (double)v8[cell] : (double)v32[cell]);
+  }
+  return sum;
+}
+
+// Get an (H, W) cost field of uint8 or float32 values; 0 with a TypeError otherwise.
+static int get_values(PyObject * obj, Py_buffer * view, int * is_float)
+{
+  if (get_buffer(obj, view, "values", "B", 1, 2, 0)) {
+    *is_float = 0;
+    return 1;
+  }
+  PyErr_Clear();
+  if (get_buffer(obj, view, "values", "f", 4, 2, 0)) {
+    *is_float = 1;
+    return 1;
+  }
+  PyErr_Clear();
+  PyErr_SetString(PyExc_TypeError,
+    "values: expected a C-contiguous 2-d array of uint8 or float32 values");
+  return 0;
+}
+
+// Check the move table: every footprint offset inside its move's bounding box (so that a
+// move whose two ends are on the map reads only cells on the map), ``first`` ascending.
+static int moves_valid(const int32_t * move, Py_ssize_t count, const int32_t * first,
+  Py_ssize_t first_size, const int32_t * cell, Py_ssize_t cells, Py_ssize_t lengths)
+{
+  if (count < 1 || 2 * count > NO_MOVE || first_size != count + 1 || first[0] != 0 ||
+    first[count] != cells || lengths != cells)
+  {
+    return 0;
+  }
+  for (Py_ssize_t m = 0; m < count; ++m) {
+    if (first[m + 1] < first[m]) {
+      return 0;
+    }
+    const int32_t dc = move[2 * m], dr = move[2 * m + 1];
+    for (Py_ssize_t f = first[m]; f < first[m + 1]; ++f) {
+      const int32_t c = cell[2 * f], r = cell[2 * f + 1];
+      if (c < (dc < 0 ? dc : 0) || c > (dc > 0 ? dc : 0) || r < (dr < 0 ? dr : 0) ||
+        r > (dr > 0 ? dr : 0))
+      {
+        return 0;
+      }
+    }
+  }
+  return 1;
+}
 
 static PyObject * shortest(PyObject * self, PyObject * args)
 {
   (void)self;
-  PyObject *masks_obj, *moves_obj, *targets_obj;
-  Py_ssize_t width, height, source, target;
-  if (!PyArg_ParseTuple(args, "OOnnnnO", &masks_obj, &moves_obj, &width, &height, &source,
-    &target, &targets_obj))
+  PyObject *blocked_obj, *moves_obj, *first_obj, *cells_obj, *lengths_obj, *targets_obj;
+  PyObject * values_obj;
+  Py_ssize_t source, target;
+  double scale;
+  if (!PyArg_ParseTuple(args, "OOOOOnnOOd", &blocked_obj, &moves_obj, &first_obj,
+    &cells_obj, &lengths_obj, &source, &target, &targets_obj, &values_obj, &scale))
   {
     return NULL;
   }
-  const Py_ssize_t n = width * height;
-  if (width <= 0 || height <= 0 || n > INT32_MAX || source < 0 || source >= n ||
-    (targets_obj == Py_None && (target < 0 || target >= n)))
-  {
-    PyErr_SetString(PyExc_ValueError, "bad grid size, source or target");
-    return NULL;
-  }
-  Py_buffer masks, moves, targets;
-  int with_targets = targets_obj != Py_None;
-  if (!get_buffer(masks_obj, &masks, "masks", "B?", 1, 2, 0)) {
-    return NULL;
-  }
-  if (!get_buffer(moves_obj, &moves, "moves", "i", 4, 2, 0)) {
-    PyBuffer_Release(&masks);
-    return NULL;
-  }
-  if (with_targets && !get_buffer(targets_obj, &targets, "targets", "B?", 1, 1, 0)) {
-    PyBuffer_Release(&moves);
-    PyBuffer_Release(&masks);
-    return NULL;
-  }
+  const int with_targets = targets_obj != Py_None, with_values = values_obj != Py_None;
+  Py_buffer blocked_view, moves, first, cells, lengths, targets, values;
+  int held = 0, values_float = 0;  // how many of the views above are held, in order
   PyObject * result = NULL;
-  const Py_ssize_t count = moves.shape[0];
-  if (moves.shape[1] != 2 || masks.shape[0] != count || masks.shape[1] != n ||
-    (with_targets && targets.shape[0] != n))
-  {
-    PyErr_SetString(PyExc_ValueError, "masks must be (M, width * height), moves (M, 2)");
+  if (!get_buffer(blocked_obj, &blocked_view, "blocked", "B?", 1, 2, 0)) {
     goto release;
   }
-  const uint8_t * mask = (const uint8_t *)masks.buf;
+  held = 1;
+  if (!get_buffer(moves_obj, &moves, "moves", "i", 4, 2, 0)) {
+    goto release;
+  }
+  held = 2;
+  if (!get_buffer(first_obj, &first, "first", "i", 4, 1, 0)) {
+    goto release;
+  }
+  held = 3;
+  if (!get_buffer(cells_obj, &cells, "cells", "i", 4, 2, 0)) {
+    goto release;
+  }
+  held = 4;
+  if (!get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 0)) {
+    goto release;
+  }
+  held = 5;
+  if (with_targets && !get_buffer(targets_obj, &targets, "targets", "B?", 1, 2, 0)) {
+    goto release;
+  }
+  held = 6;
+  if (with_values && !get_values(values_obj, &values, &values_float)) {
+    goto release;
+  }
+  held = 7;
+  const Py_ssize_t height = blocked_view.shape[0], width = blocked_view.shape[1];
+  const Py_ssize_t n = width * height;
+  if (n > INT32_MAX || source < 0 || source >= n ||
+    (!with_targets && (target < 0 || target >= n)))
+  {
+    PyErr_SetString(PyExc_ValueError, "bad grid size, source or target");
+    goto release;
+  }
+  if ((with_targets && (targets.shape[0] != height || targets.shape[1] != width)) ||
+    (with_values && (values.shape[0] != height || values.shape[1] != width)))
+  {
+    PyErr_SetString(PyExc_ValueError, "targets and values must have the shape of blocked");
+    goto release;
+  }
+  if (!isfinite(scale) || scale < 0.0) {
+    PyErr_SetString(PyExc_ValueError, "scale must be finite and >= 0");
+    goto release;
+  }
+  const Py_ssize_t count = moves.shape[0];
   const int32_t * move = (const int32_t *)moves.buf;
+  const int32_t * cell = (const int32_t *)cells.buf;
+  if (moves.shape[1] != 2 || cells.shape[1] != 2 ||
+    !moves_valid(move, count, (const int32_t *)first.buf, first.shape[0], cell,
+    cells.shape[0], lengths.shape[0]))
+  {
+    PyErr_SetString(PyExc_ValueError, "moves must be (M, 2), first (M + 1,) from 0 to F, "
+      "cells (F, 2) inside each move's box, lengths (F,)");
+    goto release;
+  }
+  const int32_t * begin = (const int32_t *)first.buf;
+  const uint8_t * blocked = (const uint8_t *)blocked_view.buf;
   const uint8_t * goal = with_targets ? (const uint8_t *)targets.buf : NULL;
+  const double * length = (const double *)lengths.buf;
+  const int costed = with_values && scale > 0.0;
+  const uint8_t * v8 = costed && !values_float ? (const uint8_t *)values.buf : NULL;
+  const float * v32 = costed && values_float ? (const float *)values.buf : NULL;
   double * g = malloc((size_t)n * sizeof(double));
-  int32_t * parent = malloc((size_t)n * sizeof(int32_t));
-  uint8_t * closed = calloc((size_t)n, 1);
-  double * weight = malloc((size_t)(count ? count : 1) * sizeof(double));
+  uint8_t * state = malloc((size_t)n);
+  double * weight = malloc((size_t)count * sizeof(double));
+  Py_ssize_t * delta = malloc((size_t)count * sizeof(Py_ssize_t));
+  Py_ssize_t * offset = malloc((size_t)(cells.shape[0] ? cells.shape[0] : 1) *
+    sizeof(Py_ssize_t));
   Heap heap = {NULL, 0, 0};
   Py_ssize_t found = -1;
-  int out_of_memory = !g || !parent || !closed || !weight;
+  int out_of_memory = !g || !state || !weight || !delta || !offset;
   Py_BEGIN_ALLOW_THREADS
   if (!out_of_memory) {
     for (Py_ssize_t m = 0; m < count; ++m) {
       const double dc = move[2 * m], dr = move[2 * m + 1];
       weight[m] = sqrt(dc * dc + dr * dr);
+      delta[m] = (Py_ssize_t)move[2 * m + 1] * width + move[2 * m];
+    }
+    for (Py_ssize_t f = 0; f < cells.shape[0]; ++f) {
+      offset[f] = (Py_ssize_t)cell[2 * f + 1] * width + cell[2 * f];
     }
     for (Py_ssize_t i = 0; i < n; ++i) {
       g[i] = INFINITY;
     }
+    memset(state, NO_MOVE, (size_t)n);
     const double tx = (double)(target % width), ty = (double)(target / width);
     g[source] = 0.0;
-    parent[source] = (int32_t)source;
-    Entry first = {0.0, 0.0, (int32_t)source};
+    Entry first_entry = {0.0, 0.0, (int32_t)source};
     if (!goal) {
       const double dx = (double)(source % width) - tx, dy = (double)(source / width) - ty;
-      first.f = sqrt(dx * dx + dy * dy);
+      first_entry.f = sqrt(dx * dx + dy * dy);
     }
-    out_of_memory = !heap_push(&heap, first);
+    out_of_memory = !heap_push(&heap, first_entry);
     while (!out_of_memory && heap.size > 0) {
       const Entry e = heap_pop(&heap);
       const Py_ssize_t node = e.node;
-      if (closed[node] || e.g > g[node]) {
+      if ((state[node] & CLOSED) || e.g > g[node]) {
         continue;
       }
-      closed[node] = 1;
+      state[node] |= CLOSED;
       if (goal ? goal[node] != 0 : node == target) {
         found = node;
         break;
@@ -196,14 +322,21 @@ static PyObject * shortest(PyObject * self, PyObject * args)
           continue;
         }
         const Py_ssize_t next = nr * width + nc;
-        // forward: allowed from this node; reverse: allowed from the target back to here
-        if (!mask[k * n + (sign > 0 ? node : next)] || closed[next]) {
+        // the forward move's source: this node, or for a reverse move its target
+        const Py_ssize_t base = sign > 0 ? node : next;
+        if ((state[next] & CLOSED) ||
+          !footprint_free(blocked, base, offset, begin[k], begin[k + 1]))
+        {
           continue;
         }
-        const double cost = e.g + weight[k];
+        double cost = e.g + weight[k];
+        if (costed) {
+          cost = e.g + (weight[k] + scale * footprint_cost(v8, v32, base, offset, length,
+            begin[k], begin[k + 1]));
+        }
         if (cost < g[next]) {
           g[next] = cost;
-          parent[next] = (int32_t)node;
+          state[next] = (uint8_t)m;
           double h = 0.0;
           if (!goal) {
             const double dx = (double)nc - tx, dy = (double)nr - ty;
@@ -221,101 +354,167 @@ static PyObject * shortest(PyObject * self, PyObject * args)
   } else if (found < 0) {
     result = Py_NewRef(Py_None);
   } else {
-    Py_ssize_t length = 1;
-    for (Py_ssize_t node = found; node != source; node = parent[node]) {
-      ++length;
+    // walk back along the recorded moves: node - sign * delta of the move that reached it
+    Py_ssize_t steps = 1;
+    for (Py_ssize_t node = found; node != source; ++steps) {
+      const int m = state[node] & ~CLOSED;
+      node -= (m < count ? 1 : -1) * delta[m % count];
     }
-    result = PyBytes_FromStringAndSize(NULL, length * (Py_ssize_t)sizeof(int64_t));
+    result = PyBytes_FromStringAndSize(NULL, steps * (Py_ssize_t)sizeof(int64_t));
     if (result) {
       int64_t * chain = (int64_t *)PyBytes_AS_STRING(result);
-      Py_ssize_t i = length - 1;
-      for (Py_ssize_t node = found; ; node = parent[node]) {
-        chain[i--] = node;
-        if (node == source) {
-          break;
+      Py_ssize_t node = found;
+      for (Py_ssize_t i = steps - 1; i >= 0; --i) {
+        chain[i] = node;
+        if (i > 0) {
+          const int m = state[node] & ~CLOSED;
+          node -= (m < count ? 1 : -1) * delta[m % count];
         }
       }
     }
   }
   free(heap.items);
+  free(offset);
+  free(delta);
   free(weight);
-  free(closed);
-  free(parent);
+  free(state);
   free(g);
 release:
-  if (with_targets) {
-    PyBuffer_Release(&targets);
+  switch (held) {
+    case 7:
+      if (with_values) {
+        PyBuffer_Release(&values);
+      }
+    /* fall through */
+    case 6:
+      if (with_targets) {
+        PyBuffer_Release(&targets);
+      }
+    /* fall through */
+    case 5:
+      PyBuffer_Release(&lengths);
+    /* fall through */
+    case 4:
+      PyBuffer_Release(&cells);
+    /* fall through */
+    case 3:
+      PyBuffer_Release(&first);
+    /* fall through */
+    case 2:
+      PyBuffer_Release(&moves);
+    /* fall through */
+    case 1:
+      PyBuffer_Release(&blocked_view);
+    /* fall through */
+    default:
+      break;
   }
-  PyBuffer_Release(&moves);
-  PyBuffer_Release(&masks);
   return result;
 }
 
+// A FIFO of node ids that grows when full: a breadth-first front on a grid is about a
+// component's perimeter, so a queue of one entry per cell (64 MB at 4000 x 4000) is
+// mostly never touched.
+typedef struct {
+  int32_t * items;
+  Py_ssize_t head;
+  Py_ssize_t size;
+  Py_ssize_t capacity;  // a power of two
+} Queue;
+
+static int queue_push(Queue * q, int32_t node)
+{
+  if (q->size == q->capacity) {
+    const Py_ssize_t capacity = q->capacity ? 2 * q->capacity : 4096;
+    int32_t * items = malloc((size_t)capacity * sizeof(int32_t));
+    if (!items) {
+      return 0;
+    }
+    for (Py_ssize_t i = 0; i < q->size; ++i) {
+      items[i] = q->items[(q->head + i) & (q->capacity - 1)];
+    }
+    free(q->items);
+    q->items = items;
+    q->head = 0;
+    q->capacity = capacity;
+  }
+  q->items[(q->head + q->size++) & (q->capacity - 1)] = node;
+  return 1;
+}
+
+static int32_t queue_pop(Queue * q)
+{
+  const int32_t node = q->items[q->head];
+  q->head = (q->head + 1) & (q->capacity - 1);
+  --q->size;
+  return node;
+}
+
 PyDoc_STRVAR(label4_doc,
-  "label4(free, labels) -> int\n\n"
-  "Label the 4-connected components of the True cells of ``free`` ((H, W) bool/uint8)\n"
-  "into ``labels`` ((H, W) int32, written): 0 for blocked cells, 1.. in raster order of\n"
-  "each component's first cell, as scipy.ndimage.label does; return the count.");
+  "label4(blocked, labels) -> int\n\n"
+  "Label the 4-connected components of the cells of ``blocked`` ((H, W) bool/uint8) that\n"
+  "are 0 into ``labels`` ((H, W) int32, written): 0 for blocked cells, 1.. in raster order\n"
+  "of each component's first cell, as scipy.ndimage.label does; return the count.");
 
 static PyObject * label4(PyObject * self, PyObject * args)
 {
   (void)self;
-  PyObject *free_obj, *labels_obj;
-  if (!PyArg_ParseTuple(args, "OO", &free_obj, &labels_obj)) {
+  PyObject *blocked_obj, *labels_obj;
+  if (!PyArg_ParseTuple(args, "OO", &blocked_obj, &labels_obj)) {
     return NULL;
   }
-  Py_buffer free_view, labels_view;
-  if (!get_buffer(free_obj, &free_view, "free", "B?", 1, 2, 0)) {
+  Py_buffer blocked_view, labels_view;
+  if (!get_buffer(blocked_obj, &blocked_view, "blocked", "B?", 1, 2, 0)) {
     return NULL;
   }
   if (!get_buffer(labels_obj, &labels_view, "labels", "i", 4, 2, 1)) {
-    PyBuffer_Release(&free_view);
+    PyBuffer_Release(&blocked_view);
     return NULL;
   }
   PyObject * result = NULL;
-  const Py_ssize_t height = free_view.shape[0], width = free_view.shape[1];
+  const Py_ssize_t height = blocked_view.shape[0], width = blocked_view.shape[1];
   const Py_ssize_t n = width * height;
   if (labels_view.shape[0] != height || labels_view.shape[1] != width || n > INT32_MAX) {
-    PyErr_SetString(PyExc_ValueError, "labels must have the shape of free");
+    PyErr_SetString(PyExc_ValueError, "labels must have the shape of blocked");
     goto release;
   }
-  const uint8_t * is_free = (const uint8_t *)free_view.buf;
+  const uint8_t * blocked = (const uint8_t *)blocked_view.buf;
   int32_t * label = (int32_t *)labels_view.buf;
-  int32_t * queue = malloc((size_t)(n ? n : 1) * sizeof(int32_t));
-  if (!queue) {
-    PyErr_NoMemory();
-    goto release;
-  }
+  Queue queue = {NULL, 0, 0, 0};
   int32_t components = 0;
+  int out_of_memory = 0;
   Py_BEGIN_ALLOW_THREADS
   memset(label, 0, (size_t)n * sizeof(int32_t));
-  for (Py_ssize_t seed = 0; seed < n; ++seed) {
-    if (!is_free[seed] || label[seed]) {
+  for (Py_ssize_t seed = 0; seed < n && !out_of_memory; ++seed) {
+    if (blocked[seed] || label[seed]) {
       continue;
     }
     label[seed] = ++components;
-    Py_ssize_t head = 0, tail = 0;
-    queue[tail++] = (int32_t)seed;
-    while (head < tail) {
-      const Py_ssize_t node = queue[head++];
+    out_of_memory = !queue_push(&queue, (int32_t)seed);
+    while (queue.size > 0 && !out_of_memory) {
+      const Py_ssize_t node = queue_pop(&queue);
       const Py_ssize_t col = node % width, row = node / width;
       const Py_ssize_t next[4] = {
         col > 0 ? node - 1 : -1, col + 1 < width ? node + 1 : -1,
         row > 0 ? node - width : -1, row + 1 < height ? node + width : -1};
-      for (int k = 0; k < 4; ++k) {
-        if (next[k] >= 0 && is_free[next[k]] && !label[next[k]]) {
+      for (int k = 0; k < 4 && !out_of_memory; ++k) {
+        if (next[k] >= 0 && !blocked[next[k]] && !label[next[k]]) {
           label[next[k]] = components;
-          queue[tail++] = (int32_t)next[k];
+          out_of_memory = !queue_push(&queue, (int32_t)next[k]);
         }
       }
     }
   }
   Py_END_ALLOW_THREADS
-  free(queue);
-  result = PyLong_FromLong(components);
+  free(queue.items);
+  if (out_of_memory) {
+    PyErr_NoMemory();
+  } else {
+    result = PyLong_FromLong(components);
+  }
 release:
   PyBuffer_Release(&labels_view);
-  PyBuffer_Release(&free_view);
+  PyBuffer_Release(&blocked_view);
   return result;
 }
 

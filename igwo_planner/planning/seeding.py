@@ -17,22 +17,21 @@ The grid-search seed of ``init='grid'``: a feasible polyline start -> goal, shor
 
 Per grid (built lazily, cached for as long as the grid lives, see :data:`grid_index`):
 the 4-connected components of the free cells, which decide at once whether any
-collision-free path exists, and the search graph.  Four-connected because under the
-closed-cell rule two free cells that share only a corner are joined only if one of the two
-other cells at that corner is free too.
+collision-free path exists.  Four-connected because under the closed-cell rule two free
+cells that share only a corner are joined only if one of the two other cells at that
+corner is free too.
 
 Per query (:func:`grid_polyline`): A* on the free cells, 8-connected (or 16, 32) without
 corner cutting (every move is collision-free under the closed-cell rule).  The search and
 the labelling are the C extension :mod:`igwo_planner.planning._grid_search` over an
-implicit graph, :class:`SearchGraph` (one mask per move, built with numpy): scipy's
-``ndimage.label`` and ``csgraph.dijkstra`` did the same, but cost ~0.5 s to import and a
-CSR graph to build, a first plan several times as slow as the next (issue 12 part 2).
-Maps above
-:data:`FINE_SEARCH_MAX_CELLS` are searched on a coarse grid of about :data:`COARSE_NODES`
-cells (a coarse cell is free when all its cells are), joined to start and goal by a small
-fine search (:func:`coarse_polyline`); a passage too narrow for it makes the search retry
-with the factor halved, then on the full grid.  :func:`string_pull` then shortcuts the
-polyline with the exact collision test.
+implicit graph, :class:`SearchGraph`: a move is checked against the blocked mask on the
+fly through its footprint (the cells its segment meets), so a graph costs no memory per
+cell and no time to build, and the same footprint with the length inside each cell
+prices a move on a cost field.  Maps above :data:`FINE_SEARCH_MAX_CELLS` are searched on a
+coarse grid of about :data:`COARSE_NODES` cells (a coarse cell is free when all its cells
+are), joined to start and goal by a small fine search (:func:`coarse_polyline`); a passage
+too narrow for it makes the search retry with the factor halved, then on the full grid.
+:func:`string_pull` then shortcuts the polyline with the exact collision test.
 """
 
 from __future__ import annotations
@@ -52,41 +51,40 @@ COARSE_NODES = 100_000
 
 
 class CoarseGrid:
-    """A coarse copy of the free space: factor, mask, search graph, components."""
+    """A coarse copy of the blocked mask: factor, mask, search graph, components."""
 
-    def __init__(self, free: np.ndarray, factor: int) -> None:
-        height, width = free.shape
+    def __init__(self, blocked: np.ndarray, factor: int) -> None:
+        height, width = blocked.shape
         rows, cols = -(-height // factor), -(-width // factor)
-        padded = np.zeros((rows * factor, cols * factor), dtype=bool)
-        padded[:height, :width] = free
+        padded = np.ones((rows * factor, cols * factor), dtype=bool)  # off the map: blocked
+        padded[:height, :width] = blocked
         self.factor = factor
-        self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
-        self.graph = SearchGraph(self.free)
-        self.labels = _components(self.free)
+        self.blocked = padded.reshape(rows, factor, cols, factor).any(axis=(1, 3))
+        self.graph = SearchGraph(self.blocked)
+        self.labels = _components(self.blocked)
 
 
 class GridIndex:
     """Free-space components and search graphs of one grid, built lazily and cached."""
 
     def __init__(self, grid: Grid) -> None:
-        free = ~grid.blocked
-        self.labels = _components(free)
-        self.free = free
-        self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
-            math.sqrt(free.size / COARSE_NODES))
+        self.blocked = grid.blocked
+        self.labels = _components(self.blocked)
+        self.factor = 1 if self.blocked.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
+            math.sqrt(self.blocked.size / COARSE_NODES))
         self._graphs: dict[int, SearchGraph] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
     def graph_of(self, neighbours: int) -> SearchGraph:
         """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
         if neighbours not in self._graphs:
-            self._graphs[neighbours] = SearchGraph(self.free, neighbours)
+            self._graphs[neighbours] = SearchGraph(self.blocked, neighbours)
         return self._graphs[neighbours]
 
     def coarse(self, factor: int) -> CoarseGrid:
         """Return the coarse search grid of a factor (> 1), built on first use."""
         if factor not in self._coarse:
-            self._coarse[factor] = CoarseGrid(self.free, factor)
+            self._coarse[factor] = CoarseGrid(self.blocked, factor)
         return self._coarse[factor]
 
     def factors(self) -> list[int]:
@@ -103,22 +101,34 @@ class GridIndex:
 grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 
-def _components(free: np.ndarray) -> np.ndarray:
-    """Label the 4-connected components of the free cells (0 = blocked)."""
-    labels = np.empty(free.shape, dtype=np.int32)
-    _grid_search.label4(np.ascontiguousarray(free), labels)
+def _components(blocked: np.ndarray) -> np.ndarray:
+    """
+    Label the 4-connected components of the free cells (0 = blocked).
+
+    The labels take the smallest unsigned type that holds their count (one byte per cell
+    on most maps instead of four); they are only ever compared with each other.
+    """
+    labels = np.empty(blocked.shape, dtype=np.int32)
+    count = _grid_search.label4(np.ascontiguousarray(blocked), labels)
+    for dtype in (np.uint8, np.uint16):
+        if count <= np.iinfo(dtype).max:
+            return labels.astype(dtype)
     return labels
 
 
-def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
+def _footprint(dc: int, dr: int) -> tuple[tuple[int, int, float], ...]:
     """
     Return the cells (col, row offsets) whose closed square the centre-to-centre move meets.
 
-    Liang-Barsky clipping of the segment (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each
-    cell of its bounding box, boundaries included (the closed-cell rule: touching a blocked
-    cell, even at a corner, is a collision).  Once per move at import, a handful of cells.
+    With each, the length of the move inside it.  Liang-Barsky clipping of the segment
+    (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each cell of its bounding box, boundaries
+    included (the closed-cell rule: touching a blocked cell, even at a corner, is a
+    collision; a corner touch has length 0).  A centre-to-centre segment never runs along
+    a cell edge (its lines sit at half-integers where it is axis-parallel), so the lengths
+    add up to the move's.  Once per move at import, a handful of cells.
     """
     cells = []
+    size = math.hypot(dc, dr)
     for col in range(min(0, dc), max(0, dc) + 1):
         for row in range(min(0, dr), max(0, dr) + 1):
             low, high = 0.0, 1.0
@@ -130,70 +140,89 @@ def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
                 t0, t1 = sorted(((lo - start) / delta, (hi - start) / delta))
                 low, high = max(low, t0), min(high, t1)
             if low <= high:
-                cells.append((col, row))
+                cells.append((col, row, (high - low) * size))
     return tuple(cells)
 
 
-def _moves(neighbours: int) -> tuple[tuple[int, int, float, tuple[tuple[int, int], ...]], ...]:
+class Moves:
     """
-    Return half the moves of a 8-, 16- or 32-connected grid (the reverses are implied).
+    Half the moves of a 8-, 16- or 32-connected grid (the reverses are implied), as arrays.
 
-    A move (dc, dr) with coprime components, its length and the cells it sweeps.  More
-    directions bring the grid metric closer to the Euclidean one: the octile distance of
-    the 8-connected grid is up to 8 % long, so its shortest path can pick the wrong side of
-    an obstacle when the two sides differ by less; 16 directions cut that to 2.7 %, 32 to
-    about 1 %.
+    Moves (dc, dr) with coprime components.  More directions bring the grid metric closer
+    to the Euclidean one: the octile distance of the 8-connected grid is up to 8 % long, so
+    its shortest path can pick the wrong side of an obstacle when the two sides differ by
+    less; 16 directions cut that to 2.7 %, 32 to about 1 %.  Move m's footprint (see
+    :func:`_footprint`) is ``cells[first[m]:first[m + 1]]``, with ``lengths``.
     """
-    reach = {8: 1, 16: 2, 32: 3}[neighbours]
-    out = []
-    for dc in range(0, reach + 1):
-        for dr in range(-reach, reach + 1):
-            if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
-                continue
-            out.append((dc, dr, math.hypot(dc, dr), _swept(dc, dr)))
-    return tuple(out)
+
+    def __init__(self, neighbours: int) -> None:
+        reach = {8: 1, 16: 2, 32: 3}[neighbours]
+        moves, footprints = [], []
+        for dc in range(0, reach + 1):
+            for dr in range(-reach, reach + 1):
+                if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
+                    continue
+                moves.append((dc, dr))
+                footprints.append(_footprint(dc, dr))
+        self.moves = np.array(moves, dtype=np.int32)
+        self.first = np.cumsum([0] + [len(f) for f in footprints]).astype(np.int32)
+        flat = [cell for footprint in footprints for cell in footprint]
+        self.cells = np.array([(c, r) for c, r, _ in flat], dtype=np.int32)
+        self.lengths = np.array([length for _, _, length in flat], dtype=float)
 
 
 #: The seed search's neighbourhoods (``PlanConfig.seed_neighbours``), moves precomputed.
-MOVES = {n: _moves(n) for n in (8, 16, 32)}
+MOVES = {n: Moves(n) for n in (8, 16, 32)}
 
 
 class SearchGraph:
     """
     The moves between free cells whose centre-to-centre segment sweeps only free cells.
 
-    Implicit: ``masks[m]`` marks the cells from which half-move ``moves[m] = (dc, dr)`` is
-    allowed (the reverse move from a cell is allowed when the forward one is from its
-    target), one byte per cell and move, built with a few numpy calls per move.
+    Implicit: the compiled search checks each move's footprint against ``blocked`` as it
+    goes, so the graph holds only a reference to the mask.  With ``values`` ((H, W) uint8
+    or float32, >= 0) and ``cost_scale`` s > 0 a move costs its length plus s times the
+    integral of the values along it (sum over its footprint of the length inside each
+    cell times the cell's value); otherwise its length.
     """
 
-    def __init__(self, free: np.ndarray, neighbours: int = 8) -> None:
-        height, width = free.shape
-        pad = 3
-        padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
-        padded[pad:pad + height, pad:pad + width] = free
-        moves = MOVES[neighbours]
-        self.masks = np.empty((len(moves), height, width), dtype=bool)
-        for mask, (_, _, _, swept) in zip(self.masks, moves, strict=True):
-            mask[:] = free  # the padding is blocked: targets off the map drop out
-            for col, row in swept:
-                mask &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
-        self.masks = self.masks.reshape(len(moves), -1)
-        self.moves = np.array([(dc, dr) for dc, dr, _, _ in moves], dtype=np.int32)
-        self.width = width
-        self.height = height
+    def __init__(self, blocked: np.ndarray, neighbours: int = 8,
+                 values: np.ndarray | None = None, cost_scale: float = 0.0) -> None:
+        self.blocked = np.ascontiguousarray(blocked)
+        self.height, self.width = self.blocked.shape
+        table = MOVES[neighbours]
+        self.moves = table.moves
+        self._table = table
+        if values is not None:
+            values = np.ascontiguousarray(values)
+            if values.shape != self.blocked.shape or values.dtype not in (np.uint8,
+                                                                          np.float32):
+                raise ValueError(f'values must be a {self.blocked.shape} uint8 or float32 '
+                                 f'array, got {values.dtype} {values.shape}')
+            if values.dtype == np.float32 and not (np.isfinite(values).all()
+                                                   and values.min(initial=0.0) >= 0.0):
+                raise ValueError('values must be finite and >= 0 (the A* heuristic is the '
+                                 'straight-line length)')
+        if not (math.isfinite(cost_scale) and cost_scale >= 0.0):
+            raise ValueError(f'cost_scale must be finite and >= 0, got {cost_scale!r}')
+        self.values = values
+        self.cost_scale = float(cost_scale)
 
     def shortest(self, source: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """Return the (col, row) cells of a shortest path source -> target, or None (A*)."""
-        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
-                                      self._node(source), self._node(target), None)
-        return None if found is None else self._cells(found)
+        return self._search(self._node(source), self._node(target), None)
 
     def nearest(self, source: np.ndarray, targets: np.ndarray) -> np.ndarray | None:
         """Return the cells of a shortest path from source to the nearest True of targets."""
-        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
-                                      self._node(source), 0,
-                                      np.ascontiguousarray(targets, dtype=bool).reshape(-1))
+        return self._search(self._node(source), 0,
+                            np.ascontiguousarray(targets, dtype=bool))
+
+    def _search(self, source: int, target: int,
+                targets: np.ndarray | None) -> np.ndarray | None:
+        table = self._table
+        found = _grid_search.shortest(self.blocked, table.moves, table.first, table.cells,
+                                      table.lengths, source, target, targets, self.values,
+                                      self.cost_scale)
         return None if found is None else self._cells(found)
 
     def _node(self, cell: np.ndarray) -> int:
@@ -212,14 +241,14 @@ def _to_coarse(index: GridIndex, coarse: CoarseGrid, cell: np.ndarray) -> np.nda
     finds the nearest reachable fine cell lying in a free coarse cell.
     """
     factor = coarse.factor
-    height, width = index.free.shape
+    height, width = index.blocked.shape
     col, row = int(cell[0]), int(cell[1])
     for half in (2 * factor, 4 * factor, 8 * factor):
         c0, c1 = max(col - half, 0), min(col + half + 1, width)
         r0, r1 = max(row - half, 0), min(row + half + 1, height)
-        inside = coarse.free[np.arange(r0, r1)[:, None] // factor,
-                             np.arange(c0, c1)[None, :] // factor]
-        path = SearchGraph(index.free[r0:r1, c0:c1]).nearest(
+        inside = ~coarse.blocked[np.arange(r0, r1)[:, None] // factor,
+                                 np.arange(c0, c1)[None, :] // factor]
+        path = SearchGraph(index.blocked[r0:r1, c0:c1]).nearest(
             np.array([col - c0, row - r0]), inside)
         if path is not None:
             return path + np.array([c0, r0])
