@@ -185,41 +185,58 @@ def _read_yaml(path: Path) -> _Params:
                    mode)
 
 
-def _read_channels(image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """
-    Decode the image into Q16 quanta: colour (h, w, 3) and alpha (h, w) or None.
+#: Pixels converted at a time (whole rows, at least one): the float64 quanta of a strip
+#: and their temporaries (about 50 bytes a pixel) stay near 10 MB, where those of a whole
+#: 4000 x 4000 image took 0.8 GB.  Every pixel is converted on its own, so strips change
+#: no value.
+STRIP_PIXELS = 1 << 18
 
-    Alpha is None when the image has no alpha channel (``img.matte()`` false).
+
+def _read_cells(params: _Params) -> np.ndarray:
     """
+    Decode the image and convert it into OccupancyGrid values, (height, width).
+
+    Pixels are read as Q16 quanta (colour and, when the image has one (``img.matte()``),
+    alpha) strip by strip (:data:`STRIP_PIXELS`), each strip through :func:`_convert` and
+    written rows flipped: row 0 of the grid is the bottom row of the picture.
+    """
+    image_path = params.image
     try:
         with Image.open(image_path) as img:
             img.load()
-            mode = img.mode
-            has_alpha = mode in ('RGBA', 'LA', 'PA', 'La', 'RGBa') or (
-                'transparency' in img.info)
-            if mode.startswith('I;16') or mode == 'I':
-                # 16-bit grey (PGM maxval > 255, 16-bit PNG): already on the Q16 scale.
-                grey = np.asarray(img, dtype=np.float64)
-                if mode == 'I' and grey.size and grey.max() > _QUANTUM_MAX:
-                    raise MapFileError(f'image {image_path}: values exceed 16 bits')
-                colour = np.repeat(grey[..., None], 3, axis=2)
-                alpha = None
-            elif mode == 'F':
+            width, height = img.size
+            if width == 0 or height == 0:
+                raise MapFileError(f'image {image_path}: empty image')
+            if img.mode == 'F':
                 raise MapFileError(f'image {image_path}: floating-point images are not maps')
-            else:
-                target = 'RGBA' if has_alpha else 'RGB'
-                pixels = np.asarray(img.convert(target), dtype=np.float64) * 257.0
-                colour = pixels[..., :3]
-                alpha = pixels[..., 3] if has_alpha else None
+            cells = np.empty((height, width), dtype=np.int8)
+            rows = max(1, STRIP_PIXELS // width)
+            for top in range(0, height, rows):
+                bottom = min(top + rows, height)
+                colour, alpha = _channels(img.crop((0, top, width, bottom)), image_path)
+                cells[height - bottom:height - top] = _convert(params, colour, alpha)[::-1]
     except MapFileError:
         raise
     except FileNotFoundError:
         raise MapFileError(f'image file not found: {image_path}') from None
     except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
         raise MapFileError(f'cannot read image {image_path}: {exc}') from None
-    if colour.ndim != 3 or colour.shape[0] == 0 or colour.shape[1] == 0:
-        raise MapFileError(f'image {image_path}: empty image')
-    return colour, alpha
+    return cells
+
+
+def _channels(img: Image.Image, image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return the Q16 quanta of (a strip of) an image: colour (h, w, 3), alpha or None."""
+    mode = img.mode
+    has_alpha = mode in ('RGBA', 'LA', 'PA', 'La', 'RGBa') or 'transparency' in img.info
+    if mode.startswith('I;16') or mode == 'I':
+        # 16-bit grey (PGM maxval > 255, 16-bit PNG): already on the Q16 scale.
+        grey = np.asarray(img, dtype=np.float64)
+        if mode == 'I' and grey.size and grey.max() > _QUANTUM_MAX:
+            raise MapFileError(f'image {image_path}: values exceed 16 bits')
+        return np.repeat(grey[..., None], 3, axis=2), None
+    target = 'RGBA' if has_alpha else 'RGB'
+    pixels = np.asarray(img.convert(target), dtype=np.float64) * 257.0
+    return pixels[..., :3], (pixels[..., 3] if has_alpha else None)
 
 
 def _convert(params: _Params, colour: np.ndarray, alpha: np.ndarray | None) -> np.ndarray:
@@ -262,10 +279,9 @@ def load_map(yaml_path: str | os.PathLike[str]) -> MapData:
     if path.is_dir():
         raise MapFileError(f'{path} is a directory, not a map YAML')
     params = _read_yaml(path)
-    colour, alpha = _read_channels(params.image)
-    cells = _convert(params, colour, alpha)
+    cells = _read_cells(params)
     height, width = cells.shape
-    data = np.ascontiguousarray(cells[::-1]).reshape(-1)
+    data = cells.reshape(-1)
     data.setflags(write=False)
     return MapData(data=data, width=int(width), height=int(height),
                    resolution=params.resolution, origin_x=params.origin[0],
