@@ -297,9 +297,12 @@ def test_more_directions_find_the_shorter_side_of_an_obstacle() -> None:
     # the two searches take different sides: no tightening closes the gap between them
     assert path_length(seeds[8]) / exact > 1.02
     assert path_length(seeds[32]) / exact < 1.01
-    eight = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8,)))
-    both = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8, 32)))
-    default = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0))  # (32,)
+    # on whole cells (seed_refine=1), as the seeds above
+    eight = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8,),
+                                                         seed_refine=1))
+    both = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_neighbours=(8, 32),
+                                                        seed_refine=1))
+    default = plan(grid, MAP1_START, MAP1_GOAL, PlanConfig(seed=0, seed_refine=1))  # (32,)
     assert eight.feasible and both.feasible and default.feasible
     assert both.length < eight.length - 0.01 * exact
     assert both.length / exact < 1.01 and default.length / exact < 1.01
@@ -310,9 +313,52 @@ def test_more_directions_find_the_shorter_side_of_an_obstacle() -> None:
 def test_prepare_builds_the_graphs_the_plan_seeds_from() -> None:
     # prepare() runs when a map arrives (the node does it off the planning path): it must
     # build the search graphs of the config's seed_neighbours, so the plan builds none.
-    grid = _random_grid(7)
+    grid = _random_grid(7)  # 40 x 40: split 4 x 4 within REFINED_MAX_CELLS
     index = seeding.grid_index(grid)
     prepare(grid)
-    assert set(index._graphs) == set(PlanConfig().seed_neighbours)
-    prepare(grid, PlanConfig(seed_neighbours=(8, 16)))
-    assert set(index._graphs) == {8, 16, *PlanConfig().seed_neighbours}
+    assert set(index._graphs) == {(n, 4) for n in PlanConfig().seed_neighbours}
+    prepare(grid, PlanConfig(seed_neighbours=(8, 16), seed_refine=1))
+    default = {(n, 4) for n in PlanConfig().seed_neighbours}
+    assert set(index._graphs) == {(8, 1), (16, 1), *default}
+
+
+def test_the_split_is_as_fine_as_the_cell_budget_allows() -> None:
+    def split(size: int, refine: int = 4) -> int:
+        return seeding.grid_index(Grid.from_mask(np.zeros((size, size), dtype=bool),
+                                                 1.0)).split_of(refine)
+
+    assert split(20) == 4 and split(20, refine=2) == 2 and split(20, refine=1) == 1
+    assert split(128) == 2  # 128^2 x 2^2 = REFINED_MAX_CELLS
+    assert split(129) == 1 and split(300) == 1
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2, 3])
+def test_a_split_search_is_collision_free_from_start_to_goal(seed: int) -> None:
+    grid = _random_grid(seed, size=30)
+    labels = seeding.grid_index(grid).labels
+    largest = np.argwhere(labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        ends = largest[rng.choice(len(largest), 2)][:, ::-1]
+        start, goal = grid.cell_to_world(ends) + rng.uniform(-0.2, 0.2, (2, 2))
+        polyline = seeding.grid_polyline(seeding.grid_index(grid), grid, start, goal, *ends,
+                                         32, 4)
+        assert np.array_equal(polyline[0], start) and np.array_equal(polyline[-1], goal)
+        assert not path_collides(grid, polyline)
+        # sub-cell centres: a quarter of a cell apart
+        inner = (polyline[1:-1] - [grid.origin_x, grid.origin_y]) / (grid.resolution / 4)
+        assert np.allclose(inner - np.floor(inner), 0.5)
+
+
+def test_the_split_search_takes_the_narrow_passage_that_is_shorter() -> None:
+    # A fresh paper-like map (seed 5045) whose shortest path threads a one-cell passage:
+    # searched on whole cells the seed goes round the open side, 2.6 % longer, and stays
+    # there; split 4 x 4 it takes the passage.
+    m = paper_maps.generate(5045)
+    grid = m.grid()
+    exact, _ = visibility.shortest_path(grid, np.array(m.start), np.array(m.goal))
+    whole = plan(grid, m.start, m.goal, PlanConfig(seed=0, seed_refine=1))
+    split = plan(grid, m.start, m.goal, PlanConfig(seed=0))
+    assert whole.feasible and split.feasible
+    assert whole.length / exact > 1.02
+    assert split.length / exact < 1.002

@@ -85,6 +85,19 @@ class PlanConfig:
         iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
         A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
         Default 20 (0 before issue 12).
+    seed_refine
+        The largest k by which the seed's fine grid search splits each cell (k x k
+        sub-cells, blocked where the cell is), taken as large as keeps the split grid
+        within :data:`igwo_planner.planning.seeding.REFINED_MAX_CELLS` (1: no split).
+        Why: the search walks cell centres, which stay half a cell off the obstacle
+        corners a shortest path bends at; through a passage one or two cells wide that
+        slack is a larger share of the path than round the open side of an obstacle, so
+        the search can pick the longer homotopy class, which tightening and IGWO never
+        leave.  Split 4 x 4 the centres come within an eighth of a cell.  Default 4: on
+        200 fresh paper-like maps (seeds 5000-5199) the p90 length ratio to the exact
+        optimum goes from 1.0003 to 1.0001 and the worst from 1.026 to 1.006 (bench/
+        planning.py's ``fresh`` section); maps above REFINED_MAX_CELLS (every Nav2 map
+        and large map here) are not split, their plans unchanged.
     stall_iterations, stall_tolerance
         Stop before ``iterations`` once the best feasible length has improved by less than
         ``stall_tolerance`` cells (times the resolution) over the last
@@ -132,6 +145,7 @@ class PlanConfig:
     goal_tolerance: float = 0.0
     seed_neighbours: tuple[int, ...] = (32,)
     seed_tighten: int = 20
+    seed_refine: int = 4
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
     search_region: str = 'informed'
@@ -150,7 +164,7 @@ class PlanConfig:
             raise ValueError(f'unknown search_region {self.search_region!r}; choose from '
                              f'{SEARCH_REGIONS}')
         for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
-                          ('seed_tighten', 0), ('stall_iterations', 0)):
+                          ('seed_tighten', 0), ('seed_refine', 1), ('stall_iterations', 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or value < low:

@@ -77,11 +77,12 @@ def prepare(grid: Grid, config: PlanConfig | None = None) -> None:
     ``setup_s``.
     """
     index = seeding.grid_index(grid)
+    config = config or PlanConfig()
     if index.factor > 1:
         index.coarse(index.factor)
     else:
-        for neighbours in (config or PlanConfig()).seed_neighbours:
-            index.graph_of(neighbours)
+        for neighbours in config.seed_neighbours:
+            index.graph_of(neighbours, index.split_of(config.seed_refine))
     segments_collide(grid, np.zeros(2), np.zeros(2))
 
 
@@ -284,7 +285,7 @@ def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np
     best = None
     for neighbours in config.seed_neighbours:
         polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
-                                         neighbours)
+                                         neighbours, config.seed_refine)
         vertices = seeding.string_pull(grid, polyline)
         if config.seed_tighten > 0:
             vertices = seeding.tighten(grid, vertices, config.seed_tighten)

@@ -48,6 +48,9 @@ import numpy as np
 #: grid of about COARSE_NODES cells (each coarse cell f x f fine cells, free if all are).
 FINE_SEARCH_MAX_CELLS = 400_000
 COARSE_NODES = 100_000
+#: The fine search of a small map may split its cells k x k (``PlanConfig.seed_refine``)
+#: while the split grid has at most this many cells (a paper map: 20 x 20 split 4 x 4).
+REFINED_MAX_CELLS = 65_536
 
 
 class CoarseGrid:
@@ -72,14 +75,33 @@ class GridIndex:
         self.labels = _components(self.blocked)
         self.factor = 1 if self.blocked.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(self.blocked.size / COARSE_NODES))
-        self._graphs: dict[int, SearchGraph] = {}
+        self._graphs: dict[tuple[int, int], SearchGraph] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
-    def graph_of(self, neighbours: int) -> SearchGraph:
-        """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
-        if neighbours not in self._graphs:
-            self._graphs[neighbours] = SearchGraph(self.blocked, neighbours)
-        return self._graphs[neighbours]
+    def graph_of(self, neighbours: int, split: int = 1) -> SearchGraph:
+        """
+        Return the 8-, 16- or 32-connected search graph (see :class:`Moves`), cached.
+
+        With ``split`` k > 1, of the grid whose cells are split k x k (each sub-cell
+        blocked where its cell is): see :meth:`split_of`.
+        """
+        if (neighbours, split) not in self._graphs:
+            blocked = self.blocked if split == 1 else np.kron(
+                self.blocked, np.ones((split, split), dtype=bool))
+            self._graphs[neighbours, split] = SearchGraph(blocked, neighbours)
+        return self._graphs[neighbours, split]
+
+    def split_of(self, refine: int) -> int:
+        """
+        Return the split k <= ``refine`` of the fine search: k x k sub-cells per cell.
+
+        As large as keeps the split grid within :data:`REFINED_MAX_CELLS`; 1 on maps
+        searched coarse.  A sub-cell path is a cell path at 1 / k of the resolution: its
+        moves touch a sub-cell of a blocked cell exactly when they touch the cell.
+        """
+        if self.factor > 1:
+            return 1
+        return max(1, min(refine, math.isqrt(REFINED_MAX_CELLS // self.blocked.size)))
 
     def coarse(self, factor: int) -> CoarseGrid:
         """Return the coarse search grid of a factor (> 1), built on first use."""
@@ -285,12 +307,13 @@ def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell
 
 def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
                   start_cell: np.ndarray, goal_cell: np.ndarray,
-                  neighbours: int = 8) -> np.ndarray:
+                  neighbours: int = 8, refine: int = 1) -> np.ndarray:
     """
     Return a feasible world polyline start -> goal from the grid search (see module).
 
-    ``neighbours`` (8, 16 or 32) is the fine search's connectivity; the coarse search of a
-    large map stays 8-connected.
+    ``neighbours`` (8, 16 or 32) is the fine search's connectivity, ``refine`` the largest
+    split of its cells (:meth:`GridIndex.split_of`); the coarse search of a large map stays
+    8-connected.
     """
     middle = None
     for factor in index.factors():  # halve the factor when a passage is too narrow
@@ -298,9 +321,25 @@ def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndar
         if middle is not None:
             break
     if middle is None:
-        cells = index.graph_of(neighbours).shortest(start_cell, goal_cell)
-        middle = grid.cell_to_world(cells)
+        split = index.split_of(refine)
+        if split == 1:
+            cells = index.graph_of(neighbours).shortest(start_cell, goal_cell)
+            middle = grid.cell_to_world(cells)
+        else:
+            middle = _split_search(index.graph_of(neighbours, split), grid, start, goal, split)
     return np.vstack([start, middle, goal])
+
+
+def _split_search(graph: SearchGraph, grid: Grid, start: np.ndarray, goal: np.ndarray,
+                  split: int) -> np.ndarray:
+    """Return the sub-cell centres (world) of the search on a grid split ``split`` x."""
+    origin = np.array([grid.origin_x, grid.origin_y])
+    size = split / grid.resolution
+    top = np.array([graph.width - 1, graph.height - 1])
+    ends = [np.clip(np.floor((p - origin) * size), 0, top).astype(np.int64)
+            for p in (start, goal)]
+    cells = graph.shortest(*ends)
+    return (cells + 0.5) / size + origin
 
 
 def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.ndarray:
