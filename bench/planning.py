@@ -520,7 +520,7 @@ def _print(results: dict[str, Any]) -> None:
                   f"{label}: ratio median {r['median']:.5f} p90 {r['p90']:.5f} max "
                   f"{r['max']:.4f}, {row['above_1_005']} above 1.005, p90 per 20 maps "
                   f"median {b['median']:.5f} max {b['max']:.5f} [target p90 <= 1.005]; "
-                  f"worst {worst}")
+                  f'worst {worst}')
     for key, target in (('large', '[target < 1 s]'),
                         ('large4000', '[target p90 <= 0.25 s, max <= 0.5 s]')):
         _print_large(results.get(key), target)
