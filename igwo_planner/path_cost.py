@@ -39,7 +39,7 @@ weight and ``unknown_cost`` are a table of 2 KB, not a per-cell float copy of th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 from typing import Any
 
@@ -77,12 +77,31 @@ class CostField:
 
     values: np.ndarray | None
     free_values: np.ndarray
+    _search: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
 
     def max_rate(self, rate: np.ndarray) -> float:
         """Return the largest ``rate`` of a value some free cell holds (0 without values)."""
         if self.values is None or self.free_values.size == 0:
             return 0.0
         return float(rate[self.free_values].max())
+
+    def search_values(self, unknown_cost: float) -> np.ndarray:
+        """
+        Return the uint8 values the seed's grid search prices moves with (the grid's own).
+
+        The search takes values, not a rate table, so where free cells are unknown a copy
+        holds ``unknown_cost`` rounded to a whole value in their place (cached per value);
+        the seed is only a start, and everything after it is priced exactly.
+        """
+        if self.free_values.size == 0 or self.free_values.max() < UNKNOWN_VALUE_MIN:
+            return self.values
+        key = round(unknown_cost)
+        if key not in self._search:
+            copy = self.values.copy()
+            copy[copy >= UNKNOWN_VALUE_MIN] = key
+            copy.flags.writeable = False
+            self._search[key] = copy
+        return self._search[key]
 
 
 def _cost_field(grid: Grid) -> CostField:
@@ -235,6 +254,15 @@ class PathCost:
         return length + res * segment_integrals(self._values, self.rate,
                                                 (a - self._corner) / res,
                                                 (b - self._corner) / res)
+
+    def search_values(self) -> tuple[np.ndarray, float]:
+        """
+        Return the values and scale s of the seed's costed grid search (active cost only).
+
+        A move then costs ``length + s * sum(length_k * v_k)`` (cells): its J over the
+        resolution, as :func:`move_footprint` prices it.
+        """
+        return cost_field(self.grid).search_values(self.unknown_cost), self.weight / 100.0
 
     def polyline(self, path: Any) -> float:
         """Return the J (metres) of a (k, 2) world path (0 for a single point)."""

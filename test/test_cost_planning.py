@@ -31,9 +31,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: sha256 of the seeded plans of :func:`_fingerprint`, recorded on the planner before the
-#: cost-aware objective went in (main at a83c6bb): w = 0 must keep every bit of them.
-SHORTEST_PATH_FINGERPRINT = 'b5f8afbf214bbdfcaf1180569ba39ce10d81743c9b9b0812e55e98ee01a37d84'
+#: sha256 of the seeded plans of :func:`_fingerprint`, recorded on the planner without the
+#: cost-aware objective (the largemap branch at 8f8a8b9, seed_refine 4; main at a83c6bb,
+#: before seed_refine, gave b5f8afbf...): w = 0 must keep every bit of them.
+SHORTEST_PATH_FINGERPRINT = '0807d94f0b2d8c3076ea49af10fce31a9d3b9106406df902292c618ed7122c96'
 
 
 def _fingerprint() -> str:
@@ -95,13 +96,32 @@ def test_a_weight_lowers_j_and_reports_length_and_cost() -> None:
     assert aware.cost <= aware.initial_cost + 1e-9  # never worse than its seed
 
 
-def test_string_pulling_and_tightening_accept_only_lower_j() -> None:
-    # A costly square (value 90) in open space, and a polyline round it: the blind chord
-    # cuts straight through the square, the cost-aware pull keeps the detour.
+def _costly_square() -> Grid:
+    """Return 20 m of open space with a costly square (value 90) in its middle."""
     data = np.zeros((20, 20), dtype=np.int8)
     data[5:15, 5:15] = 90
-    grid = Grid.from_occupancy_grid(data.reshape(-1), 20, 20, 1.0, 0.0, 0.0,
+    return Grid.from_occupancy_grid(data.reshape(-1), 20, 20, 1.0, 0.0, 0.0,
                                     occupied_threshold=99)
+
+
+def test_a_free_straight_segment_loses_to_a_cheaper_detour() -> None:
+    # The straight line is collision-free, so at w = 0 it is the answer; at w = 4 the
+    # costed grid search finds the way round the square, which IGWO refines.
+    grid = _costly_square()
+    start, goal = (2.5, 10.0), (17.5, 10.0)
+    straight = plan(grid, start, goal, PlanConfig(seed=0))
+    assert straight.waypoints == 2 and straight.cost == straight.length == 15.0
+    aware = plan(grid, start, goal, PlanConfig(seed=0, cost_weight=4.0, max_planning_time=0))
+    cost = PathCost(grid, 4.0)
+    assert aware.feasible and aware.cost == pytest.approx(cost.polyline(aware.path))
+    assert aware.cost < 0.7 * cost.polyline(straight.path)  # 15 + 10 x 3.6 = 51 straight
+    assert aware.initial_cost < 0.7 * cost.polyline(straight.path)  # the seed went round
+
+
+def test_string_pulling_and_tightening_accept_only_lower_j() -> None:
+    # A costly square in open space, and a polyline round it: the blind chord cuts
+    # straight through the square, the cost-aware pull keeps the detour.
+    grid = _costly_square()
     cost = PathCost(grid, 4.0)
     corners = np.array([(2.5, 10.0), (2.5, 17.5), (17.5, 17.5), (17.5, 10.0)])
     polyline = np.vstack([np.linspace(a, b, 16, endpoint=False)
