@@ -27,7 +27,7 @@ planner reads it the way the README says to use a Nav2 costmap: ``occupied_thres
 Per query and weight w in {1, 4}: J of IGWO's path, and J of two Dijkstra baselines on the
 cell centres without corner cutting (8-connected, NavFn-like; 32-connected), each edge
 costed by the exact J of its move (length + w / 100 x the footprint integral, the same
-edge rule as the planner, :func:`igwo_planner.path_cost.move_footprint`); the ratio is
+edge rule as the planner's kernel); the ratio is
 against the better of the two.  Figures: median and p90 of the ratio, the share of queries
 no worse than the 8-connected baseline, the share collision-free; and the planning time at
 w > 0 against w = 0 on the same queries.  A figure of one query at w = 0, 1, 4 goes to
@@ -50,7 +50,7 @@ from igwo_planner import mapfile
 from igwo_planner.collision import path_collides, segments_collide
 from igwo_planner.experiments import paper_maps
 from igwo_planner.grid import Grid
-from igwo_planner.path_cost import move_footprint, PathCost
+from igwo_planner.path_cost import PathCost
 from igwo_planner.planning import plan, PlanConfig, prepare, seeding
 import numpy as np
 from scipy import ndimage
@@ -135,29 +135,37 @@ class LatticeDijkstra:
     """
     Dijkstra over the cell centres with 8 or 32 directions, edges costed by their exact J.
 
-    The moves are the planner's own :class:`~igwo_planner.planning.seeding.SearchGraph`'s
-    (a move exists when the centre-to-centre segment touches no blocked cell: no corner
-    cutting under the closed-cell rule); an edge costs ``resolution x (hypot(dc, dr) +
-    sum of footprint length x rate)``, which is the J of the segment.
+    The moves are the planner's grid-search moves (:data:`seeding.MOVES`): a move exists
+    when the centre-to-centre segment touches no blocked cell (no corner cutting under the
+    closed-cell rule), and it costs ``resolution x (hypot(dc, dr) + sum over its footprint
+    of length x rate)``, which is the J of the segment.
     """
 
     def __init__(self, grid: Grid, neighbours: int, weight: float) -> None:
-        graph = seeding.SearchGraph(~grid.blocked, neighbours)
+        table = seeding.MOVES[neighbours]
         rate = PathCost(grid, weight).rate
-        values = (grid.values if grid.values is not None else
-                  np.zeros(grid.blocked.shape, dtype=np.uint8)).reshape(-1)
-        width = grid.width
+        height, width = grid.height, grid.width
+        pad = 3
+        blocked = np.ones((height + 2 * pad, width + 2 * pad), dtype=bool)
+        blocked[pad:pad + height, pad:pad + width] = grid.blocked
+        values = np.zeros(blocked.shape, dtype=np.uint8)
+        if grid.values is not None:
+            values[pad:pad + height, pad:pad + width] = grid.values
+        index = np.arange(height * width).reshape(height, width)
         rows, cols, weights = [], [], []
-        for mask, (dc, dr) in zip(graph.masks, graph.moves, strict=True):
-            source = np.flatnonzero(mask)
-            offsets, lengths = move_footprint(int(dc), int(dr))
-            edge = np.full(source.size, math.hypot(dc, dr))
-            for (oc, orow), piece in zip(offsets, lengths, strict=True):
-                edge += piece * rate[values[source + orow * width + oc]]
-            rows.append(source)
-            cols.append(source + dr * width + dc)
-            weights.append(edge * grid.resolution)
-        size = grid.width * grid.height
+        for m, (dc, dr) in enumerate(table.moves):
+            allowed = ~grid.blocked
+            edge = np.full((height, width), math.hypot(dc, dr))
+            for k in range(table.first[m], table.first[m + 1]):
+                oc, orow = table.cells[k]
+                window = (slice(pad + orow, pad + orow + height),
+                          slice(pad + oc, pad + oc + width))
+                allowed &= ~blocked[window]
+                edge += table.lengths[k] * rate[values[window]]
+            rows.append(index[allowed])
+            cols.append(index[allowed] + dr * width + dc)
+            weights.append(edge[allowed] * grid.resolution)
+        size = height * width
         self.matrix = coo_matrix((np.concatenate(weights),
                                   (np.concatenate(rows), np.concatenate(cols))),
                                  shape=(size, size)).tocsr()

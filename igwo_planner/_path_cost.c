@@ -41,6 +41,14 @@ typedef struct
   Py_ssize_t width, height;
 } Field;
 
+// floor as inline arithmetic (without SSE4.1, the x86-64 baseline, floor() is a libm
+// call), exact for the clipped cell coordinates the walk sees.
+static inline double floor_of(double x)
+{
+  const double t = (double)(int64_t)x;
+  return t > x ? t - 1.0 : t;
+}
+
 static inline double clip(double x, double high)
 {
   if (!(x >= 0.0)) {  // NaN too
@@ -63,7 +71,7 @@ static double along_line(const Field * f, int vertical, double line, double from
   const Py_ssize_t along = vertical ? f->height : f->width;
   const Py_ssize_t k = (Py_ssize_t)line;
   double lo = from < to ? from : to, hi = from < to ? to : from, acc = 0.0;
-  Py_ssize_t i = (Py_ssize_t)floor(lo);
+  Py_ssize_t i = (Py_ssize_t)floor_of(lo);
   if (i >= along) {
     i = along - 1;
   }
@@ -90,9 +98,12 @@ static double along_line(const Field * f, int vertical, double line, double from
   return acc;
 }
 
+// The cell a segment starting at p and heading d leaves from: on a grid line, the one on
+// the side it heads to.
 static inline Py_ssize_t first_cell(double p, double d, Py_ssize_t size)
 {
-  Py_ssize_t c = (Py_ssize_t)(d < 0.0 ? ceil(p) - 1.0 : floor(p));
+  const double down = floor_of(p);
+  Py_ssize_t c = (Py_ssize_t)(d < 0.0 && down == p ? p - 1.0 : down);
   if (c < 0) {
     c = 0;
   }
@@ -107,41 +118,55 @@ static double segment_integral(const Field * f, double x0, double y0, double x1,
   x1 = clip(x1, w);
   y1 = clip(y1, h);
   const double dx = x1 - x0, dy = y1 - y0;
-  const double length = sqrt(dx * dx + dy * dy);
-  if (length == 0.0) {
+  if (dx == 0.0 && dy == 0.0) {
     return 0.0;
   }
-  if (dx == 0.0 && x0 == floor(x0)) {
+  if (dx == 0.0 && x0 == floor_of(x0)) {
     return along_line(f, 1, x0, y0, y1);
   }
-  if (dy == 0.0 && y0 == floor(y0)) {
+  if (dy == 0.0 && y0 == floor_of(y0)) {
     return along_line(f, 0, y0, x0, x1);
   }
-  Py_ssize_t col = first_cell(x0, dx, f->width), row = first_cell(y0, dy, f->height);
+  const double length = sqrt(dx * dx + dy * dy);
+  const Py_ssize_t width = f->width, height = f->height;
+  Py_ssize_t col = first_cell(x0, dx, width), row = first_cell(y0, dy, height);
   const Py_ssize_t step_col = dx > 0.0 ? 1 : -1, step_row = dy > 0.0 ? 1 : -1;
+  // t of the next column / row line crossed, and the t between two of them
+  double tx = dx != 0.0 ? ((double)(col + (dx > 0.0)) - x0) / dx : INFINITY;
+  double ty = dy != 0.0 ? ((double)(row + (dy > 0.0)) - y0) / dy : INFINITY;
+  const double step_tx = dx != 0.0 ? 1.0 / fabs(dx) : INFINITY;
+  const double step_ty = dy != 0.0 ? 1.0 / fabs(dy) : INFINITY;
+  const uint8_t * values = f->values;
+  const double * rate = f->rate;
+  Py_ssize_t index = row * width + col;
   double t = 0.0, acc = 0.0;
   // Each step crosses a grid line, so a segment takes at most |dx| + |dy| + 2 of them; the
   // bound only guards against a rounding that would otherwise never reach t = 1.
   const double most = fabs(dx) + fabs(dy) + 4.0;
   for (double steps = 0.0; steps < most; steps += 1.0) {
-    const double tx = dx != 0.0 ? ((double)(col + (dx > 0.0)) - x0) / dx : INFINITY;
-    const double ty = dy != 0.0 ? ((double)(row + (dy > 0.0)) - y0) / dy : INFINITY;
-    double next = tx < ty ? tx : ty;
-    if (next > 1.0) {
-      next = 1.0;
-    }
-    if (next > t) {
-      acc += (next - t) * rate_at(f, col, row);
-      t = next;
-    }
-    if (t >= 1.0) {
+    const double next = tx < ty ? tx : ty;
+    if (next >= 1.0) {
+      acc += (1.0 - t) * rate[values[index]];
       break;
     }
-    if (tx <= ty && col + step_col >= 0 && col + step_col < f->width) {
-      col += step_col;
+    if (next > t) {
+      acc += (next - t) * rate[values[index]];
+      t = next;
     }
-    if (ty <= tx && row + step_row >= 0 && row + step_row < f->height) {
+    // a crossing through a corner steps both ways at once (the two other cells get none);
+    // a step off the map can only be rounding at the segment's far end: stop there
+    if (tx == next) {
+      col += step_col;
+      tx += step_tx;
+      index += step_col;
+    }
+    if (ty == next) {
       row += step_row;
+      ty += step_ty;
+      index += step_row * width;
+    }
+    if (col < 0 || col >= width || row < 0 || row >= height) {
+      break;
     }
   }
   return acc * length;

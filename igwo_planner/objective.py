@@ -75,8 +75,10 @@ class PathEvaluation:
     """
     The ingredients of the objective per agent, each (n,).
 
-    ``length`` in metres, ``cost`` the J of :mod:`igwo_planner.path_cost` (the same array
-    as ``length`` when the objective's cost is inactive, e.g. w = 0), ``n_obstacles`` nO.
+    ``length`` in metres, ``cost`` the J of :mod:`igwo_planner.path_cost` of each
+    collision-free path (the length of a colliding one, which no scorer ranks by J: the
+    integral is skipped for it; the same array as ``length`` when the objective's cost is
+    inactive, e.g. w = 0), ``n_obstacles`` nO.
     """
 
     length: np.ndarray
@@ -192,8 +194,11 @@ class PathObjective:
                                                self._goal_cells)
         length *= self.grid.resolution
         cost = length
-        if self.cost.active:
-            cost = length + self.cost.extra(interior, self._start_cells, self._goal_cells)
+        if self.cost.active:  # only collision-free paths need J (colliding ones rank by L)
+            feasible = n_obstacles == 0
+            cost = length.copy()
+            cost[feasible] += self.cost.extra(interior[feasible], self._start_cells,
+                                              self._goal_cells)
         return PathEvaluation(length, cost, n_obstacles)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:

@@ -207,22 +207,6 @@ def path_integrals(values: np.ndarray, rate: np.ndarray, interior: np.ndarray,
     return per_segment.reshape(n, -1).sum(axis=1)
 
 
-def move_footprint(dc: int, dr: int) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return the cells (col, row offsets from the source cell) a grid move crosses, and lengths.
-
-    The move is the centre-to-centre segment (0.5, 0.5) -> (dc + 0.5, dr + 0.5) in cells; its
-    exact J on a field is ``hypot(dc, dr) + sum(length_k * rate[v[cell + offset_k]])`` (cell
-    units), the edge cost the seed's grid search uses.  Centres lie off the grid lines, so
-    the edge rule never applies; cells met only at a corner get no length and are left out.
-    """
-    pad = max(abs(dc), abs(dr)) + 1
-    p0 = np.array([[pad + 0.5, pad + 0.5]])
-    _, length, cell, _ = _pieces(p0, p0 + np.array([dc, dr]), 2 * pad + 1, 2 * pad + 1)
-    keep = length > 0.0
-    return cell[keep] - pad, length[keep]
-
-
 class PathCost:
     """
     J of world segments and paths on one grid for one weight and unknown cost.
@@ -259,8 +243,8 @@ class PathCost:
         """
         Return the values and scale s of the seed's costed grid search (active cost only).
 
-        A move then costs ``length + s * sum(length_k * v_k)`` (cells): its J over the
-        resolution, as :func:`move_footprint` prices it.
+        A move then costs ``length + s * sum(length_k * v_k)`` (cells) over its footprint
+        (:data:`igwo_planner.planning.seeding.MOVES`): its J over the resolution.
         """
         return cost_field(self.grid).search_values(self.unknown_cost), self.weight / 100.0
 

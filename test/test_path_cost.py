@@ -153,16 +153,7 @@ def test_the_kernel_refuses_wrong_buffers_with_a_named_error() -> None:
         _path_cost.segment_integrals(values, rate, p, p, np.empty(2))
     with pytest.raises(TypeError, match='out'):
         _path_cost.path_integrals(values, rate, p.reshape(1, -1), p[0], p[0],
-                                  np.empty(1)[::1].copy().view(np.int64))
-
-
-def test_move_footprints_cover_the_move_exactly() -> None:
-    for dc, dr in ((1, 0), (0, 1), (1, 1), (2, 1), (1, -2), (3, 2), (3, -1)):
-        cells, lengths = path_cost.move_footprint(dc, dr)
-        assert lengths.sum() == pytest.approx(math.hypot(dc, dr))
-        assert np.all(lengths > 0) and len({tuple(c) for c in cells}) == len(cells)
-    cells, lengths = path_cost.move_footprint(1, 1)  # through the corner: two cells only
-    assert sorted(map(tuple, cells)) == [(0, 0), (1, 1)]
+                                  np.empty(1).view(np.int64))
 
 
 def test_grid_keeps_values_only_when_a_free_cell_has_one() -> None:

@@ -119,6 +119,15 @@ class PlanConfig:
         iterations (median, p90 and worst within 1e-4) in 0.35-0.40 x the time; 20 was
         faster still but left a few paper-map queries 5e-4 longer (bench/planners.py rows).
         Set ``stall_iterations=0`` for the paper's fixed 200 iterations.
+    stall_relative
+        With an active cost (``cost_weight`` > 0 on a grid with values), the stall test's
+        tolerance is also at least this fraction of the best J.  Why: a cost-aware optimum
+        lies on the smooth slopes of the cost field, not on obstacle corners, and IGWO
+        keeps shaving hundred-thousandths of J off it for hundreds of iterations (depot and
+        tb3_sandbox with Nav2 inflation costs: within 1e-4 of the final J after 0-130
+        iterations, within 1e-5 only after 35-180), which tripled the plan time for
+        nothing a path shows.  Default 1e-4; 0 keeps the absolute tolerance alone.  w = 0
+        plans do not use it.
     search_region
         Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
         the bounding box, clipped to the map and grown by two cells, of the ellipse with
@@ -159,6 +168,7 @@ class PlanConfig:
     seed_refine: int = 4
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
+    stall_relative: float = 1e-4
     search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
 
@@ -184,13 +194,13 @@ class PlanConfig:
                     or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
-                     'goal_tolerance', 'stall_tolerance'):
+                     'goal_tolerance', 'stall_tolerance', 'stall_relative'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                     or math.isnan(value):
                 raise ValueError(f'{name} must be a number, got {value!r}')
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance',
-                     'stall_tolerance'):
+                     'stall_tolerance', 'stall_relative'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(

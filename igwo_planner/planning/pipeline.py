@@ -294,7 +294,7 @@ def _optimize(objective: PathObjective, config: PlanConfig, initial: np.ndarray 
     """Run the optimizer with the per-iteration callback: progress, cancel, time, stall."""
     best_seen = [math.inf]
     ended = _Ending()
-    stalled = _stall_rule(config, objective.grid.resolution)
+    stalled = _stall_rule(config, objective.grid.resolution, objective.cost.active)
 
     def feasible(x: np.ndarray) -> bool:
         return bool(objective.evaluate(x[None]).feasible[0])
@@ -396,8 +396,8 @@ def informed_region(grid: Grid, start: np.ndarray, goal: np.ndarray,
     return float(low[0]), float(high[0]), float(low[1]), float(high[1])
 
 
-def _stall_rule(config: PlanConfig,
-                resolution: float) -> Callable[[float, Callable[[], bool]], bool] | None:
+def _stall_rule(config: PlanConfig, resolution: float,
+                costly: bool) -> Callable[[float, Callable[[], bool]], bool] | None:
     """
     Return the stall test of ``PlanConfig.stall_iterations``, or None when the rule is off.
 
@@ -406,17 +406,20 @@ def _stall_rule(config: PlanConfig,
     ``stall_iterations`` iterations improved the best by less than ``stall_tolerance *
     resolution`` and the best path is collision-free.  The best is J, in metres of
     length-equivalent cost (1 + w v / 100 per metre), so the tolerance keeps its meaning
-    of a length gained at w = 0 and of that much cost saved otherwise.
+    of a length gained at w = 0 and of that much cost saved otherwise; with an active cost
+    (``costly``) it is at least ``stall_relative`` of the best J too.
     """
     window = config.stall_iterations
     if window <= 0:
         return None
     tolerance = config.stall_tolerance * resolution
+    relative = config.stall_relative if costly else 0.0
     history: deque[float] = deque(maxlen=window + 1)
 
     def stalled(best: float, feasible: Callable[[], bool]) -> bool:
         history.append(best)
-        return len(history) > window and history[0] - best < tolerance and feasible()
+        return len(history) > window and history[0] - best < max(
+            tolerance, relative * best) and feasible()
 
     return stalled
 
