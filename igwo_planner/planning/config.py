@@ -28,6 +28,7 @@ from typing import Any
 
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
+from igwo_planner.path_cost import validate_cost_settings
 import numpy as np
 
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
@@ -52,6 +53,14 @@ class PlanConfig:
         grid path when that is larger.
     objective, penalty
         'default' or 'paper' (eq. 11) and its P; see :mod:`igwo_planner.objective`.
+    cost_weight, unknown_cost
+        w >= 0 of the path cost ``J = integral of (1 + w v / 100) ds``, v the cell value
+        under the path (:mod:`igwo_planner.path_cost`), and the value (0-100) an unknown
+        cell counts as when the grid keeps unknown cells traversable.  Default 0 and 0: J
+        is the length and plans are the shortest-path ones, bit for bit.  At w = 1 a metre
+        through a cell of value 50 costs 1.5 m; on a Nav2 costmap (inflation costs 1-98)
+        w plays the part of Smac 2D's ``cost_penalty`` and NavFn's ``cost_factor`` (see the
+        README).  Blocked cells stay blocked whatever w.
     seed
         int for a reproducible plan (same seed, same path, unless a time limit cut the run
         short); None draws one (reported in :attr:`PlanResult.seed`).
@@ -85,6 +94,19 @@ class PlanConfig:
         iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
         A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
         Default 20 (0 before issue 12).
+    seed_refine
+        The largest k by which the seed's fine grid search splits each cell (k x k
+        sub-cells, blocked where the cell is), taken as large as keeps the split grid
+        within :data:`igwo_planner.planning.seeding.REFINED_MAX_CELLS` (1: no split).
+        Why: the search walks cell centres, which stay half a cell off the obstacle
+        corners a shortest path bends at; through a passage one or two cells wide that
+        slack is a larger share of the path than round the open side of an obstacle, so
+        the search can pick the longer homotopy class, which tightening and IGWO never
+        leave.  Split 4 x 4 the centres come within an eighth of a cell.  Default 4: on
+        200 fresh paper-like maps (seeds 5000-5199) the p90 length ratio to the exact
+        optimum goes from 1.0003 to 1.0001 and the worst from 1.026 to 1.006 (bench/
+        planning.py's ``fresh`` section); maps above REFINED_MAX_CELLS (every Nav2 map
+        and large map here) are not split, their plans unchanged.
     stall_iterations, stall_tolerance
         Stop before ``iterations`` once the best feasible length has improved by less than
         ``stall_tolerance`` cells (times the resolution) over the last
@@ -97,6 +119,15 @@ class PlanConfig:
         iterations (median, p90 and worst within 1e-4) in 0.35-0.40 x the time; 20 was
         faster still but left a few paper-map queries 5e-4 longer (bench/planners.py rows).
         Set ``stall_iterations=0`` for the paper's fixed 200 iterations.
+    stall_relative
+        With an active cost (``cost_weight`` > 0 on a grid with values), the stall test's
+        tolerance is also at least this fraction of the best J.  Why: a cost-aware optimum
+        lies on the smooth slopes of the cost field, not on obstacle corners, and IGWO
+        keeps shaving hundred-thousandths of J off it for hundreds of iterations (depot and
+        tb3_sandbox with Nav2 inflation costs: within 1e-4 of the final J after 0-130
+        iterations, within 1e-5 only after 35-180), which tripled the plan time for
+        nothing a path shows.  Default 1e-4; 0 keeps the absolute tolerance alone.  w = 0
+        plans do not use it.
     search_region
         Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
         the bounding box, clipped to the map and grown by two cells, of the ellipse with
@@ -121,6 +152,8 @@ class PlanConfig:
     waypoints: int = 20
     objective: str = 'default'
     penalty: float = 10.0
+    cost_weight: float = 0.0
+    unknown_cost: float = 0.0
     seed: int | None = None
     max_planning_time: float = 5.0
     cancel: Callable[[], bool] | None = None
@@ -132,8 +165,10 @@ class PlanConfig:
     goal_tolerance: float = 0.0
     seed_neighbours: tuple[int, ...] = (32,)
     seed_tighten: int = 20
+    seed_refine: int = 4
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
+    stall_relative: float = 1e-4
     search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
 
@@ -144,25 +179,28 @@ class PlanConfig:
                              f'{tuple(optim.ALGORITHMS)}')
         if self.objective not in OBJECTIVES:
             raise ValueError(f'unknown objective {self.objective!r}; choose from {OBJECTIVES}')
+        problem = validate_cost_settings(self.cost_weight, self.unknown_cost)
+        if problem is not None:
+            raise ValueError(problem)
         if self.init not in INIT_MODES:
             raise ValueError(f'unknown init {self.init!r}; choose from {INIT_MODES}')
         if self.search_region not in SEARCH_REGIONS:
             raise ValueError(f'unknown search_region {self.search_region!r}; choose from '
                              f'{SEARCH_REGIONS}')
         for name, low in (('agents', 1), ('iterations', 0), ('waypoints', 2),
-                          ('seed_tighten', 0), ('stall_iterations', 0)):
+                          ('seed_tighten', 0), ('seed_refine', 1), ('stall_iterations', 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
-                     'goal_tolerance', 'stall_tolerance'):
+                     'goal_tolerance', 'stall_tolerance', 'stall_relative'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                     or math.isnan(value):
                 raise ValueError(f'{name} must be a number, got {value!r}')
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance',
-                     'stall_tolerance'):
+                     'stall_tolerance', 'stall_relative'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(

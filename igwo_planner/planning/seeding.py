@@ -17,30 +17,31 @@ The grid-search seed of ``init='grid'``: a feasible polyline start -> goal, shor
 
 Per grid (built lazily, cached for as long as the grid lives, see :data:`grid_index`):
 the 4-connected components of the free cells, which decide at once whether any
-collision-free path exists, and the search graph.  Four-connected because under the
-closed-cell rule two free cells that share only a corner are joined only if one of the two
-other cells at that corner is free too.
+collision-free path exists.  Four-connected because under the closed-cell rule two free
+cells that share only a corner are joined only if one of the two other cells at that
+corner is free too.
 
 Per query (:func:`grid_polyline`): A* on the free cells, 8-connected (or 16, 32) without
 corner cutting (every move is collision-free under the closed-cell rule).  The search and
 the labelling are the C extension :mod:`igwo_planner.planning._grid_search` over an
-implicit graph, :class:`SearchGraph` (one mask per move, built with numpy): scipy's
-``ndimage.label`` and ``csgraph.dijkstra`` did the same, but cost ~0.5 s to import and a
-CSR graph to build, a first plan several times as slow as the next (issue 12 part 2).
-Maps above
-:data:`FINE_SEARCH_MAX_CELLS` are searched on a coarse grid of about :data:`COARSE_NODES`
-cells (a coarse cell is free when all its cells are), joined to start and goal by a small
-fine search (:func:`coarse_polyline`); a passage too narrow for it makes the search retry
-with the factor halved, then on the full grid.  :func:`string_pull` then shortcuts the
-polyline with the exact collision test.
+implicit graph, :class:`SearchGraph`: a move is checked against the blocked mask on the
+fly through its footprint (the cells its segment meets), so a graph costs no memory per
+cell and no time to build, and the same footprint with the length inside each cell
+prices a move on a cost field.  Maps above :data:`FINE_SEARCH_MAX_CELLS` are searched on a
+coarse grid of about :data:`COARSE_NODES` cells (a coarse cell is free when all its cells
+are), joined to start and goal by a small fine search (:func:`coarse_polyline`); a passage
+too narrow for it makes the search retry with the factor halved, then on the full grid.
+:func:`string_pull` then shortcuts the polyline with the exact collision test.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import math
 
 from igwo_planner.collision import segments_collide
 from igwo_planner.grid import Grid
+from igwo_planner.path_cost import PathCost
 from igwo_planner.per_grid import PerGrid
 from igwo_planner.planning import _grid_search
 import numpy as np
@@ -49,44 +50,74 @@ import numpy as np
 #: grid of about COARSE_NODES cells (each coarse cell f x f fine cells, free if all are).
 FINE_SEARCH_MAX_CELLS = 400_000
 COARSE_NODES = 100_000
+#: The fine search of a small map may split its cells k x k (``PlanConfig.seed_refine``)
+#: while the split grid has at most this many cells (a paper map: 20 x 20 split 4 x 4).
+REFINED_MAX_CELLS = 65_536
 
 
 class CoarseGrid:
-    """A coarse copy of the free space: factor, mask, search graph, components."""
+    """A coarse copy of the blocked mask: factor, mask, search graph, components."""
 
-    def __init__(self, free: np.ndarray, factor: int) -> None:
-        height, width = free.shape
+    def __init__(self, blocked: np.ndarray, factor: int) -> None:
+        height, width = blocked.shape
         rows, cols = -(-height // factor), -(-width // factor)
-        padded = np.zeros((rows * factor, cols * factor), dtype=bool)
-        padded[:height, :width] = free
+        padded = np.ones((rows * factor, cols * factor), dtype=bool)  # off the map: blocked
+        padded[:height, :width] = blocked
         self.factor = factor
-        self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
-        self.graph = SearchGraph(self.free)
-        self.labels = _components(self.free)
+        self.blocked = padded.reshape(rows, factor, cols, factor).any(axis=(1, 3))
+        self.graph = SearchGraph(self.blocked)
+        self.labels = _components(self.blocked)
 
 
 class GridIndex:
     """Free-space components and search graphs of one grid, built lazily and cached."""
 
     def __init__(self, grid: Grid) -> None:
-        free = ~grid.blocked
-        self.labels = _components(free)
-        self.free = free
-        self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
-            math.sqrt(free.size / COARSE_NODES))
-        self._graphs: dict[int, SearchGraph] = {}
+        self.blocked = grid.blocked
+        self.labels = _components(self.blocked)
+        self.factor = 1 if self.blocked.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
+            math.sqrt(self.blocked.size / COARSE_NODES))
+        self._graphs: dict[tuple[int, int], SearchGraph] = {}
         self._coarse: dict[int, CoarseGrid] = {}
 
-    def graph_of(self, neighbours: int) -> SearchGraph:
-        """Return the 8-, 16- or 32-connected search graph (see :func:`_moves`), cached."""
-        if neighbours not in self._graphs:
-            self._graphs[neighbours] = SearchGraph(self.free, neighbours)
-        return self._graphs[neighbours]
+    def graph_of(self, neighbours: int, split: int = 1,
+                 cost: PathCost | None = None) -> SearchGraph:
+        """
+        Return the 8-, 16- or 32-connected search graph (see :class:`Moves`), cached.
+
+        With ``split`` k > 1, of the grid whose cells are split k x k (each sub-cell
+        blocked where its cell is): see :meth:`split_of`.  With an active ``cost``, the
+        same graph pricing each move by its J (the values split alike; built per call,
+        which costs a reference on an unsplit grid and a copy of a small one otherwise).
+        """
+        if (neighbours, split) not in self._graphs:
+            blocked = self.blocked if split == 1 else np.kron(
+                self.blocked, np.ones((split, split), dtype=bool))
+            self._graphs[neighbours, split] = SearchGraph(blocked, neighbours)
+        graph = self._graphs[neighbours, split]
+        if cost is None or not cost.active:
+            return graph
+        values, scale = cost.search_values()
+        if split > 1:
+            values = np.kron(values, np.ones((split, split), dtype=np.uint8))
+        return SearchGraph(graph.blocked, neighbours, values, scale)
+
+    def split_of(self, refine: int) -> int:
+        """
+        Return the split k <= ``refine`` of the fine search: k x k sub-cells per cell.
+
+        As large as keeps the split grid within :data:`REFINED_MAX_CELLS`; 1 on maps
+        searched coarse.  A sub-cell path is a cell path at 1 / k of the resolution: its
+        moves touch a sub-cell of a blocked cell exactly when they touch the cell.
+        """
+        if self.factor > 1:
+            return 1
+        return max(1, min(refine, math.isqrt(REFINED_MAX_CELLS // self.blocked.size)))
 
     def coarse(self, factor: int) -> CoarseGrid:
         """Return the coarse search grid of a factor (> 1), built on first use."""
         if factor not in self._coarse:
-            self._coarse[factor] = CoarseGrid(self.free, factor)
+            self._coarse[factor] = CoarseGrid(self.blocked, factor)
         return self._coarse[factor]
 
     def factors(self) -> list[int]:
@@ -103,22 +134,34 @@ class GridIndex:
 grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 
-def _components(free: np.ndarray) -> np.ndarray:
-    """Label the 4-connected components of the free cells (0 = blocked)."""
-    labels = np.empty(free.shape, dtype=np.int32)
-    _grid_search.label4(np.ascontiguousarray(free), labels)
+def _components(blocked: np.ndarray) -> np.ndarray:
+    """
+    Label the 4-connected components of the free cells (0 = blocked).
+
+    The labels take the smallest unsigned type that holds their count (one byte per cell
+    on most maps instead of four); they are only ever compared with each other.
+    """
+    labels = np.empty(blocked.shape, dtype=np.int32)
+    count = _grid_search.label4(np.ascontiguousarray(blocked), labels)
+    for dtype in (np.uint8, np.uint16):
+        if count <= np.iinfo(dtype).max:
+            return labels.astype(dtype)
     return labels
 
 
-def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
+def _footprint(dc: int, dr: int) -> tuple[tuple[int, int, float], ...]:
     """
     Return the cells (col, row offsets) whose closed square the centre-to-centre move meets.
 
-    Liang-Barsky clipping of the segment (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each
-    cell of its bounding box, boundaries included (the closed-cell rule: touching a blocked
-    cell, even at a corner, is a collision).  Once per move at import, a handful of cells.
+    With each, the length of the move inside it.  Liang-Barsky clipping of the segment
+    (0.5, 0.5) -> (dc + 0.5, dr + 0.5) against each cell of its bounding box, boundaries
+    included (the closed-cell rule: touching a blocked cell, even at a corner, is a
+    collision; a corner touch has length 0).  A centre-to-centre segment never runs along
+    a cell edge (its lines sit at half-integers where it is axis-parallel), so the lengths
+    add up to the move's.  Once per move at import, a handful of cells.
     """
     cells = []
+    size = math.hypot(dc, dr)
     for col in range(min(0, dc), max(0, dc) + 1):
         for row in range(min(0, dr), max(0, dr) + 1):
             low, high = 0.0, 1.0
@@ -130,70 +173,89 @@ def _swept(dc: int, dr: int) -> tuple[tuple[int, int], ...]:
                 t0, t1 = sorted(((lo - start) / delta, (hi - start) / delta))
                 low, high = max(low, t0), min(high, t1)
             if low <= high:
-                cells.append((col, row))
+                cells.append((col, row, (high - low) * size))
     return tuple(cells)
 
 
-def _moves(neighbours: int) -> tuple[tuple[int, int, float, tuple[tuple[int, int], ...]], ...]:
+class Moves:
     """
-    Return half the moves of a 8-, 16- or 32-connected grid (the reverses are implied).
+    Half the moves of a 8-, 16- or 32-connected grid (the reverses are implied), as arrays.
 
-    A move (dc, dr) with coprime components, its length and the cells it sweeps.  More
-    directions bring the grid metric closer to the Euclidean one: the octile distance of
-    the 8-connected grid is up to 8 % long, so its shortest path can pick the wrong side of
-    an obstacle when the two sides differ by less; 16 directions cut that to 2.7 %, 32 to
-    about 1 %.
+    Moves (dc, dr) with coprime components.  More directions bring the grid metric closer
+    to the Euclidean one: the octile distance of the 8-connected grid is up to 8 % long, so
+    its shortest path can pick the wrong side of an obstacle when the two sides differ by
+    less; 16 directions cut that to 2.7 %, 32 to about 1 %.  Move m's footprint (see
+    :func:`_footprint`) is ``cells[first[m]:first[m + 1]]``, with ``lengths``.
     """
-    reach = {8: 1, 16: 2, 32: 3}[neighbours]
-    out = []
-    for dc in range(0, reach + 1):
-        for dr in range(-reach, reach + 1):
-            if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
-                continue
-            out.append((dc, dr, math.hypot(dc, dr), _swept(dc, dr)))
-    return tuple(out)
+
+    def __init__(self, neighbours: int) -> None:
+        reach = {8: 1, 16: 2, 32: 3}[neighbours]
+        moves, footprints = [], []
+        for dc in range(0, reach + 1):
+            for dr in range(-reach, reach + 1):
+                if (dc == 0 and dr <= 0) or math.gcd(dc, dr) != 1:
+                    continue
+                moves.append((dc, dr))
+                footprints.append(_footprint(dc, dr))
+        self.moves = np.array(moves, dtype=np.int32)
+        self.first = np.cumsum([0] + [len(f) for f in footprints]).astype(np.int32)
+        flat = [cell for footprint in footprints for cell in footprint]
+        self.cells = np.array([(c, r) for c, r, _ in flat], dtype=np.int32)
+        self.lengths = np.array([length for _, _, length in flat], dtype=float)
 
 
 #: The seed search's neighbourhoods (``PlanConfig.seed_neighbours``), moves precomputed.
-MOVES = {n: _moves(n) for n in (8, 16, 32)}
+MOVES = {n: Moves(n) for n in (8, 16, 32)}
 
 
 class SearchGraph:
     """
     The moves between free cells whose centre-to-centre segment sweeps only free cells.
 
-    Implicit: ``masks[m]`` marks the cells from which half-move ``moves[m] = (dc, dr)`` is
-    allowed (the reverse move from a cell is allowed when the forward one is from its
-    target), one byte per cell and move, built with a few numpy calls per move.
+    Implicit: the compiled search checks each move's footprint against ``blocked`` as it
+    goes, so the graph holds only a reference to the mask.  With ``values`` ((H, W) uint8
+    or float32, >= 0) and ``cost_scale`` s > 0 a move costs its length plus s times the
+    integral of the values along it (sum over its footprint of the length inside each
+    cell times the cell's value); otherwise its length.
     """
 
-    def __init__(self, free: np.ndarray, neighbours: int = 8) -> None:
-        height, width = free.shape
-        pad = 3
-        padded = np.zeros((height + 2 * pad, width + 2 * pad), dtype=bool)
-        padded[pad:pad + height, pad:pad + width] = free
-        moves = MOVES[neighbours]
-        self.masks = np.empty((len(moves), height, width), dtype=bool)
-        for mask, (_, _, _, swept) in zip(self.masks, moves, strict=True):
-            mask[:] = free  # the padding is blocked: targets off the map drop out
-            for col, row in swept:
-                mask &= padded[pad + row:pad + row + height, pad + col:pad + col + width]
-        self.masks = self.masks.reshape(len(moves), -1)
-        self.moves = np.array([(dc, dr) for dc, dr, _, _ in moves], dtype=np.int32)
-        self.width = width
-        self.height = height
+    def __init__(self, blocked: np.ndarray, neighbours: int = 8,
+                 values: np.ndarray | None = None, cost_scale: float = 0.0) -> None:
+        self.blocked = np.ascontiguousarray(blocked)
+        self.height, self.width = self.blocked.shape
+        table = MOVES[neighbours]
+        self.moves = table.moves
+        self._table = table
+        if values is not None:
+            values = np.ascontiguousarray(values)
+            if values.shape != self.blocked.shape or values.dtype not in (np.uint8,
+                                                                          np.float32):
+                raise ValueError(f'values must be a {self.blocked.shape} uint8 or float32 '
+                                 f'array, got {values.dtype} {values.shape}')
+            if values.dtype == np.float32 and not (np.isfinite(values).all()
+                                                   and values.min(initial=0.0) >= 0.0):
+                raise ValueError('values must be finite and >= 0 (the A* heuristic is the '
+                                 'straight-line length)')
+        if not (math.isfinite(cost_scale) and cost_scale >= 0.0):
+            raise ValueError(f'cost_scale must be finite and >= 0, got {cost_scale!r}')
+        self.values = values
+        self.cost_scale = float(cost_scale)
 
     def shortest(self, source: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """Return the (col, row) cells of a shortest path source -> target, or None (A*)."""
-        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
-                                      self._node(source), self._node(target), None)
-        return None if found is None else self._cells(found)
+        return self._search(self._node(source), self._node(target), None)
 
     def nearest(self, source: np.ndarray, targets: np.ndarray) -> np.ndarray | None:
         """Return the cells of a shortest path from source to the nearest True of targets."""
-        found = _grid_search.shortest(self.masks, self.moves, self.width, self.height,
-                                      self._node(source), 0,
-                                      np.ascontiguousarray(targets, dtype=bool).reshape(-1))
+        return self._search(self._node(source), 0,
+                            np.ascontiguousarray(targets, dtype=bool))
+
+    def _search(self, source: int, target: int,
+                targets: np.ndarray | None) -> np.ndarray | None:
+        table = self._table
+        found = _grid_search.shortest(self.blocked, table.moves, table.first, table.cells,
+                                      table.lengths, source, target, targets, self.values,
+                                      self.cost_scale)
         return None if found is None else self._cells(found)
 
     def _node(self, cell: np.ndarray) -> int:
@@ -212,14 +274,14 @@ def _to_coarse(index: GridIndex, coarse: CoarseGrid, cell: np.ndarray) -> np.nda
     finds the nearest reachable fine cell lying in a free coarse cell.
     """
     factor = coarse.factor
-    height, width = index.free.shape
+    height, width = index.blocked.shape
     col, row = int(cell[0]), int(cell[1])
     for half in (2 * factor, 4 * factor, 8 * factor):
         c0, c1 = max(col - half, 0), min(col + half + 1, width)
         r0, r1 = max(row - half, 0), min(row + half + 1, height)
-        inside = coarse.free[np.arange(r0, r1)[:, None] // factor,
-                             np.arange(c0, c1)[None, :] // factor]
-        path = SearchGraph(index.free[r0:r1, c0:c1]).nearest(
+        inside = ~coarse.blocked[np.arange(r0, r1)[:, None] // factor,
+                                 np.arange(c0, c1)[None, :] // factor]
+        path = SearchGraph(index.blocked[r0:r1, c0:c1]).nearest(
             np.array([col - c0, row - r0]), inside)
         if path is not None:
             return path + np.array([c0, r0])
@@ -256,12 +318,16 @@ def coarse_polyline(index: GridIndex, coarse: CoarseGrid, grid: Grid, start_cell
 
 def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndarray,
                   start_cell: np.ndarray, goal_cell: np.ndarray,
-                  neighbours: int = 8) -> np.ndarray:
+                  neighbours: int = 8, refine: int = 1,
+                  cost: PathCost | None = None) -> np.ndarray:
     """
     Return a feasible world polyline start -> goal from the grid search (see module).
 
-    ``neighbours`` (8, 16 or 32) is the fine search's connectivity; the coarse search of a
-    large map stays 8-connected.
+    ``neighbours`` (8, 16 or 32) is the fine search's connectivity, ``refine`` the largest
+    split of its cells (:meth:`GridIndex.split_of`); the coarse search of a large map stays
+    8-connected, and prices moves by length (its coarse cells have no single value).
+    With an active ``cost`` the fine search is the cheapest path by J: each move costs the
+    exact J of its segment.
     """
     middle = None
     for factor in index.factors():  # halve the factor when a passage is too narrow
@@ -269,21 +335,41 @@ def grid_polyline(index: GridIndex, grid: Grid, start: np.ndarray, goal: np.ndar
         if middle is not None:
             break
     if middle is None:
-        cells = index.graph_of(neighbours).shortest(start_cell, goal_cell)
-        middle = grid.cell_to_world(cells)
+        split = index.split_of(refine)
+        graph = index.graph_of(neighbours, split, cost)
+        if split == 1:
+            middle = grid.cell_to_world(graph.shortest(start_cell, goal_cell))
+        else:
+            middle = _split_search(graph, grid, start, goal, split)
     return np.vstack([start, middle, goal])
 
 
-def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.ndarray:
+def _split_search(graph: SearchGraph, grid: Grid, start: np.ndarray, goal: np.ndarray,
+                  split: int) -> np.ndarray:
+    """Return the sub-cell centres (world) of the search on a grid split ``split`` x."""
+    origin = np.array([grid.origin_x, grid.origin_y])
+    size = split / grid.resolution
+    top = np.array([graph.width - 1, graph.height - 1])
+    ends = [np.clip(np.floor((p - origin) * size), 0, top).astype(np.int64)
+            for p in (start, goal)]
+    cells = graph.shortest(*ends)
+    return (cells + 0.5) / size + origin
+
+
+def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None,
+                cost: PathCost | None = None) -> np.ndarray:
     """
     Shortcut a feasible polyline greedily (string pulling with the exact test).
 
     From each kept vertex, jump to the farthest later vertex in view (no more than
     ``reach`` vertices on, when given).  Candidates are tested in one batch per vertex
     (offsets growing by about 1.5x, then every index between the farthest visible candidate
-    and the next one), so the loop runs once per *output* vertex.
+    and the next one), so the loop runs once per *output* vertex.  With an active ``cost``
+    a shortcut must also cost no more J than the stretch of polyline it replaces: on a cost
+    field the straight chord can cross what the grid search went round.
     """
     count = points.shape[0]
+    acceptable = _acceptable_shortcuts(grid, points, cost)
     keep = [0]
     i = 0
     growth = np.unique(np.round(1.5 ** np.arange(60)).astype(np.int64))
@@ -293,8 +379,7 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.
         last = count - 1 if reach is None else min(count - 1, i + reach)
         cand = i + growth
         cand = np.unique(np.append(cand[cand < last], last))
-        visible = ~segments_collide(grid, np.broadcast_to(points[i], (cand.size, 2)),
-                                    points[cand])
+        visible = acceptable(i, cand)
         best_pos = int(np.flatnonzero(visible).max()) if visible.any() else -1
         best = int(cand[best_pos]) if best_pos >= 0 else i + 1
         upper = int(cand[best_pos + 1]) if 0 <= best_pos < cand.size - 1 else best + 1
@@ -302,13 +387,35 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None) -> np.
             between = np.arange(best + 1, upper)
             if between.size > 512:
                 between = between[np.linspace(0, between.size - 1, 512).astype(np.int64)]
-            seen = ~segments_collide(grid, np.broadcast_to(points[i], (between.size, 2)),
-                                     points[between])
+            seen = acceptable(i, between)
             if seen.any():
                 best = int(between[np.flatnonzero(seen).max()])
         keep.append(best)
         i = best
     return points[np.array(keep)]
+
+
+def _acceptable_shortcuts(grid: Grid, points: np.ndarray,
+                          cost: PathCost | None) -> Callable[[int, np.ndarray], np.ndarray]:
+    """
+    Return the test of :func:`string_pull`: may vertex i jump straight to each of ``later``.
+
+    Collision-free, and with an active cost no dearer than the polyline between them
+    (prefix sums of its segments' J).
+    """
+    def free(i: int, later: np.ndarray) -> np.ndarray:
+        return ~segments_collide(grid, np.broadcast_to(points[i], (later.size, 2)),
+                                 points[later])
+
+    if cost is None or not cost.active:
+        return free
+    along = np.concatenate([[0.0], np.cumsum(cost.segments(points[:-1], points[1:]))])
+
+    def free_and_cheaper(i: int, later: np.ndarray) -> np.ndarray:
+        chord = cost.segments(np.broadcast_to(points[i], (later.size, 2)), points[later])
+        return free(i, later) & (chord <= along[later] - along[i])
+
+    return free_and_cheaper
 
 
 #: Step fractions tried at once for each vertex by :func:`tighten` (largest free one wins).
@@ -329,7 +436,8 @@ TIGHTEN_REACH = 16
 TIGHTEN_ROUNDS = 6
 
 
-def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
+def tighten(grid: Grid, points: np.ndarray, passes: int,
+            cost: PathCost | None = None) -> np.ndarray:
     """
     Pull a feasible polyline taut within its homotopy class (an elastic band), keep it feasible.
 
@@ -338,34 +446,34 @@ def tighten(grid: Grid, points: np.ndarray, passes: int) -> np.ndarray:
     IGWO's jitter seldom wins back in its iteration budget.  Each of up to
     :data:`TIGHTEN_ROUNDS` rounds splits the segments in two (spare vertices, so that one
     vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
-    redundant with :func:`string_pull`; the rounds stop once the length gains less than a
-    hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The length never grows and
-    every segment stays collision-free.
+    redundant with :func:`string_pull`; the rounds stop once the value gains less than a
+    hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The value is J with an
+    active ``cost`` (a move is kept only if it lowers J), the length otherwise; it never
+    grows and every segment stays collision-free.
     """
+    cost = PathCost(grid) if cost is None else cost
     pts = points
-    length = _length(pts)
+    value = cost.polyline(pts)
     for _ in range(TIGHTEN_ROUNDS):
         mids = 0.5 * (pts[:-1] + pts[1:])
         split = np.empty((2 * pts.shape[0] - 1, 2))
         split[0::2], split[1::2] = pts, mids
-        pts = string_pull(grid, _band(grid, split, passes), TIGHTEN_REACH)
-        before, length = length, _length(pts)
-        if before - length < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * length):
+        pts = string_pull(grid, _band(grid, split, passes, cost), TIGHTEN_REACH, cost)
+        before, value = value, cost.polyline(pts)
+        if before - value < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * value):
             break
     return pts
 
 
-def _length(points: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(points, axis=0).T).sum())
-
-
-def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
+def _band(grid: Grid, pts: np.ndarray, passes: int, cost: PathCost) -> np.ndarray:
     """
-    Shorten every other interior vertex's two segments, ``passes`` times.
+    Lower the J (the length at w = 0) of every other interior vertex's two segments.
+
+    ``passes`` times.
 
     Candidate moves go towards the foot of the vertex's perpendicular on the chord of its
     neighbours and towards each neighbour (which lets a vertex slide round a corner whose
-    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the shortest candidate whose two
+    chord is blocked), by each of :data:`TIGHTEN_STEPS`; the cheapest candidate whose two
     segments are collision-free wins (exact test, one batch per pass and parity).  Stops
     early when no vertex gained :data:`TIGHTEN_SETTLED` cells.
     """
@@ -389,12 +497,12 @@ def _band(grid: Grid, pts: np.ndarray, passes: int) -> np.ndarray:
             ends_a, ends_b = np.repeat(a, per, axis=0), np.repeat(b, per, axis=0)
             bad = segments_collide(grid, np.vstack([ends_a, ends_b]), np.vstack([flat, flat]))
             bad = (bad[:flat.shape[0]] | bad[flat.shape[0]:]).reshape(idx.size, per)
-            length = (np.hypot(*(flat - ends_a).T) + np.hypot(*(ends_b - flat).T)).reshape(
+            value = (cost.segments(ends_a, flat) + cost.segments(flat, ends_b)).reshape(
                 idx.size, per)
-            length[bad] = np.inf
-            pick = np.argmin(length, axis=1)
-            best = length[np.arange(idx.size), pick]
-            now = np.hypot(*(v - a).T) + np.hypot(*(b - v).T)
+            value[bad] = np.inf
+            pick = np.argmin(value, axis=1)
+            best = value[np.arange(idx.size), pick]
+            now = cost.segments(a, v) + cost.segments(v, b)
             better = best < now
             pts[idx[better]] = cand[np.flatnonzero(better), pick[better]]
             if better.any():
