@@ -157,11 +157,16 @@ def _inflation_row(data: np.ndarray, occupied: np.ndarray, radius: float,
 
 # ------------------------------------------------------------------ paper setting
 class _Timers:
-    """Wall time spent in the objective, its collision test and the grid-search seeding."""
+    """
+    Wall time spent in the objective, its collision test and the grid-search seeding.
+
+    Nested calls count in both: ``collision`` is part of ``objective``, and the string
+    pulls of ``tighten`` are part of both ``tighten`` and ``string_pull``.
+    """
 
     def __init__(self) -> None:
         self.totals = {'objective': 0.0, 'collision': 0.0, 'grid_search': 0.0,
-                       'string_pull': 0.0}
+                       'string_pull': 0.0, 'tighten': 0.0}
         self._saved: list[tuple[Any, str, Any]] = []
 
     def _wrap(self, owner: Any, name: str, key: str) -> None:
@@ -182,6 +187,7 @@ class _Timers:
         self._wrap(objective, 'cell_path_counts', 'collision')
         self._wrap(seeding, 'grid_polyline', 'grid_search')
         self._wrap(seeding, 'string_pull', 'string_pull')
+        self._wrap(seeding, 'tighten', 'tighten')
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -329,16 +335,20 @@ def bench_large(queries: int, repeats: int, width: int = 1000,
     rng = np.random.default_rng(1)
     starts, goals = _pairs(grid, index.labels, queries, rng)
     rows = []
-    for k in tqdm(range(queries), desc='large map', file=sys.stderr, leave=False):
-        cpu_started = time.process_time()
-        result = plan(grid, starts[k], goals[k], PlanConfig(seed=k))
-        rows.append({'time_s': result.time_s, 'cpu_s': time.process_time() - cpu_started,
-                     'feasible': bool(result.feasible),
-                     'length_m': result.length,
-                     'length_cells': result.length / 0.03 if result.feasible else None,
-                     'waypoints': result.waypoints, 'iterations': result.iterations})
+    with _Timers() as timers:
+        for k in tqdm(range(queries), desc='large map', file=sys.stderr, leave=False):
+            cpu_started = time.process_time()
+            result = plan(grid, starts[k], goals[k], PlanConfig(seed=k))
+            rows.append({'time_s': result.time_s, 'cpu_s': time.process_time() - cpu_started,
+                         'feasible': bool(result.feasible),
+                         'length_m': result.length,
+                         'length_cells': result.length / 0.03 if result.feasible else None,
+                         'waypoints': result.waypoints, 'iterations': result.iterations})
     times = [r['time_s'] for r in rows]
     out['plan_time_s'] = _stats(times)
+    # where the time goes (nested, see _Timers): the seed is grid search + string pull +
+    # tighten, the objective is IGWO's evaluations, the rest is the optimizer and glue
+    out['time_fractions'] = {key: value / sum(times) for key, value in timers.totals.items()}
     # what the informed region buys here: the same queries with the whole map as bounds
     out['plan_time_whole_map_bounds_s'] = _stats([
         plan(grid, starts[k], goals[k], PlanConfig(seed=k, search_region='map')).time_s
@@ -472,6 +482,11 @@ def _print_large(large: dict[str, Any] | None, target: str) -> None:
           f"{large['components_s'] * 1e3:.1f} ms, search graph + tables "
           f"{large['search_graph_and_tables_s'] * 1e3:.1f} ms (factor "
           f"{large['search_factor']}); prepare() {large['prepare_s']:.3f} s")
+    fr = large.get('time_fractions')
+    if fr:
+        print(f"  time: objective {fr['objective']:.0%} (collision {fr['collision']:.0%}), "
+              f"grid search {fr['grid_search']:.0%}, tighten {fr['tighten']:.0%}, string "
+              f"pull {fr['string_pull']:.0%} (part in tighten)")
     t = large['plan_time_s']
     print(f"  plan: median {t['median']:.3f} s, p90 {t['p90']:.3f} s, max {t['max']:.3f} s"
           f" (CPU median {large['plan_cpu_s']['median']:.3f} s), success "
