@@ -15,7 +15,7 @@
 """
 Planning core benchmark: map preprocessing, the paper's setting, a large map, real maps.
 
-Sections (issue 4):
+Sections:
 
 ``grid``
     A 4000 x 4000 OccupancyGrid (the depot map tiled): conversion (thresholds, unknown
@@ -45,7 +45,7 @@ Sections (issue 4):
     reported apart, then plan time for random queries (target < 1 s) against path length
     in cells.
 ``large4000``
-    The same generator at 4000 x 4000 cells (120 m x 120 m; issue 12): ``prepare()``
+    The same generator at 4000 x 4000 cells (120 m x 120 m): ``prepare()``
     target <= 1 s, plan time p90 <= 0.25 s and no query over 0.5 s.
 ``maps``
     Completeness and quality on the shared depot.yaml and tb3_sandbox.yaml (inflation

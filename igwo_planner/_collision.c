@@ -15,12 +15,9 @@
 /*
  * igwo_planner._collision: the band walk of collision.py as compiled loops.
  *
- * Why C and not a JIT: numba's import plus the first call of a cached kernel cost ~1 s per
- * process, more than a whole plan of a usual map (issue 12, part 2); this module loads in
- * about a millisecond.  Same arithmetic as collision._band_counts_numpy, operation for
- * operation, so the counts are bit-identical (tested against it); built without FP
- * contraction (setup.py: -ffp-contract=off) so that no fused multiply-add changes a
- * rounding.  The layout of the prefix-sum tables and of the 8 x 8 block table is
+ * Same arithmetic as collision._band_counts_numpy, operation for operation, so the counts
+ * are bit-identical (tested against it); built without FP contraction (setup.py:
+ * -ffp-contract=off) so that no fused multiply-add changes a rounding.  The layout of the prefix-sum tables and of the 8 x 8 block table is
  * collision._Tables's; see collision.py for the method and the proofs.  Buffers are
  * passed in (numpy arrays through the buffer protocol: no numpy headers needed), results
  * are written into caller-allocated arrays, and the GIL is released while the loops run
@@ -40,8 +37,7 @@
 #define EPS 1e-9
 
 // floor, min and max as inline arithmetic: without SSE4.1 (the x86-64 baseline this is
-// built for) floor() and fmin()/fmax() are libm calls, which made the walk ~40 % slower
-// than a host-tuned JIT.  Exact for the finite cell coordinates the walk sees
+// built for) floor() and fmin()/fmax() are libm calls, which make the walk ~40 % slower.  Exact for the finite cell coordinates the walk sees
 // (|x| < 2^52); min/max return the first argument on ties, as Python's do.
 static inline double floor_of(double x)
 {
@@ -74,7 +70,9 @@ typedef struct {
   double height;
 } Tables;
 
-// Whether a box of cells may hold a blocked cell (0: certainly none); see _box_blocked_py.
+// Whether a box of cells may hold a blocked cell (0: certainly none): four lookups in the
+// summed-area table of 8 x 8 block counts (collision._block_table), the box widened to
+// whole blocks, so a 0 is exact and a 1 only says "walk the bands".
 static inline int box_blocked(
   const Tables * t, double band0, double band1, double along0, double along1, int row_mode)
 {

@@ -53,16 +53,14 @@ extension :mod:`igwo_planner._collision` (``_collision.c``), which the planner u
 compiled loop also skips, exactly, every run of bands whose bounding box holds no blocked
 cell (a summed-area table of 8 x 8 block counts answers that in four lookups; chunks of 32
 bands, then 8): on large maps a long segment in open space costs its chunks instead of its
-bands, and the band walk is left to the stretches near obstacles (issue 12 part 4,
-bench/planning.py's large4000 section).  The paper's setting is bound by numpy's per-call
-overhead (600 batches of a few thousand bands per plan), so the compiled loops plan it
-several times as fast: the figures are bench/planning.py's, in
-docs/results/bench/planning.json and the README's performance table.  Why C rather than
-a JIT (numba, used before): numba's import and the first call of its cached kernels cost
-~1 s in every process, more than a whole plan (issue 12 part 2); the extension loads in a
-millisecond.  Maps wider or taller than 32 000 cells (int32 tables) run the numpy form.
-(Counting each band on bit rows of the mask instead, 16 times less memory, was tried: 2x
-slower per band on both small and 4000 x 4000 maps.)
+bands, and the band walk is left to the stretches near obstacles (bench/planning.py's
+large4000 section).  The paper's setting is bound by numpy's per-call overhead (600
+batches of a few thousand bands per plan), so the compiled loops plan it several times as
+fast: the figures are bench/planning.py's, in docs/results/bench/planning.json and the
+README's performance table (why compiled loops are a C extension: docs/architecture.md).
+Maps wider or taller than 32 000 cells (int32 tables) run the numpy form.  The tables are
+prefix sums rather than bit rows of the mask (16 times smaller) because counting a band
+on bit rows takes about twice as long, on small and 4000 x 4000 maps alike.
 """
 
 from __future__ import annotations
