@@ -144,9 +144,12 @@ def _read_yaml(path: Path) -> _Params:
     """Parse and check the map YAML (``loadMapYaml``)."""
     try:
         text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = getattr(exc, 'strerror', None) or str(exc)
-        raise MapFileError(f'cannot read map file {path}: {reason}') from None
+    except UnicodeDecodeError as exc:
+        raise MapFileError(f'cannot read map file {path}: not a text YAML file (byte '
+                           f'0x{exc.object[exc.start]:02x} at offset {exc.start} is not '
+                           'UTF-8)') from None
+    except OSError as exc:
+        raise MapFileError(f'cannot read map file {path}: {exc.strerror or exc}') from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -161,7 +164,7 @@ def _read_yaml(path: Path) -> _Params:
         raise MapFileError(f"{path}: tag 'image' missing or empty")
     image_path = Path(image)  # relative to the YAML's directory; '~' is not expanded here
     if not image_path.is_absolute():
-        image_path = path.parent / image_path
+        image_path = Path(os.path.abspath(path.parent / image_path))
 
     resolution = _number(doc, 'resolution', path)
     if resolution <= 0.0:
@@ -185,12 +188,17 @@ def _read_yaml(path: Path) -> _Params:
                    mode)
 
 
-def _read_channels(image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+def _read_channels(yaml_path: Path, image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """
     Decode the image into Q16 quanta: colour (h, w, 3) and alpha (h, w) or None.
 
-    Alpha is None when the image has no alpha channel (``img.matte()`` false).
+    Alpha is None when the image has no alpha channel (``img.matte()`` false). Every error
+    names the YAML and the image path it resolved to: a relative ``image`` tag is the usual
+    cause, and the resolved path shows where it was looked for.
     """
+    where = f'{yaml_path}: image {image_path}'
+    if image_path.is_dir():
+        raise MapFileError(f'{where} is a directory, not an image')
     try:
         with Image.open(image_path) as img:
             img.load()
@@ -201,11 +209,11 @@ def _read_channels(image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 # 16-bit grey (PGM maxval > 255, 16-bit PNG): already on the Q16 scale.
                 grey = np.asarray(img, dtype=np.float64)
                 if mode == 'I' and grey.size and grey.max() > _QUANTUM_MAX:
-                    raise MapFileError(f'image {image_path}: values exceed 16 bits')
+                    raise MapFileError(f'{where}: values exceed 16 bits')
                 colour = np.repeat(grey[..., None], 3, axis=2)
                 alpha = None
             elif mode == 'F':
-                raise MapFileError(f'image {image_path}: floating-point images are not maps')
+                raise MapFileError(f'{where}: floating-point images are not maps')
             else:
                 target = 'RGBA' if has_alpha else 'RGB'
                 pixels = np.asarray(img.convert(target), dtype=np.float64) * 257.0
@@ -214,11 +222,16 @@ def _read_channels(image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     except MapFileError:
         raise
     except FileNotFoundError:
-        raise MapFileError(f'image file not found: {image_path}') from None
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
-        raise MapFileError(f'cannot read image {image_path}: {exc}') from None
+        raise MapFileError(f'{where}: image file not found') from None
+    except UnidentifiedImageError:
+        raise MapFileError(f'{where}: cannot read image: not a picture format Pillow '
+                           'reads (PGM, PNG, ...)') from None
+    except OSError as exc:
+        raise MapFileError(f'{where}: cannot read image: {exc.strerror or exc}') from None
+    except (ValueError, SyntaxError) as exc:
+        raise MapFileError(f'{where}: cannot read image: malformed picture ({exc})') from None
     if colour.ndim != 3 or colour.shape[0] == 0 or colour.shape[1] == 0:
-        raise MapFileError(f'image {image_path}: empty image')
+        raise MapFileError(f'{where}: empty image')
     return colour, alpha
 
 
@@ -262,7 +275,7 @@ def load_map(yaml_path: str | os.PathLike[str]) -> MapData:
     if path.is_dir():
         raise MapFileError(f'{path} is a directory, not a map YAML')
     params = _read_yaml(path)
-    colour, alpha = _read_channels(params.image)
+    colour, alpha = _read_channels(path, params.image)
     cells = _convert(params, colour, alpha)
     height, width = cells.shape
     data = np.ascontiguousarray(cells[::-1]).reshape(-1)

@@ -31,9 +31,12 @@ instead of ``--origin`` (no answer: exit 1, never a default).
 
 ``--path`` is an ``igwo-plan --json`` output (its ``path``, map-frame metres, converted with
 ``--origin`` and the mission options) or a mission file (QGC WPL 110 or ``.plan``, uploaded
-as it is). Exit codes: 0 success, 1 the operation failed (no heartbeat, timeout, NACK,
-read-back differs), 2 bad input, 130 interrupted. Errors are one line on stderr; upload
-and download progress is a tqdm bar on stderr (``--quiet`` hides it).
+as it is; the path-conversion options are refused for it rather than ignored). Exit codes:
+0 success, 1 the operation failed (no heartbeat, timeout, NACK, read-back differs), 2 bad
+input, 130 interrupted. Errors are one line on stderr; with ``--json`` stdout is one JSON
+object whatever the outcome; upload and download progress is a tqdm bar on stderr
+(``--quiet`` hides it). A ``.plan`` written over an existing one keeps the sections the
+command does not write (the fence of a mission export, the mission of a fence).
 
 The upload is :mod:`igwo_planner.mission.upload`'s, which does the same from Python.
 """
@@ -41,6 +44,7 @@ The upload is :mod:`igwo_planner.mission.upload`'s, which does the same from Pyt
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 import sys
@@ -49,28 +53,31 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    BadInputError, finite, non_negative, non_negative_int, Parser, positive, run_command)
+    BadInputError, connection_url, EXIT_OK, finite, input_file, int_in, non_negative,
+    non_negative_int, output_file, Parser, positive, positive_int, run_command)
 from igwo_planner.fence import (
     build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
 from igwo_planner.grid import InvalidMapError
+from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD
 from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
-from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
+from igwo_planner.mission.files import (
+    check_plan_target, FORMATS, guess_format, MissionFileError, read_plan_home, write_mission,
+    write_plan)
 from igwo_planner.mission.items import (
     AUTOPILOTS, GeoOrigin, MISSION_TYPE_NAMES, MissionConfig, MissionConfigError, MissionItem)
 from igwo_planner.mission.origin import fetch_origin, VEHICLE_SOURCES
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionClient, MissionError, parse_signing_key, UploadResult)
-from igwo_planner.mission.upload import load, OriginRequiredError, upload, upload_fence
+from igwo_planner.mission.upload import (
+    is_mission_file, load, OriginRequiredError, upload, upload_fence)
 
-EXIT_OK = 0
 PROG = 'igwo-mission'
-
-
-def _byte(text: str) -> int:
-    value = non_negative_int(text)
-    if value > 255:
-        raise argparse.ArgumentTypeError(f'must be 0..255: {text!r}')
-    return value
+#: The path-to-mission options and their defaults; None in the parser tells "not given",
+#: so that one given for a mission file (which is sent as it is) is refused, not ignored.
+MISSION_DEFAULTS = {'altitude': 10.0, 'acceptance_radius': 1.0, 'hold': 0.0,
+                    'simplify_tolerance': 0.01}
+_MISSION_FLAGS = ('origin', 'altitude', 'acceptance_radius', 'hold', 'takeoff',
+                  'takeoff_altitude', 'rtl', 'land', 'no_simplify', 'simplify_tolerance')
 
 
 def _key(text: str) -> str:
@@ -83,19 +90,21 @@ def _key(text: str) -> str:
 
 def _add_link_options(p: argparse.ArgumentParser, required: bool = True) -> None:
     g = p.add_argument_group('link')
-    g.add_argument('--connection', required=required, metavar='URL',
+    g.add_argument('--connection', required=required, metavar='URL', type=connection_url,
                    help="pymavlink connection: 'udpin:HOST:PORT' (listen), "
                         "'udpout:HOST:PORT' (send to), 'tcp:HOST:PORT', or a serial device "
-                        'such as /dev/ttyUSB0 (with --baud)')
-    g.add_argument('--baud', type=int, default=57600, help='serial baud rate (default 57600)')
-    g.add_argument('--target-system', type=_byte, default=1,
-                   help="the vehicle's MAVLink system id (default 1)")
-    g.add_argument('--target-component', type=_byte, default=1,
-                   help="the autopilot's component id (default 1; 0 = any)")
-    g.add_argument('--source-system', type=_byte, default=255,
-                   help='our system id (default 255)')
-    g.add_argument('--source-component', type=_byte, default=190,
-                   help='our component id (default 190, mission planner)')
+                        'such as /dev/ttyUSB0 (with --baud); a string that does not parse is '
+                        'bad input (exit 2), a vehicle that does not answer a failure (1)')
+    g.add_argument('--baud', type=positive_int, default=57600,
+                   help='serial baud rate (default 57600)')
+    g.add_argument('--target-system', type=int_in(1, 255), default=1,
+                   help="the vehicle's MAVLink system id, 1..255 (default 1)")
+    g.add_argument('--target-component', type=int_in(0, 255), default=1,
+                   help="the autopilot's component id, 0..255 (default 1; 0 = any)")
+    g.add_argument('--source-system', type=int_in(1, 255), default=255,
+                   help='our system id, 1..255 (default 255)')
+    g.add_argument('--source-component', type=int_in(0, 255), default=190,
+                   help='our component id, 0..255 (default 190, mission planner)')
     g.add_argument('--signing-key', type=_key, default=None, metavar='HEX',
                    help='MAVLink 2 signing key, 32 bytes as 64 hex digits: sign everything '
                         'sent, drop unsigned or wrongly signed messages received')
@@ -110,26 +119,38 @@ def _add_link_options(p: argparse.ArgumentParser, required: bool = True) -> None
                    help='mission item timeout (default 0.25, the MAVLink spec)')
     g.add_argument('--retries', type=non_negative_int, default=5, metavar='N',
                    help='resends without progress before giving up (default 5, the spec)')
-    g.add_argument('--attempts', type=int, default=3, metavar='N',
+    g.add_argument('--attempts', type=positive_int, default=3, metavar='N',
                    help='whole-transfer attempts when the vehicle abandons one (default 3)')
     g.add_argument('--fixed-timeouts', action='store_true',
                    help='resend only after the full timeouts (no round-trip adaptation)')
     g.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
+def _add_json_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument('--json', action='store_true',
+                   help='print one JSON object instead of a line: success, message and the '
+                        "command's figures; on failure success false, reason, message and "
+                        'exit_code')
+
+
 def _add_mission_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group('path to mission (for an igwo-plan JSON --path)')
+    g = p.add_argument_group('path to mission (only for an igwo-plan JSON --path; refused '
+                             'for a mission file, which is sent as it is)')
     g.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
-                   help='WGS84 position of the map origin: degrees, degrees, metres')
-    g.add_argument('--altitude', type=finite, default=10.0, metavar='M',
-                   help='waypoint altitude above home in metres (default 10)')
-    g.add_argument('--acceptance-radius', type=non_negative, default=1.0, metavar='M',
-                   help='NAV_WAYPOINT acceptance radius (default 1)')
-    g.add_argument('--hold', type=non_negative, default=0.0, metavar='S',
-                   help='NAV_WAYPOINT hold time (default 0)')
+                   help='WGS84 position of the map origin: degrees, degrees, metres (also the '
+                        "plannedHomePosition of a .plan written)")
+    g.add_argument('--altitude', type=positive, default=None, metavar='M',
+                   help='waypoint altitude above home in metres, > 0 (default '
+                        f"{MISSION_DEFAULTS['altitude']:g})")
+    g.add_argument('--acceptance-radius', type=non_negative, default=None, metavar='M',
+                   help='NAV_WAYPOINT acceptance radius (default '
+                        f"{MISSION_DEFAULTS['acceptance_radius']:g})")
+    g.add_argument('--hold', type=non_negative, default=None, metavar='S',
+                   help=f"NAV_WAYPOINT hold time (default {MISSION_DEFAULTS['hold']:g})")
     g.add_argument('--takeoff', action='store_true', help='start with NAV_TAKEOFF')
-    g.add_argument('--takeoff-altitude', type=finite, default=None, metavar='M',
-                   help='NAV_TAKEOFF altitude above home (default --altitude)')
+    g.add_argument('--takeoff-altitude', type=positive, default=None, metavar='M',
+                   help='NAV_TAKEOFF altitude above home, > 0 (default --altitude; needs '
+                        '--takeoff)')
     end = g.add_mutually_exclusive_group()
     end.add_argument('--rtl', action='store_true', help='end with NAV_RETURN_TO_LAUNCH')
     end.add_argument('--land', action='store_true', help='end with NAV_LAND at the last point')
@@ -138,8 +159,9 @@ def _add_mission_options(p: argparse.ArgumentParser) -> None:
                         'placeholder; read-back compared as ArduPilot stores items)')
     g.add_argument('--no-simplify', action='store_true',
                    help='keep collinear interior waypoints')
-    g.add_argument('--simplify-tolerance', type=non_negative, default=0.01, metavar='M',
-                   help='max distance of a dropped point from the kept path (default 0.01)')
+    g.add_argument('--simplify-tolerance', type=non_negative, default=None, metavar='M',
+                   help='max distance of a dropped point from the kept path (default '
+                        f"{MISSION_DEFAULTS['simplify_tolerance']:g})")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -156,8 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='igwo-plan --json output, or a .plan / QGC WPL 110 mission file')
     up.add_argument('--no-verify', action='store_true',
                     help='do not read the mission back (acceptance by MISSION_ACK only)')
-    up.add_argument('--json', action='store_true',
-                    help='print the result as one JSON object instead of a line')
+    _add_json_option(up)
     _add_mission_options(up)
     _add_link_options(up)
     down = sub.add_parser('download', help="save the vehicle's mission to a file",
@@ -168,17 +189,26 @@ def build_parser() -> argparse.ArgumentParser:
                       help='file format (default from the extension of --out)')
     down.add_argument('--autopilot', choices=AUTOPILOTS, default='px4',
                       help='firmware written into a .plan (ardupilot: seq 0 is home)')
+    down.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
+                      help="a .plan's plannedHomePosition (WGS84 degrees, degrees, metres); "
+                           "default: the vehicle's HOME_POSITION, else the first item's "
+                           'position (the output says which)')
+    _add_json_option(down)
     _add_link_options(down)
     clear = sub.add_parser('clear', help="delete the vehicle's mission (or fence, rally points)",
                            description='Send MISSION_CLEAR_ALL and wait for MISSION_ACK.')
     clear.add_argument('--type', choices=tuple(MISSION_TYPE_NAMES.values()), default='mission',
                        help='what to delete: mission (default), fence or rally; the others '
                             'are left as they are')
+    _add_json_option(clear)
     _add_link_options(clear)
     current = sub.add_parser('set-current', help='set the current mission item',
-                             description='Send MISSION_SET_CURRENT, wait for MISSION_CURRENT.')
+                             description="Read the vehicle's mission count, then send "
+                             'MISSION_SET_CURRENT and wait for MISSION_CURRENT.')
     current.add_argument('--seq', required=True, type=non_negative_int,
-                         help='item sequence number')
+                         help="item sequence number, 0 .. the mission's count - 1 (a seq "
+                              'beyond it is refused, exit 2)')
+    _add_json_option(current)
     _add_link_options(current)
     export = sub.add_parser('export', help='convert a path or mission file to WPL / .plan',
                             description='Write the mission an upload would send, without a '
@@ -186,7 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument('--path', required=True, type=Path, metavar='FILE',
                         help='igwo-plan --json output, or a .plan / WPL mission file')
     export.add_argument('--format', choices=FORMATS, required=True, help='output format')
-    export.add_argument('--out', required=True, type=Path, metavar='FILE', help='output file')
+    export.add_argument('--out', required=True, type=Path, metavar='FILE',
+                        help='output file (a .plan written over an existing one keeps its '
+                             'geoFence and rallyPoints)')
+    _add_json_option(export)
     _add_mission_options(export)
     _add_fence_parser(sub)
     return p
@@ -207,9 +240,10 @@ def _add_fence_parser(sub: Any) -> None:
     where.add_argument('--origin-from', choices=VEHICLE_SOURCES,
                        help='ask the vehicle (--connection) for the map origin: its EKF '
                             'origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)')
-    fence.add_argument('--inflation', type=non_negative, default=0.2, metavar='M',
-                       help="the planner's inflation radius (default 0.2); the fence grows "
-                            'into that band only')
+    fence.add_argument('--inflation', type=non_negative, default=INFLATION_RADIUS, metavar='M',
+                       help="the planner's inflation radius (default "
+                            f'{INFLATION_RADIUS:g}, as igwo-plan and the planner node); the '
+                            'fence grows into that band only')
     fence.add_argument('--margin', type=non_negative, default=None, metavar='M',
                        help='how far the fence may grow beyond an obstacle (default half '
                             'the inflation, at most the inflation - 0.01 m)')
@@ -222,37 +256,73 @@ def _add_fence_parser(sub: Any) -> None:
     fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
                        metavar='N', help='fence items the autopilot stores (default '
                        f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
-    fence.add_argument('--occupied-threshold', type=non_negative_int, default=65,
-                       metavar='P', help='occupancy (1-100) from which a cell is an obstacle '
-                       '(default 65, as the planner)')
+    fence.add_argument('--occupied-threshold', type=int_in(1, 100),
+                       default=OCCUPIED_THRESHOLD, metavar='P',
+                       help='occupancy (1-100) from which a cell is an obstacle (default '
+                            f'{OCCUPIED_THRESHOLD}, as the planner)')
     fence.add_argument('--unknown-is-free', action='store_true',
                        help='do not fence unknown cells (the planner counts them as '
                             'obstacles by default)')
     fence.add_argument('--out', type=Path, metavar='FILE.plan',
                        help='write a QGroundControl .plan with the geoFence section instead '
-                            'of uploading')
-    fence.add_argument('--json', action='store_true',
-                       help='print the result as one JSON object instead of a line')
+                            'of uploading (an existing .plan keeps its mission and rally '
+                            'points)')
+    _add_json_option(fence)
     _add_link_options(fence, required=False)
 
 
 # ------------------------------------------------------------------------------ inputs
 
-def load_mission(args: argparse.Namespace) -> tuple[list[MissionItem], str]:
-    """Return (items, autopilot) for ``--path``: a mission file, or a path to convert."""
+def _mission_option(args: argparse.Namespace, name: str) -> Any:
+    value = getattr(args, name)
+    return MISSION_DEFAULTS[name] if value is None else value
+
+
+def _origin(values: list[float], flag: str = '--origin') -> GeoOrigin:
     try:
-        mission = None if args.origin is None else MissionConfig(
-            origin=GeoOrigin(*args.origin), altitude=args.altitude,
-            acceptance_radius=args.acceptance_radius, hold_time=args.hold,
-            takeoff=args.takeoff, takeoff_altitude=args.takeoff_altitude,
-            end='rtl' if args.rtl else 'land' if args.land else 'none',
-            autopilot=args.autopilot or 'px4', simplify=not args.no_simplify,
-            simplify_tolerance=args.simplify_tolerance)
-        return load(args.path, mission, args.autopilot)
+        return GeoOrigin(*values)
+    except MissionConfigError as exc:
+        raise BadInputError(f'{flag}: {exc}') from None
+
+
+def load_mission(args: argparse.Namespace
+                 ) -> tuple[list[MissionItem], str, tuple[float, float, float] | None]:
+    """
+    Return (items, autopilot, home) for ``--path``: a mission file, or a path to convert.
+
+    ``home`` is what a written ``.plan`` keeps as ``plannedHomePosition``: the origin for a
+    converted path, the input's own for a ``.plan``, None for a WPL file (seq 0 then).
+    """
+    input_file(args.path, '--path')
+    try:
+        mission_file = is_mission_file(args.path)
+    except MissionFileError as exc:
+        raise BadInputError(str(exc)) from None
+    given = ['--' + name.replace('_', '-') for name in _MISSION_FLAGS
+             if getattr(args, name) not in (None, False)]
+    if mission_file and given:
+        raise BadInputError(f'{", ".join(given)}: only for converting an igwo-plan path; '
+                            f'{args.path} is a mission file, sent as it is')
+    if args.takeoff_altitude is not None and not args.takeoff:
+        raise BadInputError('--takeoff-altitude needs --takeoff')
+    mission = None if args.origin is None else MissionConfig(
+        origin=_origin(args.origin), altitude=_mission_option(args, 'altitude'),
+        acceptance_radius=_mission_option(args, 'acceptance_radius'),
+        hold_time=_mission_option(args, 'hold'), takeoff=args.takeoff,
+        takeoff_altitude=args.takeoff_altitude,
+        end='rtl' if args.rtl else 'land' if args.land else 'none',
+        autopilot=args.autopilot or 'px4', simplify=not args.no_simplify,
+        simplify_tolerance=_mission_option(args, 'simplify_tolerance'))
+    try:
+        items, autopilot = load(args.path, mission, args.autopilot)
+        home = (mission.origin.lat, mission.origin.lon, mission.origin.alt) \
+            if mission is not None else read_plan_home(args.path)
     except OriginRequiredError:
-        raise BadInputError('--origin LAT LON ALT is required to convert a path') from None
+        raise BadInputError(f'--path {args.path} is a map-frame path: --origin LAT LON ALT '
+                            'is required to convert it') from None
     except (MissionConfigError, MissionFileError) as exc:
         raise BadInputError(str(exc)) from None
+    return items, autopilot, home
 
 
 def link_config(args: argparse.Namespace) -> LinkConfig:
@@ -304,7 +374,8 @@ def _result_json(result: UploadResult) -> str:
         'success': True, 'message': result.message, 'items': len(result.items),
         'verified': result.verified, 'attempts': result.attempts, 'ack_lost': result.ack_lost,
         'time_s': result.time_s, 'upload_s': result.upload_s, 'verify_s': result.verify_s,
-        'resends': result.resends, 'rtt_ms': result.rtt_ms, 'notes': result.notes})
+        'resends': result.resends, 'rtt_ms': result.rtt_ms, 'notes': result.notes,
+        'exit_code': EXIT_OK})
 
 
 def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
@@ -338,6 +409,10 @@ def run_fence(args: argparse.Namespace) -> int:
     if args.origin_from is None and (args.out is None) == (args.connection is None):
         raise BadInputError('give exactly one of --connection URL (upload) and --out '
                             'FILE.plan (write)')
+    input_file(args.map, '--map')
+    if args.out is not None:
+        output_file(args.out, '--out')
+        check_plan_target(args.out)
     if args.origin_from is not None:
         try:
             fetched = fetch_origin(link_config(args), args.origin_from)
@@ -345,16 +420,13 @@ def run_fence(args: argparse.Namespace) -> int:
             raise MissionError(str(exc)) from None
         origin, where = fetched.origin, fetched.describe()
     else:
-        try:
-            origin = GeoOrigin(*args.origin)
-        except MissionConfigError as exc:
-            raise BadInputError(str(exc)) from None
+        origin = _origin(args.origin)
         where = f'lat {origin.lat:.7f} lon {origin.lon:.7f} alt {origin.alt:.2f} m (--origin)'
     fence, placed, seconds = build_map_fence(args, origin)
     summary = f'{_fence_summary(fence, seconds)} at origin {where}'
     if args.out is not None:
         try:
-            write_plan([], args.out, home=(origin.lat, origin.lon, origin.alt), fence=placed)
+            write_plan(None, args.out, home=(origin.lat, origin.lon, origin.alt), fence=placed)
         except MissionFileError as exc:
             raise BadInputError(str(exc)) from None
         print(json.dumps({'success': True, 'message': f'wrote {summary} to {args.out}'})
@@ -370,61 +442,127 @@ def run_fence(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _report(args: argparse.Namespace, message: str, **figures: Any) -> int:
+    """Print the outcome of a command that succeeded: its line, or one JSON object."""
+    print(json.dumps({'success': True, 'message': message, **figures, 'exit_code': EXIT_OK})
+          if args.json else message)
+    return EXIT_OK
+
+
+def _download_format(args: argparse.Namespace) -> str:
+    fmt = args.format or guess_format(args.out)
+    if fmt is None:
+        raise BadInputError(f'--out {args.out}: cannot tell the format from the extension '
+                            '(.plan or .waypoints): give --format wpl|plan')
+    return fmt
+
+
+def _vehicle_home(args: argparse.Namespace, config: LinkConfig, items: list[MissionItem]
+                  ) -> tuple[tuple[float, float, float] | None, str]:
+    """Return (plannedHomePosition, where it came from) for a downloaded ``.plan``."""
+    if args.origin is not None:
+        origin = _origin(args.origin)
+        return (origin.lat, origin.lon, origin.alt), '--origin'
+    try:  # one resend: a vehicle without HOME_POSITION should not hold the download long
+        home = fetch_origin(dataclasses.replace(config, retries=1), 'home_position').origin
+    except (MissionError, MissionConfigError):
+        return None, ('the first item (ardupilot: seq 0); the vehicle sent no HOME_POSITION'
+                      if items else 'none: the vehicle sent no HOME_POSITION')
+    return (home.lat, home.lon, home.alt), "the vehicle's HOME_POSITION"
+
+
+def run_download(args: argparse.Namespace) -> int:
+    """Run ``igwo-mission download``: read the mission back, write it to ``--out``."""
+    output_file(args.out, '--out')
+    fmt = _download_format(args)
+    if fmt == 'plan':
+        check_plan_target(args.out)
+    if args.origin is not None:
+        _origin(args.origin)
+    config = link_config(args)
+    progress = _Progress(enabled=not args.quiet)
+    try:
+        with MissionClient(config) as client:
+            client.wait_heartbeat()
+            items = client.download(progress=progress)
+    finally:
+        progress.close()
+    home, source = _vehicle_home(args, config, items) if fmt == 'plan' else (None, '')
+    try:
+        write_mission(items, args.out, fmt, autopilot=args.autopilot, home=home)
+    except MissionFileError as exc:
+        raise BadInputError(str(exc)) from None
+    note = f'; plannedHomePosition from {source}' if fmt == 'plan' else ''
+    return _report(args, f'downloaded {len(items)} items to {args.out} ({fmt}){note}',
+                   items=len(items), out=str(args.out), format=fmt,
+                   home=list(home) if home is not None else None)
+
+
+def run_set_current(args: argparse.Namespace) -> int:
+    """Run ``igwo-mission set-current``: refuse a seq the mission does not have, then set."""
+    config = link_config(args)
+    progress = _Progress(enabled=not args.quiet)
+    try:
+        with MissionClient(config) as client:
+            client.wait_heartbeat()
+            count = len(client.download(progress=progress))
+            progress.close()
+            if args.seq >= count:
+                raise BadInputError(
+                    f"--seq {args.seq} is beyond the vehicle's mission of {count} items"
+                    + (f' (seq 0..{count - 1})' if count else ' (it has none)'))
+            client.set_current(args.seq)
+    finally:
+        progress.close()
+    return _report(args, f'current item set to {args.seq} of {count}', seq=args.seq,
+                   count=count)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one command; return the exit code (MissionError and BadInputError propagate)."""
     if args.command == 'fence':
         return run_fence(args)
+    if args.command == 'download':
+        return run_download(args)
+    if args.command == 'set-current':
+        return run_set_current(args)
     if args.command == 'export':
-        items, autopilot = load_mission(args)
+        output_file(args.out, '--out')
+        if args.format == 'plan':
+            check_plan_target(args.out)
+        items, autopilot, home = load_mission(args)
         try:
-            write_mission(items, args.out, args.format, autopilot=autopilot)
+            write_mission(items, args.out, args.format, autopilot=autopilot, home=home)
         except MissionFileError as exc:
             raise BadInputError(str(exc)) from None
-        print(f'wrote {len(items)} items to {args.out} ({args.format})')
-        return EXIT_OK
+        return _report(args, f'wrote {len(items)} items to {args.out} ({args.format})',
+                       items=len(items), out=str(args.out), format=args.format,
+                       home=list(home) if home is not None else None)
     if args.command == 'upload':
-        items, autopilot = load_mission(args)
-    elif args.command == 'download':
-        fmt = args.format or ('plan' if args.out.suffix.lower() == '.plan' else (
-            'wpl' if args.out.suffix.lower() in ('.waypoints', '.wpl', '.txt') else None))
-        if fmt is None:
-            raise BadInputError(f'cannot tell the format of {args.out}: give --format')
-        args.format = fmt
-    config = link_config(args)
-    progress = _Progress(enabled=not args.quiet)
-    try:
-        if args.command == 'upload':
+        items, autopilot, _ = load_mission(args)
+        config = link_config(args)
+        progress = _Progress(enabled=not args.quiet)
+        try:
             result = upload(items, config, autopilot=autopilot, verify=not args.no_verify,
                             progress=progress)
+        finally:
             progress.close()
-            print(_result_json(result) if args.json else result.message)
-            return EXIT_OK
-        with MissionClient(config) as client:
-            client.wait_heartbeat()
-            if args.command == 'download':
-                items = client.download(progress=progress)
-                progress.close()
-                try:
-                    write_mission(items, args.out, args.format, autopilot=args.autopilot)
-                except MissionFileError as exc:
-                    raise BadInputError(str(exc)) from None
-                print(f'downloaded {len(items)} items to {args.out}')
-            elif args.command == 'clear':
-                kinds = {name: kind for kind, name in MISSION_TYPE_NAMES.items()}
-                client.clear(mission_type=kinds[args.type])
-                print(f'{args.type} cleared')
-            elif args.command == 'set-current':
-                client.set_current(args.seq)
-                print(f'current item set to {args.seq}')
-    finally:
-        progress.close()
-    return EXIT_OK
+        print(_result_json(result) if args.json else result.message)
+        return EXIT_OK
+    config = link_config(args)  # clear
+    with MissionClient(config) as client:
+        client.wait_heartbeat()
+        kinds = {name: kind for kind, name in MISSION_TYPE_NAMES.items()}
+        client.clear(mission_type=kinds[args.type])
+    return _report(args, f'{args.type} cleared', type=args.type)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-mission``."""
     args = build_parser().parse_args(argv)
-    return run_command(PROG, lambda: run(args), (MissionError,), args.command)
+    return run_command(f'{PROG} {args.command}', lambda: run(args), (MissionError,),
+                       args.command, json_output=args.json,
+                       bad_input=(MissionFileError, MissionConfigError))
 
 
 if __name__ == '__main__':

@@ -17,10 +17,12 @@
 
 Exit codes: 0 a collision-free path was found, 1 none was (the reason is printed), 2 bad
 input (unreadable or malformed map, start/goal not finite numbers, invalid options, plot
-file not writable), always with a single-line error on stderr and no traceback.
+file not writable or of a format matplotlib cannot write), always with a single-line error
+on stderr and no traceback. With ``--json`` stdout is one JSON object in every case.
 
 Without ``--seed`` a random seed is drawn here and reported (text and JSON), so that every
-run can be repeated exactly.
+run can be repeated exactly. The grid options (occupied threshold, unknown cells, inflation)
+default to the planner node's, so that the CLI plans on the grid the node would.
 """
 
 from __future__ import annotations
@@ -32,12 +34,14 @@ import os
 from pathlib import Path
 import secrets
 import sys
-from typing import Any
+from typing import Any, ClassVar
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    BadInputError, finite, non_negative, non_negative_int, Parser, positive_int, run_command)
+    BadInputError, finite, int_in, non_negative, non_negative_int, output_file, Parser,
+    positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
+from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD
 from igwo_planner.planning import plan, PlanConfig
 from igwo_planner.planning.config import SEED_NEIGHBOURS
 import numpy as np
@@ -45,6 +49,9 @@ import numpy as np
 ALGORITHMS = ('igwo', 'gwo', 'pso', 'woa')
 OBJECTIVES = ('default', 'paper')
 EXIT_FOUND, EXIT_NOT_FOUND = 0, 1
+EXIT_CODES = ('Exit codes: 0 a collision-free path was found, 1 none was (the reason is '
+              'printed), 2 bad input (refused before planning), 130 interrupted. Errors are '
+              'one line on stderr; with --json stdout is one JSON object in every case.')
 
 
 def _waypoints(text: str) -> int:
@@ -54,13 +61,19 @@ def _waypoints(text: str) -> int:
     return value
 
 
+class _Parser(Parser):
+    """igwo-plan's refusals, as JSON too, carry ``feasible`` like its results."""
+
+    json_extra: ClassVar[dict[str, Any]] = {'feasible': False}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser (kept separate so that --help is testable)."""
-    p = Parser(
-        prog='igwo-plan',
+    p = _Parser(
+        prog='igwo-plan', epilog=EXIT_CODES,
         description='Plan a collision-free path with the Improved Grey Wolf Optimizer on a '
                     'Nav2 map_server map (YAML + PGM/PNG). Coordinates are world metres in '
-                    'the map frame. Exit code 0: path found, 1: no path, 2: bad input.')
+                    'the map frame.')
     p.add_argument('map', metavar='MAP.yaml', help='map_server YAML file (its image path is '
                    'relative to the YAML, as map_server reads it)')
     p.add_argument('--start', nargs=2, type=finite, metavar=('X', 'Y'), required=True,
@@ -73,8 +86,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='random seed (>= 0) for a repeatable run; default: a fresh random '
                         'seed, which is printed')
     p.add_argument('--waypoints', type=_waypoints, default=20, metavar='M',
-                   help="points of the path including start and goal (the paper's m; "
-                        'default 20)')
+                   help="the optimizer's path points including start and goal (the paper's "
+                        'm; default 20). A lower bound: raised to the vertex count of the '
+                        'grid-search seed where that has more. A collision-free straight '
+                        'segment is returned as its 2 points, without optimizing')
     p.add_argument('--agents', type=positive_int, default=40, metavar='N',
                    help='search agents (default 40, as in the paper)')
     p.add_argument('--iterations', type=positive_int, default=200, metavar='T',
@@ -99,56 +114,104 @@ def build_parser() -> argparse.ArgumentParser:
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
                         'P x number of obstacle crossings)')
-    p.add_argument('--inflation', type=non_negative, default=0.0, metavar='METRES',
+    p.add_argument('--inflation', type=non_negative, default=INFLATION_RADIUS,
+                   metavar='METRES',
                    help='grow obstacles by this radius (vehicle radius + margin) before '
-                        'planning (default 0)')
+                        f'planning (default {INFLATION_RADIUS:g}, as the planner node '
+                        'and igwo-mission fence; 0 plans for a point)')
+    p.add_argument('--occupied-threshold', type=int_in(1, 100),
+                   default=OCCUPIED_THRESHOLD, metavar='P',
+                   help='occupancy (1-100) from which a cell is an obstacle (default '
+                        f'{OCCUPIED_THRESHOLD}, as the planner node)')
+    p.add_argument('--unknown-is-free', action='store_true',
+                   help='plan through unknown cells (-1); by default they are obstacles, as '
+                        'in the planner node')
     p.add_argument('--max-time', type=finite, default=5.0, metavar='S',
                    help='planning time budget in seconds; the best collision-free path '
                         'found so far is returned when it runs out; <= 0: no limit '
                         '(default 5)')
     p.add_argument('--json', action='store_true',
-                   help='print one JSON object: feasible, reason, length, path, evaluations, '
-                        'iterations, time_s, setup_s, algorithm, seed')
-    p.add_argument('--plot', metavar='PNG', type=Path, default=None,
-                   help='write a PNG of the map, inflated cells, the path, start and goal')
+                   help='print one JSON object: success, feasible, reason, message, length, '
+                        'path, evaluations, iterations, time_s, setup_s, algorithm, seed, '
+                        'exit_code (also when the input is refused: success and feasible '
+                        'false, reason BAD_INPUT)')
+    p.add_argument('--plot', metavar='FILE', type=Path, default=None,
+                   help='draw the map, inflated cells, the path, start and goal into FILE; '
+                        'the format is the extension (.png, .pdf, .svg, ...)')
     return p
+
+
+def _known_box(data: mapfile.MapData, points: np.ndarray) -> tuple[float, float, float, float]:
+    """Return (xmin, xmax, ymin, ymax) of the known cells and `points`, one cell of margin."""
+    rows, cols = np.nonzero(data.array >= 0)
+    res = data.resolution
+    xs = [data.origin_x + cols.min() * res, data.origin_x + (cols.max() + 1) * res] \
+        if len(cols) else []
+    ys = [data.origin_y + rows.min() * res, data.origin_y + (rows.max() + 1) * res] \
+        if len(rows) else []
+    xs += points[:, 0].tolist()
+    ys += points[:, 1].tolist()
+    return min(xs) - res, max(xs) + res, min(ys) - res, max(ys) + res
 
 
 def _plot(path: Path, grid: Any, data: mapfile.MapData, start: np.ndarray, goal: np.ndarray,
           result: Any, title: str) -> None:
-    """Draw map, inflated cells, path, start and goal into a PNG (matplotlib Agg)."""
+    """
+    Draw map, inflated cells, path, start and goal (matplotlib Agg).
+
+    The axes fit the known part of the map (a Nav2 map is often mostly unknown margin), the
+    legend sits outside the axes and names only what is drawn.
+    """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
     import matplotlib.pyplot as plt
 
-    # 0 free, 1 inflated, 2 occupied, 3 unknown (when not counted as occupied)
+    # 0 free, 1 inflated, 2 occupied, 3 unknown
     layer = np.zeros(grid.blocked.shape, dtype=np.int8)
     layer[grid.blocked] = 1
     layer[data.array < 0] = 3
     layer[grid.occupied & (data.array >= 0)] = 2
     colours = ['#ffffff', '#f4b6b6', '#000000', '#9e9e9e']
-    fig, ax = plt.subplots(figsize=(7, 7 * grid.height / max(grid.width, 1) + 0.6))
+    names = {1: 'inflated', 2: 'occupied', 3: 'unknown'}
+    pts = np.asarray(result.path, dtype=float).reshape(-1, 2)
+    xmin, xmax, ymin, ymax = _known_box(data, np.vstack([pts, start, goal]))
+    width, height = max(xmax - xmin, 1e-9), max(ymax - ymin, 1e-9)
+    fig, ax = plt.subplots(figsize=(7 + 1.6, min(7 * height / width, 14) + 0.6))
     ax.imshow(layer, origin='lower', extent=grid.extent, cmap=ListedColormap(colours),
               vmin=0, vmax=3, interpolation='nearest')
-    handles = [Patch(color=colours[2], label='occupied'), Patch(color=colours[1],
-               label='inflated'), Patch(facecolor=colours[3], label='unknown')]
-    pts = np.asarray(result.path)
     if len(pts):
         ax.plot(pts[:, 0], pts[:, 1], '-', color='#1565c0', lw=2, label='path')
         ax.plot(pts[1:-1, 0], pts[1:-1, 1], '.', color='#1565c0', ms=5)
     ax.plot(*start, 'o', color='#2e7d32', ms=9, label='start')
     ax.plot(*goal, '*', color='#c62828', ms=13, label='goal')
+    present = set(np.unique(layer).tolist())
+    cells = [Patch(facecolor=colours[k], edgecolor='#555555', label=names[k])
+             for k in (2, 1, 3) if k in present]
     lines, labels = ax.get_legend_handles_labels()
-    ax.legend(handles=lines + handles, labels=labels + [h.get_label() for h in handles],
-              loc='upper left', bbox_to_anchor=(1.0, 1.0), fontsize=8)
-    ax.set_xlabel('x (m)')
-    ax.set_ylabel('y (m)')
+    ax.legend(handles=lines + cells, labels=labels + [c.get_label() for c in cells],
+              loc='upper left', bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect('equal')
+    ax.set_xlabel('x (m, map frame)')
+    ax.set_ylabel('y (m, map frame)')
     ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches='tight')
     plt.close(fig)
+
+
+def _check_plot(path: Path) -> None:
+    """Refuse before planning a plot file matplotlib cannot write (format or place)."""
+    output_file(path, '--plot')
+    from matplotlib.backend_bases import FigureCanvasBase
+    formats = FigureCanvasBase.get_supported_filetypes()
+    suffix = path.suffix.lower().lstrip('.')
+    if suffix not in formats:
+        raise BadInputError(f'--plot {path}: cannot tell a picture format from '
+                            f'{path.suffix or "a name without extension"!r}; use one of '
+                            + ', '.join('.' + name for name in sorted(formats)))
 
 
 def _emit(lines: list[str]) -> None:
@@ -166,19 +229,42 @@ def _json_number(value: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def run(args: argparse.Namespace) -> int:
-    """Plan and report; return the exit code. Raises BadInputError for input errors."""
-    if args.plot is not None:
-        parent = args.plot.resolve().parent
-        if not parent.is_dir():
-            raise BadInputError(f'cannot write plot {args.plot}: no directory {parent}')
+def _blocked_message(which: str, point: np.ndarray, data: mapfile.MapData, grid: Grid,
+                     args: argparse.Namespace) -> str:
+    """Say why `point` (start or goal) is blocked: unknown, occupied, or inflation."""
+    col, row = grid.world_to_cell(point)
+    value = int(data.array[row, col])
+    where = f'{which} ({point[0]:g}, {point[1]:g})'
+    if value < 0:
+        return (f'{where} lies on an unknown cell, which counts as an obstacle '
+                '(--unknown-is-free plans through unknown cells)')
+    if value >= args.occupied_threshold:
+        return (f'{where} lies on an occupied cell (occupancy {value} >= '
+                f'--occupied-threshold {args.occupied_threshold})')
+    return (f'{where} lies within --inflation {args.inflation:g} m of an obstacle or an '
+            'unknown cell')
+
+
+def _load_grid(args: argparse.Namespace) -> tuple[mapfile.MapData, Grid]:
     try:
         data = mapfile.load_map(args.map)
         grid = Grid.from_occupancy_grid(data.data, data.width, data.height, data.resolution,
                                         data.origin_x, data.origin_y, data.origin_yaw,
+                                        occupied_threshold=args.occupied_threshold,
+                                        unknown_is_occupied=not args.unknown_is_free,
                                         inflation_radius=args.inflation)
-    except (mapfile.MapFileError, InvalidMapError) as exc:
+    except mapfile.MapFileError as exc:
         raise BadInputError(str(exc)) from None
+    except InvalidMapError as exc:
+        raise BadInputError(f'map {args.map}: {exc}') from None
+    return data, grid
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan and report; return the exit code. Raises BadInputError for input errors."""
+    if args.plot is not None:
+        _check_plot(args.plot)
+    data, grid = _load_grid(args)
     seed = args.seed if args.seed is not None else secrets.randbelow(2**31)
     try:
         config = PlanConfig(algorithm=args.algorithm, agents=args.agents,
@@ -195,11 +281,28 @@ def run(args: argparse.Namespace) -> int:
     reason = str(getattr(result.reason, 'value', result.reason))
     seed = result.seed if getattr(result, 'seed', None) is not None else seed
     path = np.asarray(result.path, dtype=float).reshape(-1, 2)
+    message = getattr(result, 'message', '') or ''
+    if reason in ('START_OCCUPIED', 'GOAL_OCCUPIED'):
+        which = 'start' if reason == 'START_OCCUPIED' else 'goal'
+        message = _blocked_message(which, start if which == 'start' else goal, data, grid,
+                                   args)
+    code = EXIT_FOUND if result.feasible else EXIT_NOT_FOUND
+    failure = (f'igwo-plan: no path: {reason}' + (f': {message}' if message else '')
+               + f' ({args.algorithm}, seed {seed}, {result.time_s:.3f} s)')
 
+    if args.plot is not None:
+        title = (f'{Path(args.map).name}: {args.algorithm}, seed {seed}, '
+                 + (f'length {result.length:.2f} m' if result.feasible else f'no path ({reason})'))
+        try:
+            _plot(args.plot, grid, data, start, goal, result, title)
+        except OSError as exc:
+            raise BadInputError(f'cannot write plot {args.plot}: {exc.strerror or exc}') from None
     if args.json:
-        lines = [json.dumps({
+        _emit([json.dumps({
+            'success': bool(result.feasible),
             'feasible': bool(result.feasible),
             'reason': reason,
+            'message': message,
             'length': _json_number(result.length) if result.feasible else None,
             'path': path.tolist(),
             'evaluations': int(result.evaluations),
@@ -208,31 +311,23 @@ def run(args: argparse.Namespace) -> int:
             'setup_s': float(result.setup_s),
             'algorithm': args.algorithm,
             'seed': seed,
-        })]
+            'exit_code': code,
+        })])
     elif result.feasible:
-        lines = [f'path found: length {result.length:.3f} m, {len(path)} points, '
-                 f'{result.iterations} iterations, {result.evaluations} evaluations, '
-                 f'{result.time_s:.3f} s ({args.algorithm}, seed {seed})']
-        lines += [f'{x:.4f} {y:.4f}' for x, y in path]
-    else:
-        message = getattr(result, 'message', '') or ''
-        lines = [f'no path: {reason}' + (f': {message}' if message else '')
-                 + f' ({args.algorithm}, seed {seed}, {result.time_s:.3f} s)']
-    _emit(lines)
-    if args.plot is not None:
-        title = (f'{Path(args.map).name}: {args.algorithm}, seed {seed}, '
-                 + (f'length {result.length:.2f} m' if result.feasible else f'no path ({reason})'))
-        try:
-            _plot(args.plot, grid, data, start, goal, result, title)
-        except OSError as exc:
-            raise BadInputError(f'cannot write plot {args.plot}: {exc.strerror or exc}') from None
-    return EXIT_FOUND if result.feasible else EXIT_NOT_FOUND
+        _emit([f'path found: length {result.length:.3f} m, {len(path)} points, '
+               f'{result.iterations} iterations, {result.evaluations} evaluations, '
+               f'{result.time_s:.3f} s ({args.algorithm}, seed {seed})']
+              + [f'{x:.4f} {y:.4f}' for x, y in path])
+    if not result.feasible:
+        print(failure, file=sys.stderr)
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-plan``."""
     args = build_parser().parse_args(argv)
-    return run_command('igwo-plan', lambda: run(args))
+    return run_command('igwo-plan', lambda: run(args), json_output=args.json,
+                       json_extra={'feasible': False})
 
 
 if __name__ == '__main__':

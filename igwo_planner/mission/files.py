@@ -29,6 +29,11 @@ In a ``.plan`` file, ArduPilot's seq 0 (home) is not an item: QGroundControl kee
 ``plannedHomePosition`` and marks the file ``firmwareType`` 3. Such a file reads back with
 the home placeholder at seq 0 again; a PX4/generic one starts at seq 0 with its first item.
 NaN parameters are JSON ``null``, as QGroundControl writes them.
+
+A ``.plan`` holds a mission, a geofence and rally points; a tool writes one of them. Writing
+into an existing ``.plan`` replaces only the sections given and keeps the others, and a file
+in the way that is not a ``.plan`` is refused untouched: nothing the user wrote is lost.
+The new file replaces the old one in one rename, so a failed write leaves it as it was.
 """
 
 from collections.abc import Sequence
@@ -36,6 +41,7 @@ import json
 import math
 import os
 from pathlib import Path
+import tempfile
 from typing import Any
 
 from igwo_planner.mission.fence_items import FencePolygon
@@ -92,6 +98,36 @@ def _num(value: float) -> str:
     return 'nan' if math.isnan(value) else format(value, '.9g')
 
 
+def _replace_file(path: str | Path, text: str) -> None:
+    """Write `text` to a temporary file beside `path`, then rename it over `path`."""
+    target = Path(path)
+    try:
+        handle, temporary = tempfile.mkstemp(dir=target.resolve().parent,
+                                             prefix=f'.{target.name}.', suffix='.tmp')
+        try:
+            with os.fdopen(handle, 'w', encoding='utf-8') as stream:
+                stream.write(text)
+            if target.exists():
+                os.chmod(temporary, target.stat().st_mode & 0o7777)
+            else:
+                os.chmod(temporary, 0o666 & ~_UMASK)
+            os.replace(temporary, target)
+        except BaseException:
+            os.unlink(temporary)
+            raise
+    except OSError as exc:
+        raise MissionFileError(f'cannot write {path}: {exc.strerror or exc}') from None
+
+
+def _read_umask() -> int:
+    mask = os.umask(0)  # the only way to read it; done once, at import
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
+
 def write_wpl(items: Sequence[MissionItem], path: str | Path) -> None:
     """Write items as a QGC WPL 110 file (tab-separated, one item per line)."""
     lines = ['QGC WPL 110']
@@ -101,10 +137,7 @@ def write_wpl(items: Sequence[MissionItem], path: str | Path) -> None:
             str(item.seq), str(item.current), str(frame), str(item.command),
             _num(item.param1), _num(item.param2), _num(item.param3), _num(item.param4),
             f'{x:.8f}', f'{y:.8f}', _num(item.z), str(item.autocontinue)]))
-    try:
-        Path(path).write_text('\n'.join(lines) + '\n', encoding='utf-8')
-    except OSError as exc:
-        raise MissionFileError(f'cannot write {path}: {exc.strerror or exc}') from None
+    _replace_file(path, '\n'.join(lines) + '\n')
 
 
 def read_wpl(path: str | Path) -> list[MissionItem]:
@@ -114,6 +147,8 @@ def read_wpl(path: str | Path) -> list[MissionItem]:
         loader.load(str(path))
     except OSError as exc:
         raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
+    except UnicodeDecodeError:
+        raise MissionFileError(f'{path}: not a QGC WPL 110 file (not UTF-8 text)') from None
     except (mavwp.MAVWPError, ValueError, IndexError) as exc:
         message = getattr(exc, 'message', None) or str(exc)
         raise MissionFileError(f'{path}: not a QGC WPL 110 file ({message})') from None
@@ -131,25 +166,69 @@ def _json_float(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def write_plan(items: Sequence[MissionItem], path: str | Path, autopilot: str = 'px4',
+def write_plan(items: Sequence[MissionItem] | None, path: str | Path, autopilot: str = 'px4',
                home: tuple[float, float, float] | None = None,
-               fence: Sequence[FencePolygon] = ()) -> None:
+               fence: Sequence[FencePolygon] | None = None) -> None:
     """
-    Write items as a QGroundControl ``.plan`` (JSON, mission version 2, simple items).
+    Write a QGroundControl ``.plan`` (JSON, mission version 2, simple items).
 
-    ``fence`` fills the ``geoFence`` section (polygons of [lat, lon] degrees, as
-    QGroundControl writes them); :func:`read_plan_fence` reads it back exactly.
+    ``items`` fill the ``mission`` section, ``fence`` the ``geoFence`` one (polygons of
+    [lat, lon] degrees, as QGroundControl writes them; :func:`read_plan_fence` reads them
+    back exactly). A section given as None is kept from an existing ``.plan`` at `path`
+    (empty in a new file); a file there that is not a ``.plan`` is a MissionFileError and
+    stays as it was.
 
     ``home`` (lat, lon, alt) is ``plannedHomePosition``; by default the ArduPilot seq 0 item,
-    else the first item that has a position. For 'ardupilot' seq 0 is not written as an item.
+    else the existing file's, else the first item that has a position. For 'ardupilot'
+    seq 0 is not written as an item.
     """
-    items = list(items)
+    document = _existing_plan(path)
+    mission = document.get('mission') if isinstance(document.get('mission'), dict) else {}
+    if items is not None:
+        mission = _mission_section(list(items), autopilot, home, mission)
+    elif home is not None:
+        mission = {**_mission_section([], autopilot, home, {}), **mission,
+                   'plannedHomePosition': [float(v) for v in home]}
+    elif not mission:
+        mission = _mission_section([], autopilot, None, {})
+    document.update({'fileType': 'Plan', 'groundStation': 'igwo_planner', 'mission': mission,
+                     'version': 1})
+    if fence is not None:
+        document['geoFence'] = {'circles': [], 'polygons': [
+            {'inclusion': polygon.inclusion, 'version': 1,
+             'polygon': [[lat / 1e7, lon / 1e7] for lat, lon in polygon.vertices]}
+            for polygon in fence], 'version': 2}
+    document.setdefault('geoFence', {'circles': [], 'polygons': [], 'version': 2})
+    document.setdefault('rallyPoints', {'points': [], 'version': 2})
+    _replace_file(path, json.dumps(document, indent=4) + '\n')
+
+
+def check_plan_target(path: str | Path) -> None:
+    """Raise MissionFileError if `path` holds a file that is not a ``.plan`` (kept as it is)."""
+    _existing_plan(path)
+
+
+def _existing_plan(path: str | Path) -> dict:
+    """Return the document of the ``.plan`` at `path` ({} if there is no file)."""
+    if not Path(path).exists():
+        return {}
+    try:
+        return _read_plan_document(path)
+    except MissionFileError as exc:
+        raise MissionFileError(f'{exc}; {path} exists and is not a .plan, so it is not '
+                               'overwritten (remove it or write elsewhere)') from None
+
+
+def _mission_section(items: list[MissionItem], autopilot: str,
+                     home: tuple[float, float, float] | None, existing: dict) -> dict:
     ardupilot = autopilot == 'ardupilot'
     if ardupilot and items:
         first = items[0]
         if home is None:
             home = (first.x / 1e7, first.y / 1e7, first.z)
         items = items[1:]
+    if home is None:
+        home = _plan_home(existing)
     if home is None:
         located = [item for item in items if item.frame in GLOBAL_INT_FRAMES]
         home = ((located[0].x / 1e7, located[0].y / 1e7, 0.0) if located else (0.0, 0.0, 0.0))
@@ -170,30 +249,36 @@ def write_plan(items: Sequence[MissionItem], path: str | Path, autopilot: str = 
             entry.update({'AMSLAltAboveTerrain': None, 'Altitude': _json_float(item.z),
                           'AltitudeMode': 1})
         plan_items.append(entry)
-    document = {
-        'fileType': 'Plan',
-        'geoFence': {'circles': [], 'polygons': [
-            {'inclusion': polygon.inclusion, 'version': 1,
-             'polygon': [[lat / 1e7, lon / 1e7] for lat, lon in polygon.vertices]}
-            for polygon in fence], 'version': 2},
-        'groundStation': 'igwo_planner',
-        'mission': {
-            'cruiseSpeed': 15,
-            'firmwareType': _FIRMWARE.get(autopilot, MAV_AUTOPILOT_GENERIC),
-            'globalPlanAltitudeMode': 1,
-            'hoverSpeed': 5,
-            'items': plan_items,
-            'plannedHomePosition': [float(home[0]), float(home[1]), float(home[2])],
-            'vehicleType': MAV_TYPE_QUADROTOR,
-            'version': 2,
-        },
-        'rallyPoints': {'points': [], 'version': 2},
-        'version': 1,
+    return {
+        'cruiseSpeed': 15,
+        'firmwareType': _FIRMWARE.get(autopilot, MAV_AUTOPILOT_GENERIC),
+        'globalPlanAltitudeMode': 1,
+        'hoverSpeed': 5,
+        'items': plan_items,
+        'plannedHomePosition': [float(home[0]), float(home[1]), float(home[2])],
+        'vehicleType': MAV_TYPE_QUADROTOR,
+        'version': 2,
     }
+
+
+def _plan_home(mission: dict) -> tuple[float, float, float] | None:
+    home = mission.get('plannedHomePosition') if isinstance(mission, dict) else None
+    if not isinstance(home, list) or len(home) < 3 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in home[:3]):
+        return None
+    return float(home[0]), float(home[1]), float(home[2])
+
+
+def read_plan_home(path: str | Path) -> tuple[float, float, float] | None:
+    """Return a ``.plan``'s plannedHomePosition (lat, lon, alt); None for a WPL file."""
     try:
-        Path(path).write_text(json.dumps(document, indent=4) + '\n', encoding='utf-8')
+        with open(path, 'rb') as handle:
+            if handle.read(16).lstrip().startswith(b'QGC WPL'):
+                return None
     except OSError as exc:
-        raise MissionFileError(f'cannot write {path}: {exc.strerror or exc}') from None
+        raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
+    return _plan_home(_read_plan_document(path).get('mission', {}))
 
 
 def _plan_float(value: object, what: str) -> float:
@@ -210,8 +295,19 @@ def read_json(path: str | Path) -> Any:
         return json.loads(Path(path).read_text(encoding='utf-8'))
     except OSError as exc:
         raise MissionFileError(f'cannot read {path}: {exc.strerror or exc}') from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f'{path}: not JSON ({exc})') from None
+    except UnicodeDecodeError:
+        raise MissionFileError(f'{path}: not JSON (not UTF-8 text)') from None
+    except json.JSONDecodeError as exc:
+        raise MissionFileError(f'{path}: not JSON ({exc.msg} at line {exc.lineno} column '
+                               f'{exc.colno})') from None
+
+
+def _malformed(exc: Exception) -> str:
+    """Say what a KeyError/TypeError/ValueError from reading a JSON document means."""
+    if isinstance(exc, KeyError):
+        return f'no {exc.args[0]!r} entry'
+    return 'an entry has the wrong type or shape'
+
 
 
 def _read_plan_document(path: str | Path) -> dict:
@@ -237,8 +333,7 @@ def read_plan_fence(path: str | Path) -> list[FencePolygon]:
     except MissionFileError:
         raise
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise MissionFileError(f'{path}: malformed geoFence ({type(exc).__name__}: '
-                               f'{exc})') from None
+        raise MissionFileError(f'{path}: malformed geoFence ({_malformed(exc)})') from None
     return out
 
 
@@ -279,18 +374,23 @@ def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
     except MissionFileError:
         raise
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise MissionFileError(f'{path}: malformed .plan ({type(exc).__name__}: {exc})') from None
+        raise MissionFileError(f'{path}: malformed .plan ({_malformed(exc)})') from None
     return renumber(items), autopilot
 
 
 def write_mission(items: Sequence[MissionItem], path: str | Path, fmt: str | None = None,
-                  autopilot: str = 'px4') -> str:
-    """Write in ``fmt`` ('wpl' or 'plan', default from the extension); return the format."""
+                  autopilot: str = 'px4', home: tuple[float, float, float] | None = None) -> str:
+    """
+    Write in ``fmt`` ('wpl' or 'plan', default from the extension); return the format.
+
+    ``home`` is a ``.plan``'s plannedHomePosition (see :func:`write_plan`; an existing
+    ``.plan`` keeps its fence and rally points).
+    """
     fmt = fmt or guess_format(path)
     if fmt == 'wpl':
         write_wpl(items, path)
     elif fmt == 'plan':
-        write_plan(items, path, autopilot=autopilot)
+        write_plan(items, path, autopilot=autopilot, home=home)
     else:
         raise MissionFileError(
             f'cannot tell the format of {path}: use .plan or .waypoints, or give wpl|plan')

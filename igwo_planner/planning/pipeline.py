@@ -139,6 +139,12 @@ def plan(grid: Grid, start: Any, goal: Any, config: PlanConfig | None = None) ->
     return result
 
 
+def _extent_text(grid: Grid) -> str:
+    """Return the map's extent with its parts named, as messages show it."""
+    xmin, xmax, ymin, ymax = (float(v) for v in grid.extent)
+    return f'x from {xmin:g} to {xmax:g} m, y from {ymin:g} to {ymax:g} m'
+
+
 def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
           started: float) -> PlanResult:
     if not isinstance(grid, Grid):
@@ -149,12 +155,12 @@ def _plan(grid: Grid, start: Any, goal: Any, config: PlanConfig,
     goal = _pose(goal, 'goal')
     if not bool(grid.contains(start)):
         raise _StopError(Reason.START_OUTSIDE_MAP,
-                         f'start {start.tolist()} is outside the map '
-                         f'extent {grid.extent}')
+                         f'start {start.tolist()} is outside the map: '
+                         f'{_extent_text(grid)}')
     if not bool(grid.contains(goal)):
         raise _StopError(Reason.GOAL_OUTSIDE_MAP,
-                         f'goal {goal.tolist()} is outside the map '
-                         f'extent {grid.extent}')
+                         f'goal {goal.tolist()} is outside the map: '
+                         f'{_extent_text(grid)}')
     if bool(points_collide(grid, start)):
         raise _StopError(Reason.START_OCCUPIED,
                          f'start {start.tolist()} touches an occupied or '
