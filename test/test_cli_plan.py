@@ -22,13 +22,15 @@ from pathlib import Path
 import subprocess
 
 from conftest import executable, MAPS
+from igwo_planner import mapfile
 from igwo_planner.experiments import paper_maps
 import numpy as np
 from PIL import Image
 import pytest
 
-KEYS = {'feasible', 'reason', 'length', 'path', 'evaluations', 'iterations', 'time_s',
-        'setup_s', 'algorithm', 'seed'}
+KEYS = {'success', 'feasible', 'reason', 'message', 'length', 'path', 'evaluations',
+        'iterations', 'time_s', 'setup_s', 'algorithm', 'seed', 'exit_code'}
+POINT = ('--inflation', '0')  # the paper maps are planned for a point (1 m cells)
 
 
 def _run(*args: str | Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
@@ -73,7 +75,7 @@ def test_help_explains_every_flag() -> None:
 
 def test_json_result_on_a_paper_map_is_repeatable(map1: Path) -> None:
     args = (map1, '--start', '0.5', '0.5', '--goal', '19.5', '19.5', '--seed', '3',
-            '--max-time', '0', '--json')
+            '--max-time', '0', '--json', *POINT)
     proc = _run(*args)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
@@ -93,7 +95,7 @@ def test_json_result_on_a_paper_map_is_repeatable(map1: Path) -> None:
 def test_text_output_and_plot(map1: Path, tmp_path: Path) -> None:
     png = tmp_path / 'plan.png'
     proc = _run(map1, '--start', '0.5', '0.5', '--goal', '19.5', '19.5', '--algorithm',
-                'pso', '--plot', png)
+                'pso', '--plot', png, *POINT)
     assert proc.returncode == 0, proc.stderr
     first = proc.stdout.splitlines()[0]
     assert first.startswith('path found: length ') and '(pso, seed ' in first
@@ -110,10 +112,12 @@ def test_no_path_exits_1(tmp_path: Path) -> None:
     assert proc.returncode == 1, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc['feasible'] is False and doc['reason'] == 'NO_VALID_PATH'
-    assert doc['path'] == [] and doc['length'] is None
+    assert doc['path'] == [] and doc['length'] is None and doc['exit_code'] == 1
+    assert proc.stderr.startswith('igwo-plan: no path: NO_VALID_PATH')
     proc = _run(path, '--start', '4.5', '1.5', '--goal', '6.5', '1.5')
-    assert proc.returncode == 1
-    assert proc.stdout.startswith('no path: START_OCCUPIED')
+    assert proc.returncode == 1 and proc.stdout == ''
+    assert proc.stderr.startswith('igwo-plan: no path: START_OCCUPIED: start (4.5, 1.5) lies '
+                                  'on an occupied cell')
     proc = _run(path, '--start', '1.5', '1.5', '--goal', '60', '1.5', '--json')
     assert proc.returncode == 1
     assert json.loads(proc.stdout)['reason'] == 'GOAL_OUTSIDE_MAP'
@@ -140,13 +144,55 @@ def test_bad_files_exit_2(tmp_path: Path) -> None:
     assert 'yaw' in _one_line_error(_run(rotated, *common))
     plain = _write(tmp_path, np.zeros((3, 3), dtype=bool), 'plain')
     message = _one_line_error(_run(plain, *common, '--plot', tmp_path / 'no' / 'x.png'))
-    assert 'cannot write plot' in message
+    assert 'no directory' in message
 
 
-def test_real_map_with_inflation() -> None:
-    proc = _run(MAPS / 'depot.yaml', '--start', '2.0', '2.0', '--goal', '27.0', '13.0',
-                '--inflation', '0.2', '--seed', '1', '--json')
-    assert proc.returncode == 0, proc.stderr
+def _dense(path: list[list[float]], step: float = 0.01) -> np.ndarray:
+    """Return points every `step` metres along a polyline (its vertices included)."""
+    pts = np.asarray(path, dtype=float)
+    out = [pts[:1]]
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
+        out.append(a + np.linspace(0.0, 1.0, n)[1:, None] * (b - a))
+    return np.vstack(out)
+
+
+def test_inflation_keeps_the_path_out_of_the_band() -> None:
+    """The path at --inflation 0.2 avoids the 0.2 m band, the one at 0 does not."""
+    band = mapfile.load_grid(MAPS / 'depot.yaml', inflation_radius=0.2)
+    query = (MAPS / 'depot.yaml', '--start', '2.0', '2.0', '--goal', '27.0', '13.0',
+             '--seed', '1', '--json')
+    entered = {}
+    for radius in ('0.2', '0'):
+        proc = _run(*query, '--inflation', radius)
+        assert proc.returncode == 0, proc.stderr
+        doc = json.loads(proc.stdout)
+        assert doc['feasible'] and doc['length'] >= math.dist((2.0, 2.0), (27.0, 13.0))
+        cells = band.world_to_cell(_dense(doc['path']))
+        entered[radius] = int(band.blocked[cells[:, 1], cells[:, 0]].sum())
+    assert entered['0.2'] == 0
+    assert entered['0'] > 0  # else this query could not tell --inflation from no inflation
+
+
+def test_grid_options_match_the_node(tmp_path: Path) -> None:
+    """--occupied-threshold and --unknown-is-free act, and an unknown goal is named so."""
+    values = np.zeros((6, 8), dtype=np.uint8)   # raw mode: the pixel is the occupancy
+    values[:, 4] = 255           # above 100: unknown
+    values[2, 6] = 45            # free at threshold 65, occupied at 40
+    Image.fromarray(values).save(tmp_path / 'u.pgm')
+    path = tmp_path / 'u.yaml'
+    path.write_text('image: u.pgm\nresolution: 1.0\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n'
+                    'occupied_thresh: 0.65\nfree_thresh: 0.25\nmode: raw\n')
+    common = (path, '--inflation', '0', '--seed', '1', '--json')
+    proc = _run(*common, '--start', '1.5', '1.5', '--goal', '4.5', '1.5')
+    assert proc.returncode == 1
     doc = json.loads(proc.stdout)
-    assert doc['feasible'] and math.isfinite(doc['length'])
-    assert doc['length'] >= math.dist((2.0, 2.0), (27.0, 13.0))
+    assert doc['reason'] == 'GOAL_OCCUPIED' and 'unknown cell' in doc['message']
+    assert 'unknown cell' in proc.stderr
+    proc = _run(*common, '--start', '1.5', '1.5', '--goal', '4.5', '1.5', '--unknown-is-free')
+    assert proc.returncode == 0, proc.stderr
+    goal = ('--start', '5.5', '1.5', '--goal', '6.5', '3.5')   # row 2 from the top = y 3
+    assert _run(*common, *goal).returncode == 0
+    proc = _run(*common, *goal, '--occupied-threshold', '40')
+    assert proc.returncode == 1
+    assert 'occupied cell (occupancy 45 >= --occupied-threshold 40)' in proc.stderr

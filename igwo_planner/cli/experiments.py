@@ -16,8 +16,10 @@
 ``igwo-experiments``: reproduce the paper's experiments, one subcommand each.
 
 Adding a subcommand: write ``_configure_<name>(parser)`` (its arguments) and
-``_run_<name>(args) -> int`` (the work; raise ValueError/OSError for a one-line error), and
-register both in :data:`SUBCOMMANDS`. Nothing else needs to change.
+``_run_<name>(args) -> int`` (the work; raise BadInputError for input refused, before any
+work where it can be checked), and register both in :data:`SUBCOMMANDS`. Nothing else needs
+to change. Exit codes as in :mod:`igwo_planner.cli.arguments`: 0 done, 1 the report could
+not be written, 2 bad input, 130 interrupted.
 """
 
 import argparse
@@ -27,7 +29,14 @@ from pathlib import Path
 import shlex
 import sys
 
-from igwo_planner.cli.arguments import Parser, positive_int
+from igwo_planner.cli.arguments import (
+    BadInputError, non_negative_int, output_directory, Parser, positive_int, run_command)
+
+#: The paper's Table I protocol: the bare command's run flags, and what --from-json refuses.
+BENCHMARK_DEFAULTS = {'runs': 30, 'agents': 40, 'iterations': 200, 'dim': 30, 'seed': 0,
+                      'algorithms': ('igwo', 'gwo', 'pso', 'woa'), 'shifted': False,
+                      'equal_evaluations': False, 'ablation': False,
+                      'options_ablation': False, 'jobs': 0}
 
 
 @dataclass(frozen=True)
@@ -54,55 +63,54 @@ def _csv(text: str) -> tuple[str, ...]:
 
 
 def _configure_benchmarks(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--runs', type=positive_int, default=30,
-                        help='independent runs per function and algorithm (paper: 30)')
-    parser.add_argument('--agents', type=positive_int, default=40,
-                        help='population size of every algorithm (paper: 40)')
-    parser.add_argument('--iterations', type=positive_int, default=200,
-                        help='iterations at the paper budget (paper: 200); the equal-'
-                             'evaluations budget gives the baselines proportionally more')
-    parser.add_argument('--dim', type=positive_int, default=30,
-                        help='dimension of F1-F13 (paper: 30; Table I is compared only at 30)')
-    parser.add_argument('--algorithms', type=_csv, default=('igwo', 'gwo', 'pso', 'woa'),
-                        help='comma-separated algorithms to compare (default: '
-                             'igwo,gwo,pso,woa)')
+    d = BENCHMARK_DEFAULTS
+    run = parser.add_argument_group('the run (refused with --from-json, whose protocol is used)')
+    run.add_argument('--runs', type=positive_int,
+                     help=f"independent runs per function and algorithm (paper: {d['runs']})")
+    run.add_argument('--agents', type=positive_int,
+                     help=f"population size of every algorithm (paper: {d['agents']})")
+    run.add_argument('--iterations', type=positive_int,
+                     help=f"iterations at the paper budget (paper: {d['iterations']}); the "
+                          'equal-evaluations budget gives the baselines proportionally more')
+    run.add_argument('--dim', type=positive_int,
+                     help=f"dimension of F1-F13 (paper: {d['dim']}; Table I is compared only "
+                          'at 30)')
+    run.add_argument('--algorithms', type=_csv,
+                     help='comma-separated algorithms to compare (default: '
+                          f"{','.join(d['algorithms'])})")
     # Off by default so that the bare command is the paper's Table I protocol (about 25 s
     # on 2 cores); `make bench` turns every extension on (about 6 min).
-    parser.add_argument('--shifted', action=argparse.BooleanOptionalAction, default=False,
-                        help='also run the shifted suite F1s-F13s (default: off)')
-    parser.add_argument('--equal-evaluations', action=argparse.BooleanOptionalAction,
-                        default=False,
-                        help='also run the equal-objective-evaluations budget (default: off)')
-    parser.add_argument('--ablation', action=argparse.BooleanOptionalAction, default=False,
-                        help='also run GWO+ACP and GWO+LOBL for the ablation (default: off)')
-    parser.add_argument('--options-ablation', action=argparse.BooleanOptionalAction,
-                        default=False,
-                        help='also run every IGWO option alternative (default: off)')
-    parser.add_argument('--seed', type=int, default=0,
-                        help='run r of every algorithm uses seed SEED + r (default: 0)')
-    parser.add_argument('--jobs', type=int, default=0,
-                        help='worker processes (default 0: one per CPU); results do not '
-                             'depend on it')
+    run.add_argument('--shifted', action=argparse.BooleanOptionalAction,
+                     help='also run the shifted suite F1s-F13s (default: off)')
+    run.add_argument('--equal-evaluations', action=argparse.BooleanOptionalAction,
+                     help='also run the equal-objective-evaluations budget (default: off)')
+    run.add_argument('--ablation', action=argparse.BooleanOptionalAction,
+                     help='also run GWO+ACP and GWO+LOBL for the ablation (default: off)')
+    run.add_argument('--options-ablation', action=argparse.BooleanOptionalAction,
+                     help='also run every IGWO option alternative (default: off)')
+    run.add_argument('--seed', type=non_negative_int,
+                     help='run r of every algorithm uses seed SEED + r (default: 0)')
+    run.add_argument('--jobs', type=non_negative_int,
+                     help='worker processes (default 0: one per CPU); results do not '
+                          'depend on it')
     parser.add_argument('--no-figures', action='store_true',
                         help='skip the convergence PNGs')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.add_argument('--from-json', type=Path, metavar='JSON',
                         help='do not run anything: rebuild the report from a benchmarks.json '
-                             'written earlier (its protocol replaces the run flags)')
+                             'written earlier by this command (its protocol is used; the run '
+                             'flags are refused)')
     parser.add_argument('--out', type=Path, default=Path('results'),
                         help='output directory for benchmarks.json, benchmarks.md and '
-                             'benchmarks_figures/ (default: results)')
+                             'benchmarks_figures/ (default: results; created if missing)')
 
 
 def protocol_command(protocol: object) -> str:
     """Return the shortest igwo-experiments command line that reruns ``protocol``."""
-    defaults = {'runs': 30, 'agents': 40, 'iterations': 200, 'dim': 30, 'seed': 0,
-                'algorithms': ('igwo', 'gwo', 'pso', 'woa'), 'shifted': False,
-                'equal_evaluations': False, 'ablation': False, 'options_ablation': False}
     words = ['igwo-experiments', 'benchmarks']
-    for name, default in defaults.items():
+    for name, default in BENCHMARK_DEFAULTS.items():
         value = getattr(protocol, name)
-        if value == default:
+        if value == default or name == 'jobs':
             continue
         flag = '--' + name.replace('_', '-')
         if isinstance(default, bool):
@@ -118,21 +126,30 @@ def _run_benchmarks(args: argparse.Namespace) -> int:
     from igwo_planner.experiments import benchmarks as experiment
     from igwo_planner.experiments.benchmarks_report import write_report
 
+    given = ['--' + name.replace('_', '-') for name in BENCHMARK_DEFAULTS
+             if getattr(args, name) is not None]
+    output_directory(args.out, '--out')
     if args.from_json is not None:
+        if given:
+            raise BadInputError(f'{", ".join(given)}: not with --from-json, which rebuilds '
+                                "the report of an earlier run with that run's protocol")
         results = experiment.read_json(args.from_json)
         protocol = results.protocol
-        command = protocol_command(protocol)
+        summary = (f'rebuilt the report of {len(results.records) * protocol.runs} runs from '
+                   f'{args.from_json} (they ran in {results.wall_time:.1f} s; nothing was run '
+                   'now)')
     else:
-        protocol = experiment.Protocol(
-            runs=args.runs, agents=args.agents, iterations=args.iterations, dim=args.dim,
-            algorithms=args.algorithms, shifted=args.shifted,
-            equal_evaluations=args.equal_evaluations, ablation=args.ablation,
-            options_ablation=args.options_ablation, seed=args.seed, jobs=args.jobs)
+        settings = {name: default if getattr(args, name) is None else getattr(args, name)
+                    for name, default in BENCHMARK_DEFAULTS.items()}
+        try:
+            protocol = experiment.Protocol(**settings)
+        except ValueError as exc:
+            raise BadInputError(str(exc)) from None
         results = experiment.run(protocol, progress=not args.quiet)
-        command = protocol_command(protocol)
-    written = write_report(results, args.out, command, figures=not args.no_figures)
-    print(f'{len(results.records) * protocol.runs} runs in {results.wall_time:.1f} s; wrote '
-          + ', '.join(str(p) for p in written.values()))
+        summary = f'{len(results.records) * protocol.runs} runs in {results.wall_time:.1f} s'
+    written = write_report(results, args.out, protocol_command(protocol),
+                           figures=not args.no_figures)
+    print(f'{summary}; wrote ' + ', '.join(str(p) for p in written.values()))
     return 0
 
 
@@ -149,25 +166,30 @@ def _configure_maps(parser: argparse.ArgumentParser) -> None:
                         default=('paper', 'default-objective', 'default'),
                         help='comma-separated conditions: paper (eq. 11, random init), '
                              'default-objective (random init), default (plan() defaults)')
-    parser.add_argument('--seed', type=int, default=0,
+    parser.add_argument('--seed', type=non_negative_int, default=0,
                         help='run r of every algorithm uses seed SEED + r (default: 0)')
-    parser.add_argument('--jobs', type=int, default=0,
+    parser.add_argument('--jobs', type=non_negative_int, default=0,
                         help='worker processes (default 0: one per CPU); results do not '
                              'depend on it')
     parser.add_argument('--no-figures', action='store_true', help='skip the Fig. 2 PNGs')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.add_argument('--out', type=Path, default=Path('results'),
                         help='output directory for maps.json, maps.md and maps_figures/ '
-                             '(default: results)')
+                             '(default: results; created if missing)')
 
 
 def _run_maps(args: argparse.Namespace) -> int:
     from igwo_planner.experiments import maps as experiment
     from igwo_planner.experiments.maps_report import write_report
 
-    protocol = experiment.Protocol(
-        runs=args.runs, agents=args.agents, iterations=args.iterations,
-        algorithms=args.algorithms, conditions=args.conditions, seed=args.seed, jobs=args.jobs)
+    output_directory(args.out, '--out')
+    try:
+        protocol = experiment.Protocol(
+            runs=args.runs, agents=args.agents, iterations=args.iterations,
+            algorithms=args.algorithms, conditions=args.conditions, seed=args.seed,
+            jobs=args.jobs)
+    except ValueError as exc:
+        raise BadInputError(str(exc)) from None
     results = experiment.run(protocol, progress=not args.quiet)
     words = ['igwo-experiments', 'maps', '--runs', str(args.runs)]
     for name, default in (('agents', 40), ('iterations', 200), ('seed', 0),
@@ -217,16 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the igwo-experiments console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args._run(args)
-    except KeyboardInterrupt:
-        print('igwo-experiments: interrupted', file=sys.stderr)
-        return 130
-    except (ValueError, OSError, KeyError, TypeError) as exc:
-        print(f'igwo-experiments: error: {exc}', file=sys.stderr)
-        return 2
+    from igwo_planner.experiments.benchmarks import ReportFileError
+
+    args = build_parser().parse_args(argv)
+    return run_command('igwo-experiments', lambda: args._run(args),
+                       (OSError,), f'writing the {args.command} report',
+                       bad_input=(ReportFileError,))
 
 
 if __name__ == '__main__':

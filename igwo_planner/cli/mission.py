@@ -356,7 +356,7 @@ class _Progress:
             self.close()
             from tqdm import tqdm
             self._bar = tqdm(total=total, desc=stage, unit='item', file=sys.stderr,
-                             leave=False, dynamic_ncols=True)
+                             dynamic_ncols=True)  # left on screen: it shows how it ended
             self._stage = stage
         self._bar.update(done - self._bar.n)
 
@@ -560,8 +560,8 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``igwo-mission``."""
     args = build_parser().parse_args(argv)
-    return run_command(f'{PROG} {args.command}', lambda: run(args), (MissionError,),
-                       args.command, json_output=args.json,
+    return run_command(PROG, lambda: run(args), (MissionError,), args.command,
+                       json_output=args.json,
                        bad_input=(MissionFileError, MissionConfigError))
 
 

@@ -247,18 +247,44 @@ def write_json(results: Results, path: Path) -> None:
     path.write_text(json.dumps(doc, separators=(',', ':')))
 
 
+class ReportFileError(ValueError):
+    """A --from-json file that is not a benchmarks.json this module wrote."""
+
+
 def read_json(path: Path) -> Results:
-    """Rebuild Results from a benchmarks.json written by :func:`write_json`."""
-    doc = json.loads(Path(path).read_text())
-    proto = dict(doc['protocol'])
-    proto['algorithms'] = tuple(proto['algorithms'])
-    results = Results(Protocol(**proto), equal_iterations=doc['equal_iterations'],
-                      evaluation_budget=doc['evaluation_budget_equal'],
-                      wall_time=doc['wall_time_s'])
-    for rec in doc['records']:
-        task = Task(rec['function'], rec['label'], rec['iterations'])
-        results.records[task] = Record(
-            task, rec['algorithm'], rec['options'], rec['evaluations'], rec['seeds'],
-            np.array(rec['final'], dtype=float),
-            np.array(rec['history'], dtype=float).reshape(len(rec['seeds']), -1))
+    """
+    Rebuild Results from a benchmarks.json written by :func:`write_json`.
+
+    Raises :class:`ReportFileError` naming the file and what is wrong with it: a file that
+    cannot be read, is not JSON, or lacks what :func:`write_json` writes.
+    """
+    try:
+        doc = json.loads(Path(path).read_text(encoding='utf-8'))
+    except UnicodeDecodeError:
+        raise ReportFileError(f'{path}: not JSON (not UTF-8 text)') from None
+    except json.JSONDecodeError as exc:
+        raise ReportFileError(f'{path}: not JSON ({exc.msg} at line {exc.lineno})') from None
+    except OSError as exc:
+        raise ReportFileError(f'cannot read {path}: {exc.strerror or exc}') from None
+    what = f'{path}: not a benchmarks.json written by igwo-experiments benchmarks'
+    if not isinstance(doc, dict) or not {'protocol', 'records', 'wall_time_s'} <= set(doc):
+        raise ReportFileError(f'{what} (it needs protocol, records and wall_time_s)')
+    try:
+        proto = dict(doc['protocol'])
+        proto['algorithms'] = tuple(proto['algorithms'])
+        results = Results(Protocol(**proto), equal_iterations=doc['equal_iterations'],
+                          evaluation_budget=doc['evaluation_budget_equal'],
+                          wall_time=float(doc['wall_time_s']))
+        for rec in doc['records']:
+            task = Task(rec['function'], rec['label'], rec['iterations'])
+            results.records[task] = Record(
+                task, rec['algorithm'], rec['options'], rec['evaluations'], rec['seeds'],
+                np.array(rec['final'], dtype=float),
+                np.array(rec['history'], dtype=float).reshape(len(rec['seeds']), -1))
+    except KeyError as exc:
+        raise ReportFileError(f'{what} (no {exc.args[0]!r} entry)') from None
+    except (TypeError, ValueError, AttributeError):
+        raise ReportFileError(f'{what} (an entry has the wrong type or shape)') from None
+    if not results.records:
+        raise ReportFileError(f'{what} (it holds no runs)')
     return results

@@ -25,8 +25,8 @@ import math
 
 from igwo_planner.experiments.benchmarks import Results, shifted_functions, standard_functions
 from igwo_planner.experiments.benchmarks_paper import (
-    PAPER_CLAIM_IGWO_FIRST, PAPER_IMPOSSIBLE, paper_key, PAPER_ORDER, PAPER_READINGS,
-    PAPER_TABLE_I)
+    PAPER_CLAIM_IGWO_FIRST, PAPER_IMPOSSIBLE, paper_key, PAPER_ORDER, PAPER_PROTOCOL,
+    PAPER_READINGS, PAPER_TABLE_I)
 from igwo_planner.experiments.report import ALGORITHM_NAMES, fmt
 from igwo_planner.experiments.stats import compare, LEVEL, ranks
 from igwo_planner.optim import functions
@@ -158,17 +158,26 @@ def headline(results: Results) -> list[str]:
         recs = {a: results.get(f, a) for a in algos}
         if ranks({a: float(np.mean(r.final)) for a, r in recs.items()})['igwo'] == len(algos):
             last.append(f)
-    lines = [
-        f"- **Reproduced:** at the paper's budget ({p.agents} agents x {p.iterations} "
-        f'iterations) IGWO has the best mean on {_names(first)}; of the ten functions where '
-        f'the paper says IGWO ranks first (F1-F5, F7, F9-F12) that holds on {len(held)}: '
-        f'{_names(held)}. On {_names(exact)} every IGWO run ends at the optimum to double '
-        'precision (0; 4.44E-16 on F10), where the paper prints small non-zero means '
-        '(F1 1.94E-76, F3 1.91E-62).',
-        f'- **Not reproduced:** {_names(failed)}: IGWO is not first'
-        + (f', and on {_names(last)} it is behind every baseline' if last else '')
-        + ". The paper's F8 entry for IGWO is impossible for a bounded run, and its F2 and "
-        'F10 entries contradict its own text (section "Table I consistency").',
+    paper = (p.runs, p.agents, p.iterations, p.dim) == PAPER_PROTOCOL
+    budget = ("the paper's budget" if paper else 'equal iterations') + \
+        f' ({p.agents} agents x {p.iterations} iterations, {p.runs} runs, dim {p.dim})'
+    lines = [] if paper else [
+        f"- **Not the paper's protocol** ({PAPER_PROTOCOL[0]} runs of {PAPER_PROTOCOL[1]} "
+        f'agents x {PAPER_PROTOCOL[2]} iterations, dim {PAPER_PROTOCOL[3]}): the verdicts '
+        'below describe this run only, not whether the paper reproduces.']
+    lines += [
+        f'- **Reproduced:** at {budget} IGWO has the best mean on {_names(first)}; of the '
+        'ten functions where the paper says IGWO ranks first (F1-F5, F7, F9-F12) that holds '
+        f'on {len(held)}: {_names(held)}. '
+        + (f'On {_names(exact)} every IGWO run ends at the optimum to double precision '
+           '(0; 4.44E-16 on F10), where the paper prints small non-zero means (F1 1.94E-76, '
+           'F3 1.91E-62).' if exact else 'No IGWO run ends at the optimum to double '
+           'precision.'),
+        (f'- **Not reproduced:** {_names(failed)}: IGWO is not first'
+         + (f', and on {_names(last)} it is behind every baseline' if last else '')
+         if failed else '- **Not reproduced:** no claimed first: IGWO is first on all of '
+         'them') + ". The paper's F8 entry for IGWO is impossible for a bounded run, and its "
+        'F2 and F10 entries contradict its own text (section "Table I consistency").',
     ]
     printed = corrected = 0
     for line in ranking_lines(results, fns, 'paper'):

@@ -62,6 +62,7 @@ PAPER_READINGS = {('F10', 'igwo'): 4.44e-16}
 PAPER_IMPOSSIBLE = {('F8', 'igwo')}  # below F8's bounded minimum
 PAPER_CLAIM_IGWO_FIRST = ('F1', 'F2', 'F3', 'F4', 'F5', 'F7', 'F9', 'F10', 'F11', 'F12')
 PAPER_RUNS = 30
+PAPER_PROTOCOL = (PAPER_RUNS, 40, 200, 30)  # Table I: runs, agents, iterations, dim
 
 
 def paper_key(fn: str) -> str | None:

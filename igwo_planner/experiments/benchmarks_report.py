@@ -26,7 +26,8 @@ from igwo_planner.experiments.benchmarks import (
     ABLATION, OPTION_VARIANTS, Results, shifted_functions, standard_functions, write_json)
 from igwo_planner.experiments.benchmarks_findings import (
     counts, headline, ranking_lines, shift_survival)
-from igwo_planner.experiments.benchmarks_paper import paper_checks, paper_key, PAPER_TABLE_I
+from igwo_planner.experiments.benchmarks_paper import (
+    paper_checks, paper_key, PAPER_PROTOCOL, PAPER_TABLE_I)
 from igwo_planner.experiments.report import ALGORITHM_NAMES, COLOURS, fmt
 from igwo_planner.experiments.stats import compare, LEVEL, mean_std, ranks
 from igwo_planner.optim import functions
@@ -36,8 +37,11 @@ import numpy as np
 def _budget_line(results: Results, budget: str) -> str:
     p = results.protocol
     if budget == 'paper':
-        return (f'{p.agents} agents x {p.iterations} iterations for every algorithm (the '
-                f"paper's protocol; IGWO evaluates 3 x {p.agents} rows per iteration, so it "
+        kind = ("the paper's protocol" if (p.agents, p.iterations) == PAPER_PROTOCOL[1:3]
+                else "equal iterations as in the paper's protocol, which has "
+                f'{PAPER_PROTOCOL[1]} x {PAPER_PROTOCOL[2]}')
+        return (f'{p.agents} agents x {p.iterations} iterations for every algorithm ({kind}; '
+                f'IGWO evaluates 3 x {p.agents} rows per iteration, so it '
                 f'uses {results.evaluation_budget} evaluations, GWO/PSO/WOA '
                 f'{p.agents * (p.iterations + 1)}).')
     its = ', '.join(f'{ALGORITHM_NAMES.get(k, k)} {results.equal_iterations[k]}'
@@ -236,8 +240,10 @@ def write_markdown(results: Results, path: Path, figures: dict[str, str],
            f'{p.seed}..{p.seed + p.runs - 1}; {len(results.records) * p.runs} optimizer runs '
            f'in {results.wall_time:.0f} s wall). Do not edit by hand: `make bench` reruns '
            'this command with `--out results/benchmarks` and copies `benchmarks.md` and '
-           '`benchmarks_figures/` here; `--from-json results/benchmarks/benchmarks.json` '
-           'rebuilds the report without rerunning.', '',
+           '`benchmarks_figures/` here; the run\'s `benchmarks.json` stays in '
+           '`results/benchmarks/` (not shipped here: its histories are large), and '
+           '`--from-json results/benchmarks/benchmarks.json` rebuilds the report from it '
+           'without rerunning.', '',
            'Implementations: `igwo_planner.optim` (IGWO eq. 1-10 with defaults '
            '`acp_selection=greedy, lobl_selection=greedy, lens_k=adaptive, '
            'leader_refresh=iteration, boundary=clip`; GWO with leader demotion; PSO and WOA with '

@@ -22,7 +22,7 @@ depend on the number of workers or on the order tasks finish in.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed, ProcessPoolExecutor
 import os
 from typing import TypeVar
 
@@ -56,9 +56,9 @@ def run_parallel(work: Callable[[TaskT], ResultT], tasks: Sequence[TaskT], *, jo
                 bar.update(runs)
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futures = {i: pool.submit(work, tasks[i]) for i in order}
-                for i, future in futures.items():
-                    done[i] = future.result()
+                futures = {pool.submit(work, tasks[i]): i for i in order}
+                for future in as_completed(futures):  # the bar moves as tasks finish
+                    done[futures[future]] = future.result()
                     bar.update(runs)
     finally:
         bar.close()
