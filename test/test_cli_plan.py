@@ -24,6 +24,7 @@ import subprocess
 from conftest import executable, MAPS
 from igwo_planner import mapfile
 from igwo_planner.experiments import paper_maps
+from igwo_planner.planning.polyline import interpolate
 import numpy as np
 from PIL import Image
 import pytest
@@ -147,16 +148,6 @@ def test_bad_files_exit_2(tmp_path: Path) -> None:
     assert 'no directory' in message
 
 
-def _dense(path: list[list[float]], step: float = 0.01) -> np.ndarray:
-    """Return points every `step` metres along a polyline (its vertices included)."""
-    pts = np.asarray(path, dtype=float)
-    out = [pts[:1]]
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
-        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
-        out.append(a + np.linspace(0.0, 1.0, n)[1:, None] * (b - a))
-    return np.vstack(out)
-
-
 def test_inflation_keeps_the_path_out_of_the_band() -> None:
     """The path at --inflation 0.2 avoids the 0.2 m band, the one at 0 does not."""
     band = mapfile.load_grid(MAPS / 'depot.yaml', inflation_radius=0.2)
@@ -168,7 +159,7 @@ def test_inflation_keeps_the_path_out_of_the_band() -> None:
         assert proc.returncode == 0, proc.stderr
         doc = json.loads(proc.stdout)
         assert doc['feasible'] and doc['length'] >= math.dist((2.0, 2.0), (27.0, 13.0))
-        cells = band.world_to_cell(_dense(doc['path']))
+        cells = band.world_to_cell(interpolate(np.array(doc['path']), 0.01))
         entered[radius] = int(band.blocked[cells[:, 1], cells[:, 0]].sum())
     assert entered['0.2'] == 0
     assert entered['0'] > 0  # else this query could not tell --inflation from no inflation

@@ -138,7 +138,7 @@ def _add_mission_options(p: argparse.ArgumentParser) -> None:
                              'for a mission file, which is sent as it is)')
     g.add_argument('--origin', nargs=3, type=finite, metavar=('LAT', 'LON', 'ALT'),
                    help='WGS84 position of the map origin: degrees, degrees, metres (also the '
-                        "plannedHomePosition of a .plan written)")
+                        'plannedHomePosition of a .plan written)')
     g.add_argument('--altitude', type=positive, default=None, metavar='M',
                    help='waypoint altitude above home in metres, > 0 (default '
                         f"{MISSION_DEFAULTS['altitude']:g})")
@@ -429,9 +429,7 @@ def run_fence(args: argparse.Namespace) -> int:
             write_plan(None, args.out, home=(origin.lat, origin.lon, origin.alt), fence=placed)
         except MissionFileError as exc:
             raise BadInputError(str(exc)) from None
-        print(json.dumps({'success': True, 'message': f'wrote {summary} to {args.out}'})
-              if args.json else f'wrote {summary} to {args.out}')
-        return EXIT_OK
+        return _report(args, f'wrote {summary} to {args.out}')
     config = link_config(args)
     progress = _Progress(enabled=not args.quiet)
     try:

@@ -287,9 +287,10 @@ def run(args: argparse.Namespace) -> int:
         message = _blocked_message(which, start if which == 'start' else goal, data, grid,
                                    args)
     if reason == 'NO_VALID_PATH' and args.inflation > 0:
-        message += (f' (obstacles grown by --inflation {args.inflation:g} m: on a coarse map '
-                    'that closes every gap narrower than 3 cells; --inflation 0 plans for a '
-                    'point)')
+        cells = 2 * math.ceil(args.inflation / grid.resolution - 1e-9) + 1
+        message += (f' (--inflation {args.inflation:g} m closes every passage narrower than '
+                    f'{cells} cells, {cells * grid.resolution:g} m, on this map; --inflation 0 '
+                    'plans for a point)')
     code = EXIT_FOUND if result.feasible else EXIT_NOT_FOUND
     failure = (f'igwo-plan: no path: {reason}' + (f': {message}' if message else '')
                + f' ({args.algorithm}, seed {seed}, {result.time_s:.3f} s)')

@@ -240,7 +240,7 @@ def write_markdown(results: Results, path: Path, figures: dict[str, str],
            f'{p.seed}..{p.seed + p.runs - 1}; {len(results.records) * p.runs} optimizer runs '
            f'in {results.wall_time:.0f} s wall). Do not edit by hand: `make bench` reruns '
            'this command with `--out results/benchmarks` and copies `benchmarks.md` and '
-           '`benchmarks_figures/` here; the run\'s `benchmarks.json` stays in '
+           "`benchmarks_figures/` here; the run's `benchmarks.json` stays in "
            '`results/benchmarks/` (not shipped here: its histories are large), and '
            '`--from-json results/benchmarks/benchmarks.json` rebuilds the report from it '
            'without rerunning.', '',

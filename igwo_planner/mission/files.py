@@ -309,7 +309,6 @@ def _malformed(exc: Exception) -> str:
     return 'an entry has the wrong type or shape'
 
 
-
 def _read_plan_document(path: str | Path) -> dict:
     document = read_json(path)
     if not isinstance(document, dict) or document.get('fileType') != 'Plan':
