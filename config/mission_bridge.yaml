@@ -42,4 +42,4 @@
     fence_margin: 0.0           # m a fence polygon may grow beyond an obstacle; 0 = inflation / 2
     occupied_threshold: 65      # the planner's grid settings, repeated for the fence
     unknown_is_occupied: true
-    inflation_radius: 0.0       # m
+    inflation_radius: 0.2       # m

@@ -16,7 +16,7 @@
     stall_iterations: 40        # stop after this many iterations without gain; 0 = all
     occupied_threshold: 65      # occupancy >= this is an obstacle (map_server's 0.65)
     unknown_is_occupied: true   # unknown (-1) cells are obstacles
-    inflation_radius: 0.0       # m, obstacles grown by the UAV's radius + margin
+    inflation_radius: 0.2       # m, obstacles grown by the UAV's radius + margin
     max_planning_time: 5.0      # s per plan; 0 = no limit
     path_resolution: 0.0        # m, densify the published path; 0 = off
     replan_on_map_update: false # re-plan the current goal when a new map arrives

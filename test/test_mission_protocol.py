@@ -668,7 +668,7 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     done = _cli('fence', '--map', str(MAPS / 'depot.yaml'), '--origin', '47.4', '8.5', '488',
                 '--start', '2', '2', '--out', str(out))
     assert done.returncode == 2
-    assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
+    assert 'more than --max-vertices 64' in done.stderr and done.stderr.count('\n') == 1
 
 
 @pytest.mark.parametrize('source, legacy, expected, how', [

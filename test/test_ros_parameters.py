@@ -125,7 +125,8 @@ def test_grid_options_are_the_grid_keywords_and_change_the_grid() -> None:
     data = np.zeros(25, dtype=np.int8)
     data[12] = 70  # the centre cell: occupied at the default threshold
     data[0] = -1
-    grid = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **options)
+    grid = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **parameters.grid_options(
+        {**DEFAULTS, 'inflation_radius': 0.0}))
     assert grid.blocked.sum() == 2
     inflated = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **parameters.grid_options(
         {**DEFAULTS, 'inflation_radius': 1.0, 'unknown_is_occupied': False,

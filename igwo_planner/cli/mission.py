@@ -47,6 +47,7 @@ import argparse
 import dataclasses
 import json
 from pathlib import Path
+import re
 import sys
 import time
 from typing import Any
@@ -390,8 +391,21 @@ def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
                             inclusion=args.inclusion, start=args.start)
         placed = fence_to_polygons(fence, origin)
     except (mapfile.MapFileError, InvalidMapError, FenceError) as exc:
-        raise BadInputError(str(exc)) from None
+        raise BadInputError(_in_flags(str(exc))) from None
     return fence, placed, time.perf_counter() - started
+
+
+#: The fence core names its settings as the bridge's parameters; the CLI says its flags.
+_FENCE_FLAGS = {'fence_max_vertices': '--max-vertices', 'fence_margin': '--margin',
+                'fence_inclusion': '--inclusion', 'the inflation radius': '--inflation',
+                'occupied_threshold': '--occupied-threshold', 'the start of a planned '
+                'path': '--start'}
+
+
+def _in_flags(message: str) -> str:
+    for name, flag in _FENCE_FLAGS.items():
+        message = re.sub(rf'(?<![\w-]){re.escape(name)}(?![\w])', flag, message)
+    return message
 
 
 def _fence_summary(fence: Fence, seconds: float) -> str:

@@ -29,6 +29,7 @@ import math
 from typing import Any
 
 from igwo_planner.fence import DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, INCLUSIONS
+from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD, UNKNOWN_IS_OCCUPIED
 from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.origin import ORIGIN_SOURCES
@@ -86,11 +87,12 @@ PARAMETERS: dict[str, Spec] = {
                             "'extent' (the map's)"),
     'fence_margin': Spec(0.0, 'how far a fence polygon may grow beyond an obstacle, m; 0 = '
                          'half the inflation radius', (0.0, 100.0)),
-    'occupied_threshold': Spec(65, "the planner's occupied threshold, for the fence",
-                               (1, 100)),
-    'unknown_is_occupied': Spec(True, "the planner's unknown policy, for the fence"),
-    'inflation_radius': Spec(0.0, "the planner's inflation radius, m: the band the fence may "
-                             'use', (0.0, 100.0)),
+    'occupied_threshold': Spec(OCCUPIED_THRESHOLD, "the planner's occupied threshold, for "
+                               'the fence', (1, 100)),
+    'unknown_is_occupied': Spec(UNKNOWN_IS_OCCUPIED, "the planner's unknown policy, for the "
+                                'fence'),
+    'inflation_radius': Spec(INFLATION_RADIUS, "the planner's inflation radius, m: the band "
+                             'the fence may use', (0.0, 100.0)),
 }
 
 

@@ -32,6 +32,7 @@ import math
 from typing import Any
 
 from igwo_planner import optim
+from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD, UNKNOWN_IS_OCCUPIED
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
 from igwo_planner.planning.config import SEED_NEIGHBOURS
@@ -54,11 +55,11 @@ PARAMETERS: dict[str, Spec] = {
                              '0 = off', (0, 1000)),
     'stall_iterations': Spec(40, 'stop once this many iterations gained < 1e-3 cell; 0 = '
                                  'run every iteration', (0, 100000)),
-    'occupied_threshold': Spec(65, 'cells with occupancy >= this value are obstacles',
-                               (1, 100)),
-    'unknown_is_occupied': Spec(True, 'treat unknown (-1) cells as obstacles'),
-    'inflation_radius': Spec(0.0, 'obstacles are grown by this radius (m) before planning',
-                             (0.0, 100.0)),
+    'occupied_threshold': Spec(OCCUPIED_THRESHOLD, 'cells with occupancy >= this value are '
+                               'obstacles', (1, 100)),
+    'unknown_is_occupied': Spec(UNKNOWN_IS_OCCUPIED, 'treat unknown (-1) cells as obstacles'),
+    'inflation_radius': Spec(INFLATION_RADIUS, 'obstacles are grown by this radius (m: the '
+                             "vehicle's radius + margin) before planning", (0.0, 100.0)),
     'max_planning_time': Spec(5.0, 'time limit of one plan (s); 0 = no limit', (0.0, 3600.0)),
     'path_resolution': Spec(0.0, 'densify the published path to this spacing (m); 0 = off',
                             (0.0, 100.0)),
