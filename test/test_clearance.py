@@ -38,6 +38,7 @@ from igwo_planner.planning import plan, PlanConfig
 from igwo_planner.testing.clearance_oracle import clearance, queries
 import numpy as np
 import pytest
+from scipy import ndimage
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -110,6 +111,10 @@ def test_every_point_of_a_feasible_path_keeps_the_inflation_radius(
                         path_resolution=densify * options['resolution'])
     result = plan(grid, start, goal, config)
     event(f'feasible {result.feasible}')
+    labels, _ = ndimage.label(~grid.blocked, structure=ndimage.generate_binary_structure(2, 1))
+    (sc, sr), (gc, gr) = grid.world_to_cell(np.array([start, goal]))
+    if labels[sr, sc] == labels[gr, gc]:  # the grid seeding plans every connected query
+        assert result.feasible, f'{result.reason.value}: {result.message}'
     if result.feasible:
         got = assert_clearance(values, options, np.asarray(result.path))
         event('clearance within one cell of the radius' if got < math.inf else

@@ -44,6 +44,7 @@ from igwo_planner.grid import Grid
 from igwo_planner.planning import plan, PlanConfig
 import numpy as np
 import pytest
+from scipy import ndimage
 
 MAPS = Path(__file__).resolve().parents[1] / 'maps'
 UNLIMITED = 10 ** 6
@@ -207,15 +208,19 @@ def test_every_occupied_cell_is_fenced_and_growth_is_bounded(
 @given(fenced_grids(), st.sampled_from(INCLUSIONS), st.integers(0, 2 ** 31))
 @settings(deadline=None, max_examples=40)
 def test_planned_paths_are_inside_the_fence(grid: Grid, inclusion: str, seed: int) -> None:
+    labels, _ = ndimage.label(~grid.blocked)
     rows, cols = np.nonzero(~grid.blocked)
     assume(rows.size >= 2)
     rng = np.random.default_rng(seed)
+    first = rng.integers(rows.size)   # the goal from the start's free region: reachable
+    rows, cols = np.nonzero(labels == labels[rows[first], cols[first]])
+    assume(rows.size >= 2)
     pick = rng.choice(rows.size, size=2, replace=False)
     ends = grid.cell_to_world(np.stack([cols[pick], rows[pick]], axis=1))
     fence = build_fence(grid, max_vertices=UNLIMITED, inclusion=inclusion, start=ends[0])
     result = plan(grid, ends[0], ends[1], PlanConfig(seed=seed, agents=8, iterations=10,
                                                      max_planning_time=0))
-    assume(result.feasible)
+    assert result.feasible, f'{result.reason.value}: {result.message}'
     assert_flyable(grid, fence, result.path)
 
 
@@ -224,20 +229,23 @@ def test_planned_paths_are_inside_the_fence(grid: Grid, inclusion: str, seed: in
 @pytest.mark.parametrize('name', ['depot.yaml', 'tb3_sandbox.yaml'])
 def test_nav2_maps_are_fenced_conservatively(name: str, inclusion: str) -> None:
     grid = mapfile.load_grid(MAPS / name, inflation_radius=0.2)
+    labels, _ = ndimage.label(~grid.blocked)
     rows, cols = np.nonzero(~grid.blocked)
     rng = np.random.default_rng(7)
     start = grid.cell_to_world(np.array([cols[0], rows[0]]))
     fence = build_fence(grid, max_vertices=UNLIMITED, inclusion=inclusion, start=start)
     assert math.isclose(fence.margin, 0.1)
     assert_conservative(grid, fence)
-    # Planned paths from the start to free cells far apart on the map stay inside the fence.
+    # Planned paths from the start to free cells far apart on the map stay inside the fence;
+    # the goals are drawn from the start's free region, so every one must be planned.
+    rows, cols = np.nonzero(labels == labels[rows[0], cols[0]])
     for _ in range(4):
         goal = grid.cell_to_world(np.array([cols[p := rng.integers(rows.size)], rows[p]]))
         result = plan(grid, start, goal, PlanConfig(seed=3, iterations=20,
                                                     max_planning_time=0,
                                                     path_resolution=0.05))
-        if result.feasible:
-            assert_flyable(grid, fence, result.path)
+        assert result.feasible, f'{result.reason.value}: {result.message}'
+        assert_flyable(grid, fence, result.path)
 
 
 def test_depot_misses_the_default_budget_with_one_clear_line() -> None:

@@ -334,7 +334,9 @@ def test_impostor_traffic_fails_cleanly_or_the_accepted_mission_is_the_vehicles(
                     outcomes.append(('verified', result.attempts))
                 # Bounded: attempts x (retries + 1) x timeouts, plus the verify.
                 assert time.monotonic() - started < 15.0
-    assert len(outcomes) == 3
+    # The trickle leaves the protocol room to finish: a run where even it fails would mean
+    # the client gives up on traffic it should ignore.
+    assert outcomes[0][0] == 'verified', outcomes
 
 
 # ------------------------------------------------------------------ autopilot killed

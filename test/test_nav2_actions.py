@@ -420,7 +420,8 @@ def test_a_nav2_global_costmap_is_read_through_a_remap_of_map(
     grid_msg = costmap()
     probe.publisher(OccupancyGrid, 'global_costmap/costmap', COSTMAP_QOS).publish(grid_msg)
     # As a Nav2 launch file remaps it: remappings=[('map', 'global_costmap/costmap')].
-    process = planners.start(params={'occupied_threshold': 99},
+    # A costmap is inflated already (README): the planner adds nothing to it.
+    process = planners.start(params={'occupied_threshold': 99, 'inflation_radius': 0.0},
                              remap={'map': 'global_costmap/costmap'})
     wait_for_planner(probe, planners)
     west, east = (2.0, 10.0), (18.0, 10.0)

@@ -97,12 +97,25 @@ def test_default_guides_toward_fewer_obstacle_cells() -> None:
     objective = make_objective(grid, (1.5, 5.5), (18.5, 5.5), 3)
     straight = objective.encode([[1.5, 5.5], [10.5, 5.5], [18.5, 5.5]])
     slanted = objective.encode([[1.5, 5.5], [10.5, 9.5], [18.5, 5.5]])  # longer, more cells
-    thin = objective.encode([[1.5, 5.5], [10.5, 5.5], [18.5, 5.5]])
-    values = objective(np.stack([straight, slanted, thin]))
+    values = objective(np.stack([straight, slanted]))
     _, n_obstacles = objective.evaluate(np.stack([straight, slanted]))
     assert n_obstacles[0] < n_obstacles[1]
     assert values[0] < values[1]
-    assert values[0] == values[2]
+
+
+def test_default_prefers_the_thin_crossing_at_equal_length() -> None:
+    """Two mirror-image paths of one length: only the obstacle cells crossed tell them apart."""
+    occupied = np.zeros((10, 20), dtype=bool)
+    occupied[5:, 9:12] = True   # the upper half of the wall is 3 cells thick
+    occupied[:5, 10] = True     # the lower half 1 cell
+    objective = make_objective(Grid.from_mask(occupied, 1.0), (1.5, 5.0), (18.5, 5.0), 3)
+    thick = objective.encode([[1.5, 5.0], [10.5, 7.5], [18.5, 5.0]])
+    thin = objective.encode([[1.5, 5.0], [10.5, 2.5], [18.5, 5.0]])
+    lengths, n_obstacles = objective.evaluate(np.stack([thick, thin]))
+    assert lengths[0] == pytest.approx(lengths[1])
+    assert n_obstacles[1] < n_obstacles[0]
+    values = objective(np.stack([thick, thin]))
+    assert values[1] < values[0]
 
 
 def test_evaluate_matches_the_collision_module() -> None:

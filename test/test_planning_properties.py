@@ -393,6 +393,16 @@ def test_goal_tolerance_moves_an_occupied_goal_at_most_that_far(
                         goal_tolerance=tolerance * grid.resolution)
     result = plan(grid, start, goal, config)
     assert result.reason in REASONS
+    # The goal the planner may use instead: the nearest free point within the tolerance.
+    target = goal
+    if expected_reasons(grid, start, goal) == {Reason.GOAL_OCCUPIED} and tolerance > 0:
+        target = grid.nearest_free(np.asarray(goal, dtype=float), tolerance * grid.resolution)
+    expected = expected_reasons(grid, start, goal if target is None else target)
+    event(f'expected {sorted(r.value for r in expected) if expected else "a path"}')
+    if expected is None:  # free, connected: the grid seeding always finds a path
+        assert result.feasible, f'{result.reason.value}: {result.message}'
+    else:
+        assert result.reason in expected, (result.reason.value, result.message)
     if result.feasible:
         path = np.asarray(result.path)
         assert not path_collides(grid, path)
