@@ -250,7 +250,10 @@ def test_failures_answer_clearly_and_sigint_ends_a_running_upload(
     started = time.monotonic()
     assert bridge.stop(signal.SIGINT) == 0
     assert time.monotonic() - started < 5.0
-    assert not future.done() or not future.result().success
+    # The waiting upload was canceled, not abandoned: answered as failed, or (when the
+    # node went before the answer) logged so.
+    assert (future.done() and not future.result().success) or (
+        'upload failed: operation cancelled' in bridge.log()), bridge.log()[-2000:]
 
 
 def test_invalid_parameter_at_start_up_exits_2(harness: Harness) -> None:
