@@ -23,7 +23,7 @@ each changing one behaviour) cover NACKs, silence, out-of-range requests, addres
 signing, ArduPilot's seq 0 and faults.
 """
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import replace
 import json
 from pathlib import Path
@@ -173,12 +173,11 @@ class NackVehicle(FakeVehicle):
     (MAV.MAV_MISSION_INVALID_PARAM5_X, 0, 'MAV_MISSION_INVALID_PARAM5_X'),
 ])
 def test_nack_ends_the_upload_with_its_name(result: int, at_seq: int | None, name: str) -> None:
-    with NackVehicle(result, at_seq) as vehicle:
-        started = time.monotonic()
-        with pytest.raises(MissionRejectedError, match=name) as info:
-            _upload(vehicle, _items(10), attempts=3)
+    with NackVehicle(result, at_seq) as vehicle, pytest.raises(
+            MissionRejectedError, match=name) as info:
+        _upload(vehicle, _items(10), attempts=3)
     assert info.value.result == result and info.value.result_name == name
-    assert time.monotonic() - started < 1.5 and vehicle.counts == 1  # no retry after a NACK
+    assert vehicle.counts == 1  # no retry after a NACK
 
 
 class SilentVehicle(FakeVehicle):
@@ -192,8 +191,10 @@ def test_vehicle_that_never_answers_times_out_clearly() -> None:
         with pytest.raises(MissionTimeoutError, match='no MISSION_REQUEST for MISSION_COUNT'):
             _upload(vehicle, _items(5), attempts=3)
         elapsed = time.monotonic() - started
-    # (retries + 1) x timeout = 1.2 s, once: no restart when nothing ever came back.
-    assert 1.1 < elapsed < 2.5
+    # (retries + 1) x timeout = 1.2 s, once: no restart when nothing ever came back. Only
+    # the lower bound is real time (a loaded machine makes waits longer, never shorter);
+    # the schedule itself is tested on a fake clock in test_resend_timer.py.
+    assert elapsed >= 1.2 - 0.05
     assert vehicle.types().count('MISSION_COUNT') == 4  # first + 3 retries
 
 
@@ -203,7 +204,7 @@ def test_no_heartbeat_is_a_clear_timeout() -> None:
         started = time.monotonic()
         with pytest.raises(MissionTimeoutError, match='no HEARTBEAT from system 1'):
             client.wait_heartbeat()
-        assert time.monotonic() - started < 1.5
+        assert time.monotonic() - started >= 0.5 - 0.05  # it waited the heartbeat timeout
 
 
 class OutOfRangeVehicle(FakeVehicle):
@@ -438,24 +439,29 @@ class DyingVehicle(FakeVehicle):
 
 
 def test_vehicle_lost_mid_upload_fails_within_the_heartbeat_timeout() -> None:
-    with DyingVehicle() as vehicle:
-        started = time.monotonic()
-        with pytest.raises(MissionLinkLostError, match='no HEARTBEAT'):
-            _upload(vehicle, _items(8), heartbeat_timeout=0.7, timeout=1.0, attempts=3)
-        assert time.monotonic() - started < 2.5
+    # Link lost, not a timeout: the silence ends it before the (retries + 1) x 1 s x 3
+    # attempts of mission timeouts, which would end in MissionTimeoutError.
+    with DyingVehicle() as vehicle, pytest.raises(MissionLinkLostError, match='no HEARTBEAT'):
+        _upload(vehicle, _items(8), heartbeat_timeout=0.7, timeout=1.0, attempts=3)
 
 
 def test_cancel_stops_the_upload_and_tells_the_vehicle() -> None:
-    started = time.monotonic()
-    cancel: Callable[[], bool] = lambda: time.monotonic() - started > 0.4  # noqa: E731
     with SilentVehicle() as vehicle:
+        def cancel() -> bool:  # cancel once the vehicle has the first MISSION_COUNT
+            return 'MISSION_COUNT' in vehicle.types()
+
         with MissionClient(_link(vehicle.connection, timeout=5.0), cancel=cancel) as client:
             client.wait_heartbeat()
             with pytest.raises(MissionCancelledError):
                 client.upload(_items(5))
-        assert time.monotonic() - started < 1.5
-        time.sleep(0.1)
+        deadline = time.monotonic() + 10.0   # a wide margin: the ACK is on its way
+        while 'MISSION_ACK' not in vehicle.types() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        kinds = [t for t in vehicle.types() if t.startswith('MISSION')]
         acks = [m.type for m in vehicle.received if m.get_type() == 'MISSION_ACK']
+    # Event order, no clock: one MISSION_COUNT (no resend after the cancel, though the
+    # timeout is 5 s), then the cancellation.
+    assert kinds == ['MISSION_COUNT', 'MISSION_ACK']
     assert acks == [MAV.MAV_MISSION_OPERATION_CANCELLED]
 
 
@@ -469,7 +475,8 @@ def test_fixed_timeouts_resend_exactly_at_the_timeout() -> None:
         with vehicle.lock:
             times = [m._timestamp for m in vehicle.received if m.get_type() == 'MISSION_COUNT']
     gaps = np.diff(times)
-    assert len(times) == 3 and np.all(gaps > 0.24) and np.all(gaps < 0.4)
+    # Never sooner than the timeout (the exact schedule: test_resend_timer.py, fake clock).
+    assert len(times) == 3 and np.all(gaps > 0.24)
 
 
 @pytest.mark.parametrize('options, words', [

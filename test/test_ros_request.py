@@ -16,12 +16,12 @@
 
 import math
 import re
-import time
+from types import SimpleNamespace
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision
-from igwo_planner.ros import convert
+from igwo_planner.ros import convert, request
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import grid_options, PARAMETERS
 from igwo_planner.ros.request import attempt, Outcome, Start, throttled
@@ -115,8 +115,8 @@ def test_grid_and_config_problems_are_input_errors_too() -> None:
 
 def test_tolerance_moves_an_occupied_goal_to_free_space() -> None:
     assert run(pose(5.0, 3.0)).reason != 'NONE'  # inside the wall
-    moved = run(pose(5.0, 3.0), tolerance=1.0)
-    assert moved.found and np.hypot(*(moved.path[-1] - [5.0, 3.0])) <= 1.0
+    moved = run(pose(5.0, 3.0), tolerance=1.5)  # out of the wall and its 0.2 m inflation
+    assert moved.found and np.hypot(*(moved.path[-1] - [5.0, 3.0])) <= 1.5
 
 
 def test_cancel_and_progress_reach_the_core() -> None:
@@ -144,17 +144,21 @@ def test_the_log_line_says_what_happened() -> None:
     assert not refused.log_line('make_plan', 0.0, current=False).endswith('published)')
 
 
-def test_progress_is_throttled_to_one_path_per_period_and_stops_on_cancel() -> None:
+def test_progress_is_throttled_to_one_path_per_period_and_stops_on_cancel(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    now = [1000.0]   # a fake clock: the throttle reads time.monotonic, nothing else
+    monkeypatch.setattr(request, 'time', SimpleNamespace(monotonic=lambda: now[0]))
     sent: list[int] = []
     canceled = [False]
     progress = throttled(lambda path: sent.append(len(path)), 0.5, lambda: canceled[0])
     progress(np.zeros((1, 2)))  # the first improvement goes out at once
+    now[0] += 0.375
     progress(np.zeros((2, 2)))
     assert sent == [1]
-    time.sleep(0.55)
+    now[0] += 0.125           # one period after the last one sent
     progress(np.zeros((3, 2)))
     assert sent == [1, 3]
-    time.sleep(0.55)
+    now[0] += 5.0
     canceled[0] = True
     progress(np.zeros((4, 2)))
     assert sent == [1, 3]

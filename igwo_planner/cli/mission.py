@@ -319,8 +319,8 @@ def load_mission(args: argparse.Namespace
         home = (mission.origin.lat, mission.origin.lon, mission.origin.alt) \
             if mission is not None else read_plan_home(args.path)
     except OriginRequiredError:
-        raise BadInputError(f'--path {args.path} is a map-frame path: --origin LAT LON ALT '
-                            'is required to convert it') from None
+        raise BadInputError(f'--origin LAT LON ALT is required to convert --path {args.path} '
+                            '(a map-frame path)') from None
     except (MissionConfigError, MissionFileError) as exc:
         raise BadInputError(str(exc)) from None
     return items, autopilot, home
