@@ -16,8 +16,8 @@
 Start the planner node with config/planner.yaml: `ros2 launch igwo_planner planner.launch.py`.
 
 Arguments: `namespace` (default none), `params_file` (default the installed
-config/planner.yaml) and `use_sim_time`. launch is not on PyPI, so this file is not tested;
-the node itself is, started the way `ros2 run` starts it.
+config/planner.yaml) and `use_sim_time`. launch is not on PyPI, so test/test_planner_launch.py
+reads this file instead, checks its names and starts the node as this Node would start it.
 """
 
 import os
