@@ -51,6 +51,67 @@ def test_inverse_is_exact_on_the_tangent_plane_where_the_naive_one_is_not() -> N
     assert np.hypot(e - points[:, 0], n - points[:, 1]).max() > 0.01
 
 
+# WGS84, written out here so that the check below shares nothing with pymap3d.
+_A, _F = 6378137.0, 1.0 / 298.257223563
+_E2 = _F * (2.0 - _F)
+
+
+def _ecef(lat: float, lon: float, h: float) -> np.ndarray:
+    phi, lam = math.radians(lat), math.radians(lon)
+    n = _A / math.sqrt(1.0 - _E2 * math.sin(phi) ** 2)   # prime vertical radius
+    return np.array([(n + h) * math.cos(phi) * math.cos(lam),
+                     (n + h) * math.cos(phi) * math.sin(lam),
+                     (n * (1.0 - _E2) + h) * math.sin(phi)])
+
+
+def _geodetic(xyz: np.ndarray) -> tuple[float, float]:
+    """ECEF to (lat, lon) by the fixed-point iteration on the latitude (to 1e-15 rad)."""
+    x, y, z = xyz
+    p = math.hypot(x, y)
+    phi = math.atan2(z, p * (1.0 - _E2))
+    for _ in range(20):
+        n = _A / math.sqrt(1.0 - _E2 * math.sin(phi) ** 2)
+        h = p / math.cos(phi) - n
+        phi = math.atan2(z, p * (1.0 - _E2 * n / (n + h)))
+    return math.degrees(phi), math.degrees(math.atan2(y, x))
+
+
+def _enu_to_geodetic(east: float, north: float, origin: GeoOrigin) -> tuple[float, float]:
+    """A point of the tangent plane at `origin` (up = 0) to lat/lon, by hand."""
+    phi, lam = math.radians(origin.lat), math.radians(origin.lon)
+    e_axis = np.array([-math.sin(lam), math.cos(lam), 0.0])
+    n_axis = np.array([-math.sin(phi) * math.cos(lam), -math.sin(phi) * math.sin(lam),
+                       math.cos(phi)])
+    return _geodetic(_ecef(origin.lat, origin.lon, origin.alt) + east * e_axis
+                     + north * n_axis)
+
+
+@pytest.mark.parametrize('origin', ORIGINS[:4], ids=lambda o: f'{o.lat},{o.lon}')
+def test_geodesy_matches_an_independent_ellipsoidal_computation(origin: GeoOrigin) -> None:
+    """Not a round trip: lat/lon computed here from WGS84's constants alone."""
+    points = np.array([[0.0, 0.0], [100.0, 0.0], [0.0, 100.0], [-2500.0, 7000.0],
+                       [9000.0, -4000.0]])
+    lat, lon = mission_items.map_to_geodetic(points, origin)
+    for (east, north), got_lat, got_lon in zip(points, lat, lon, strict=True):
+        want_lat, want_lon = _enu_to_geodetic(east, north, origin)
+        assert got_lat == pytest.approx(want_lat, abs=1e-10)   # 1e-10 deg: about 0.01 mm
+        assert math.remainder(got_lon - want_lon, 360.0) == pytest.approx(0.0, abs=1e-10)
+    back = mission_items.geodetic_to_map(
+        *np.array([_enu_to_geodetic(e, n, origin) for e, n in points]).T, origin)
+    assert np.abs(back - points).max() < 1e-4
+
+
+def test_one_kilometre_north_is_the_meridian_arc() -> None:
+    """A textbook figure: 1 km north at 45 degrees is 1000 / M rad, M = a(1-e2)/W^3."""
+    origin = GeoOrigin(45.0, 0.0, 0.0)
+    meridian = _A * (1.0 - _E2) / (1.0 - _E2 * 0.5) ** 1.5   # 6367381.8 m at 45 degrees
+    assert meridian == pytest.approx(6_367_381.8, abs=0.1)
+    lat, lon = mission_items.map_to_geodetic([[0.0, 1000.0]], origin)
+    # The plane leaves the ellipsoid by 1000^2 / 2R = 8 cm: that shortens the arc by 1e-8.
+    assert lat[0] - 45.0 == pytest.approx(math.degrees(1000.0 / meridian), rel=1e-6)
+    assert lon[0] == pytest.approx(0.0, abs=1e-12)
+
+
 def test_east_and_north_are_rep103_x_and_y() -> None:
     lat, lon = mission_items.map_to_geodetic([[100.0, 0.0], [0.0, 100.0]], ZURICH)
     assert lon[0] > ZURICH.lon and lat[0] == pytest.approx(ZURICH.lat, abs=1e-6)
