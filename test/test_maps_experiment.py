@@ -17,7 +17,9 @@
 import json
 import math
 from pathlib import Path
+import subprocess
 
+from conftest import executable
 from igwo_planner.collision import path_collides
 from igwo_planner.experiments import maps as experiment
 from igwo_planner.experiments import maps_report, paper_maps
@@ -99,3 +101,23 @@ def test_protocol_is_validated() -> None:
         with pytest.raises(ValueError):
             experiment.Protocol(**bad)
     assert math.isnan(experiment.summarize([]).mean)
+
+
+def test_the_maps_command_runs_and_writes_its_report(tmp_path: Path) -> None:
+    """``igwo-experiments maps`` as a user runs it: exit 0, the files, a line that says so."""
+    out = tmp_path / 'results'
+    done = subprocess.run(
+        [executable('igwo-experiments'), 'maps', '--runs', '1', '--agents', '4',
+         '--iterations', '3', '--algorithms', 'igwo,pso', '--conditions', 'default',
+         '--jobs', '1', '--quiet', '--out', str(out)],
+        capture_output=True, text=True, timeout=300, env={'PATH': '/usr/bin:/bin',
+                                                          'MPLBACKEND': 'Agg'})
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ''   # --quiet: no bar
+    doc = json.loads((out / 'maps.json').read_text())
+    assert len(doc['runs']) == 4 * 2 and doc['protocol']['iterations'] == 3
+    assert done.stdout.startswith('8 runs in ') and str(out / 'maps.md') in done.stdout
+    text = (out / 'maps.md').read_text()
+    assert '--runs 1 --agents 4 --iterations 3' in text   # the command that reruns it
+    assert "Not the paper's protocol" in text and 'both compared' not in text
+    assert (out / 'maps_figures' / 'fig2_default.png').read_bytes()[:4] == b'\x89PNG'

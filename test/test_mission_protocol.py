@@ -43,7 +43,7 @@ from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
-from igwo_planner.mission.upload import upload_fence
+from igwo_planner.mission.upload import upload, upload_fence
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.lossy_relay import LossyRelay
 from igwo_planner.testing.missions import ORIGIN, random_mission
@@ -591,6 +591,36 @@ def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
                  'MISSION_REQUEST_INT', 'MISSION_ACK', 'MISSION_CLEAR_ALL'):
         assert (kind, MAV.MAV_MISSION_TYPE_FENCE) in kinds, kind
     assert (client.ignored > 0) == decoy  # every decoy was seen and ignored
+
+
+def _rally(points: int = 3) -> list[MissionItem]:
+    """Return `points` rally points (MAV_CMD_NAV_RALLY_POINT) 30 m above home near ORIGIN."""
+    return [MissionItem(seq=i, command=MAV.MAV_CMD_NAV_RALLY_POINT,
+                        frame=mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                        x=round((ORIGIN.lat + 2e-4 * i) * 1e7), y=round(ORIGIN.lon * 1e7),
+                        z=30.0, mission_type=MAV.MAV_MISSION_TYPE_RALLY)
+            for i in range(points)]
+
+
+def test_rally_points_upload_verified_beside_mission_and_fence() -> None:
+    mission, fence, rally = _items(6), _fence(4), _rally(3)
+    with TypedVehicle() as vehicle:
+        vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] = list(mission)
+        vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] = list(fence)
+        result = upload(rally, _link(vehicle.connection), mission_type=MAV.MAV_MISSION_TYPE_RALLY)
+        assert result.verified and result.message.startswith('rally of 3 items'), result.message
+        same = mission_items.compare_missions
+        assert same(rally, vehicle.stored[MAV.MAV_MISSION_TYPE_RALLY]) == []
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+        rally_messages = {m.get_type() for m in vehicle.received
+                          if getattr(m, 'mission_type', None) == MAV.MAV_MISSION_TYPE_RALLY}
+        assert {'MISSION_COUNT', 'MISSION_ITEM_INT', 'MISSION_REQUEST_LIST'} <= rally_messages
+        done = _cli('clear', '--type', 'rally', '--connection', vehicle.connection, '--json')
+        assert done.returncode == 0 and json.loads(done.stdout)['type'] == 'rally', done.stderr
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_RALLY] == []
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
 
 
 def test_mission_type_mismatch_is_a_clear_error() -> None:

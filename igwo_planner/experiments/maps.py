@@ -78,6 +78,7 @@ PAPER_TABLE_III = {
 }
 #: The paper's headline: IGWO shorter than GWO, PSO and WOA by these means over the 4 maps (m).
 PAPER_DIFFERENCES = {'gwo': 1.70, 'pso': 1.68, 'woa': 2.00}
+PAPER_PROTOCOL = (30, 40, 200)  # Table III: runs, agents, iterations
 #: Two-sided Mann-Whitney U level at which a per-map difference counts as significant.
 
 
