@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The ``inflation_radius`` guarantee: what it gives and what it costs (issue 12, part 1).
+The ``inflation_radius`` guarantee: what it gives and what it costs.
 
 Compares the square-to-square inflation rule of ``grid.py`` with the centre-to-centre rule
 it replaced (Nav2's: a cell is blocked when its centre is within r of an occupied centre,

@@ -15,13 +15,13 @@
 """
 Latency of the planner node: goal message published -> nav_msgs/Path received, over DDS.
 
-Also the Nav2 contract (issue 14): a ``compute_path_to_pose`` goal sent -> its result
+Also the Nav2 contract: a ``compute_path_to_pose`` goal sent -> its result
 received (target: median <= 80 ms on the same map and settings), and, on a plan made long
 (100000 iterations, no stall rule, no time limit), cancel request sent -> goal canceled
 (target <= 100 ms: the optimizer stops at its next iteration, well under 1 ms here, plus
 messaging).
 
-The issue's target is a median under 150 ms on the paper's 20 m x 20 m map with the
+The target is a median under 150 ms on the paper's 20 m x 20 m map with the
 paper's settings (40 agents, 200 iterations, m = 20), planning itself being the bulk. The
 planner runs as its own process (the installed `planner` entry point) in a fresh DDS
 domain; this process publishes the latched map and a start, then one goal at a time, and

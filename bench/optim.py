@@ -15,7 +15,7 @@
 """
 Optimizer speed: the full Table I protocol, and the optimizer's own cost per iteration.
 
-Targets (issue 3): the paper's protocol (4 algorithms x F1-F13 x 30 runs, 40 agents, 200
+Targets: the paper's protocol (4 algorithms x F1-F13 x 30 runs, 40 agents, 200
 iterations, dim 30) in under 60 s wall on the 2-core machine, in worker processes; the
 per-iteration overhead of the optimizer itself, objective time excluded, under 150 us for
 40 agents x 30 dimensions. The overhead is the best of several repeats (the machine is

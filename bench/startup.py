@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Start-up cost, timed as whole processes (issue 12, part 2).
+Start-up cost, timed as whole processes: nothing is compiled or loaded at run time.
 
 Three scenarios, each a fresh Python process (one uncounted warm-up run first, for the
 page cache and, at a numba-era baseline, numba's disk cache):

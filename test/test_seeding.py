@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The seeding options of issue 12: seed_neighbours (homotopy) and seed_tighten."""
+"""The seeding options: seed_neighbours (which side of an obstacle) and seed_tighten."""
 
 from igwo_planner import visibility
 from igwo_planner.collision import path_collides, segments_collide

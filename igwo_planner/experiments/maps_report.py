@@ -152,14 +152,20 @@ def write_markdown(results: Results, path: Path, figures: dict[str, str], comman
 
 
 def fig2(results: Results, condition: str, path: Path) -> None:
-    """Fig. 2 layout: each map with every method's best path, then convergence curves."""
+    """
+    Fig. 2 layout: each map with every method's best path, then convergence curves.
+
+    The legends sit under the maps (inside, they hid obstacles); each names only what is
+    drawn, the start and goal included.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     proto = results.protocol
     n = len(proto.maps)
-    fig, axes = plt.subplots(2, n, figsize=(3.3 * n, 6.8), squeeze=False)
+    fig, axes = plt.subplots(2, n, figsize=(3.3 * n, 8.0), squeeze=False)
     for j, name in enumerate(proto.maps):
         m = paper_maps.paper_map(name)
         ax = axes[0, j]
@@ -183,12 +189,20 @@ def fig2(results: Results, condition: str, path: Path) -> None:
                 continue
             p = np.array(best.path)
             ax.plot(p[:, 0], p[:, 1], style, color=COLOURS[algorithm], lw=1.3, label=label)
-        ax.plot(*m.start, 'o', color='#00c853', ms=6)
-        ax.plot(*m.goal, '*', color='#ffd600', ms=10, mec='k', mew=0.5)
+        ax.plot(*m.start, 'o', color='#00c853', ms=6, label='start', ls='none')
+        ax.plot(*m.goal, '*', color='#ffd600', ms=10, mec='k', mew=0.5, label='goal',
+                ls='none')
         ax.set_title(f'{name}', fontsize=9)
+        ax.set_xlim(0, 20)
+        ax.set_ylim(0, 20)
         ax.set_xticks([0, 5, 10, 15, 20])
         ax.set_yticks([0, 5, 10, 15, 20])
-        ax.legend(fontsize=6, loc='lower right', framealpha=0.85)
+        ax.set_xlabel('x (m)', fontsize=8)
+        if j == 0:
+            ax.set_ylabel('y (m)', fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6, loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=2,
+                  frameon=False)
         ax = axes[1, j]
         for algorithm in proto.algorithms:
             histories = [r.history for r in results.select(condition, name, algorithm)
@@ -199,10 +213,12 @@ def fig2(results: Results, condition: str, path: Path) -> None:
             padded = np.array([h + [h[-1]] * (width - len(h)) for h in histories])
             ax.plot(np.arange(1, width + 1), np.median(padded, axis=0),
                     color=COLOURS[algorithm], lw=1.2, label=ALGORITHM_NAMES[algorithm])
-        ax.axhline(results.shortest[name], color='#ff9800', ls='--', lw=0.8)
+        ax.axhline(results.shortest[name], color='#ff9800', ls='--', lw=0.8,
+                   label='shortest')
         lo, hi = ax.get_ylim()
         if lo > 0 and hi / lo > 10:   # infeasible plateaus (P x nO or the offset) vs lengths
             ax.set_yscale('log')
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel('iteration', fontsize=8)
         if j == 0:
             ax.set_ylabel('objective (median over runs)', fontsize=8)
@@ -210,7 +226,7 @@ def fig2(results: Results, condition: str, path: Path) -> None:
         ax.legend(fontsize=6)
         ax.tick_params(labelsize=7)
     fig.suptitle(f'{condition}: {CONDITIONS[condition][2]}', fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(h_pad=4.5)  # room for the legends under the maps
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
