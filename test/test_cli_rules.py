@@ -456,6 +456,14 @@ def test_options_a_command_cannot_apply_are_refused(
     outcome = _run(capsys, 'igwo-experiments', ['benchmarks', '--from-json',
                                                 str(work / 'plan.json'), '--runs', '3'])
     _assert_refused(outcome, 'igwo-experiments', 2, '--runs')
+    upload = _base(work, 'igwo-mission', ['upload'])
+    for extra, flag in ((['--baud', '115200'], '--baud'), (['--accept-unsigned'],
+                                                           '--accept-unsigned'),
+                        (['--no-simplify', '--simplify-tolerance', '0.5'],
+                         '--simplify-tolerance')):
+        # Refused before the link: the silent port of the base line would make it exit 1.
+        _assert_refused(_run(capsys, 'igwo-mission', [*upload, *extra]), 'igwo-mission', 2,
+                        flag)
 
 
 def test_a_foreign_report_json_is_one_line(

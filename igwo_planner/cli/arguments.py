@@ -218,6 +218,16 @@ def positive_int(text: str) -> int:
     return value
 
 
+def at_least(low: int) -> Callable[[str], int]:
+    """Argument type: an integer >= ``low`` (e.g. 3 agents: every optimizer needs three)."""
+    def parse(text: str) -> int:
+        value = _integer(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f'must be >= {low}, got {value}')
+        return value
+    return parse
+
+
 def int_in(low: int, high: int) -> Callable[[str], int]:
     """Argument type: an integer in ``low..high`` (a threshold, an id, a baud rate)."""
     def parse(text: str) -> int:

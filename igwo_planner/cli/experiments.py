@@ -30,7 +30,8 @@ import shlex
 import sys
 
 from igwo_planner.cli.arguments import (
-    BadInputError, non_negative_int, output_directory, Parser, positive_int, run_command)
+    at_least, BadInputError, non_negative_int, output_directory, Parser, positive_int,
+    run_command)
 
 #: The paper's Table I protocol: the bare command's run flags, and what --from-json refuses.
 BENCHMARK_DEFAULTS = {'runs': 30, 'agents': 40, 'iterations': 200, 'dim': 30, 'seed': 0,
@@ -67,8 +68,8 @@ def _configure_benchmarks(parser: argparse.ArgumentParser) -> None:
     run = parser.add_argument_group('the run (refused with --from-json, whose protocol is used)')
     run.add_argument('--runs', type=positive_int,
                      help=f"independent runs per function and algorithm (paper: {d['runs']})")
-    run.add_argument('--agents', type=positive_int,
-                     help=f"population size of every algorithm (paper: {d['agents']})")
+    run.add_argument('--agents', type=at_least(3),
+                     help=f"population size of every algorithm, >= 3 (paper: {d['agents']})")
     run.add_argument('--iterations', type=positive_int,
                      help=f"iterations at the paper budget (paper: {d['iterations']}); the "
                           'equal-evaluations budget gives the baselines proportionally more')
@@ -156,8 +157,8 @@ def _run_benchmarks(args: argparse.Namespace) -> int:
 def _configure_maps(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--runs', type=positive_int, default=30,
                         help='seeded runs per map, condition and algorithm (default 30)')
-    parser.add_argument('--agents', type=positive_int, default=40,
-                        help='population size (paper: 40)')
+    parser.add_argument('--agents', type=at_least(3), default=40,
+                        help='population size, >= 3 (paper: 40)')
     parser.add_argument('--iterations', type=positive_int, default=200,
                         help='iterations per run (paper: 200)')
     parser.add_argument('--algorithms', type=_csv, default=('igwo', 'gwo', 'pso', 'woa'),

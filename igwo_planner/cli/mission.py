@@ -73,6 +73,7 @@ from igwo_planner.mission.upload import (
     is_mission_file, load, OriginRequiredError, upload, upload_fence)
 
 PROG = 'igwo-mission'
+SERIAL_BAUD = 57600
 #: The path-to-mission options and their defaults; None in the parser tells "not given",
 #: so that one given for a mission file (which is sent as it is) is refused, not ignored.
 MISSION_DEFAULTS = {'altitude': 10.0, 'acceptance_radius': 1.0, 'hold': 0.0,
@@ -96,8 +97,8 @@ def _add_link_options(p: argparse.ArgumentParser, required: bool = True) -> None
                         "'udpout:HOST:PORT' (send to), 'tcp:HOST:PORT', or a serial device "
                         'such as /dev/ttyUSB0 (with --baud); a string that does not parse is '
                         'bad input (exit 2), a vehicle that does not answer a failure (1)')
-    g.add_argument('--baud', type=positive_int, default=57600,
-                   help='serial baud rate (default 57600)')
+    g.add_argument('--baud', type=positive_int, default=None,
+                   help=f'serial baud rate (default {SERIAL_BAUD}; only for a serial device)')
     g.add_argument('--target-system', type=int_in(1, 255), default=1,
                    help="the vehicle's MAVLink system id, 1..255 (default 1)")
     g.add_argument('--target-component', type=int_in(0, 255), default=1,
@@ -306,6 +307,8 @@ def load_mission(args: argparse.Namespace
                             f'{args.path} is a mission file, sent as it is')
     if args.takeoff_altitude is not None and not args.takeoff:
         raise BadInputError('--takeoff-altitude needs --takeoff')
+    if args.simplify_tolerance is not None and args.no_simplify:
+        raise BadInputError('--simplify-tolerance: not with --no-simplify')
     mission = None if args.origin is None else MissionConfig(
         origin=_origin(args.origin), altitude=_mission_option(args, 'altitude'),
         acceptance_radius=_mission_option(args, 'acceptance_radius'),
@@ -327,9 +330,14 @@ def load_mission(args: argparse.Namespace
 
 
 def link_config(args: argparse.Namespace) -> LinkConfig:
-    """Build the LinkConfig of the link options."""
+    """Build the LinkConfig of the link options; refuse the ones this link cannot use."""
+    if args.baud is not None and ':' in args.connection:
+        raise BadInputError(f'--baud: only for a serial device, not {args.connection}')
+    if args.accept_unsigned and args.signing_key is None:
+        raise BadInputError('--accept-unsigned: only with --signing-key')
     config = LinkConfig(
-        connection=args.connection, baud=args.baud, source_system=args.source_system,
+        connection=args.connection, baud=args.baud or SERIAL_BAUD,
+        source_system=args.source_system,
         source_component=args.source_component, target_system=args.target_system,
         target_component=args.target_component, signing_key=args.signing_key,
         accept_unsigned=args.accept_unsigned, heartbeat_timeout=args.heartbeat_timeout,
