@@ -77,7 +77,7 @@ def _geodetic(xyz: np.ndarray) -> tuple[float, float]:
 
 
 def _enu_to_geodetic(east: float, north: float, origin: GeoOrigin) -> tuple[float, float]:
-    """A point of the tangent plane at `origin` (up = 0) to lat/lon, by hand."""
+    """Convert a point of the tangent plane at `origin` (up = 0) to lat/lon, by hand."""
     phi, lam = math.radians(origin.lat), math.radians(origin.lon)
     e_axis = np.array([-math.sin(lam), math.cos(lam), 0.0])
     n_axis = np.array([-math.sin(phi) * math.cos(lam), -math.sin(phi) * math.sin(lam),

@@ -44,12 +44,12 @@ LAUNCH = ROOT / 'launch' / 'planner.launch.py'
 
 
 def _value(node: ast.AST) -> Any:
-    """A literal as itself, ``LaunchConfiguration('x')`` as ('config', 'x'), else source."""
+    """Return a literal, ``LaunchConfiguration('x')`` as ('config', 'x'), else the source."""
     if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'LaunchConfiguration':
         return ('config', ast.literal_eval(node.args[0]))
     if isinstance(node, ast.Dict):
-        return {ast.literal_eval(k): _value(v) for k, v in zip(node.keys, node.values,
-                                                                strict=True)}
+        pairs = zip(node.keys, node.values, strict=True)
+        return {ast.literal_eval(k): _value(v) for k, v in pairs}
     if isinstance(node, ast.List):
         return [_value(item) for item in node.elts]
     try:
@@ -119,8 +119,9 @@ def test_every_argument_is_used_and_every_configuration_declared() -> None:
 def test_the_default_parameters_file_is_installed_and_names_declared_parameters() -> None:
     _, arguments = _launch()
     # The default is in the install tree: <share>/igwo_planner/config/planner.yaml.
-    assert arguments['params_file'] == ("os.path.join(get_package_share_directory("
-                                        "'igwo_planner'), 'config', 'planner.yaml')")
+    expected = "os.path.join(get_package_share_directory('igwo_planner'), 'config', " \
+        "'planner.yaml')"
+    assert arguments['params_file'] == expected
     assert "('share/' + package_name + '/config', glob('config/*.yaml'))" in (
         ROOT / 'setup.py').read_text()
     assert "glob('launch/*.launch.py')" in (ROOT / 'setup.py').read_text()
