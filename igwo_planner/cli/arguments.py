@@ -43,6 +43,8 @@ import re
 import sys
 from typing import Any, ClassVar, NoReturn
 
+from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: The exit-code paragraph of every --help; a command with other codes writes its own.
 EXIT_CODES = ('Exit codes: 0 success, 1 the operation was tried and failed, 2 bad input '
@@ -236,6 +238,25 @@ def int_in(low: int, high: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f'must be {low}..{high}, got {value}')
         return value
     return parse
+
+
+def add_grid_options(parser: argparse.ArgumentParser, inflation: str,
+                     unknown_is_free: str) -> None:
+    """
+    Add the grid settings of the planner node, with its defaults (grid_defaults).
+
+    ``--inflation`` (metres), ``--occupied-threshold``, ``--unknown-is-free``: one set of
+    flags and defaults wherever a map becomes a grid, so the tools agree on the obstacles.
+    `inflation` and `unknown_is_free` say what the flag means to this command.
+    """
+    parser.add_argument('--inflation', type=non_negative, default=INFLATION_RADIUS,
+                        metavar='M', help=f'{inflation} (default {INFLATION_RADIUS:g} m, in '
+                        'every tool and the nodes)')
+    parser.add_argument('--occupied-threshold', type=int_in(1, 100),
+                        default=OCCUPIED_THRESHOLD, metavar='P',
+                        help='occupancy (1-100) from which a cell is an obstacle (default '
+                             f'{OCCUPIED_THRESHOLD}, as the planner node)')
+    parser.add_argument('--unknown-is-free', action='store_true', help=unknown_is_free)
 
 
 _CONNECTION = re.compile(r'^(udpin|udpout|udp|udpbcast|tcp|tcpin):(?P<host>[^:]+):'

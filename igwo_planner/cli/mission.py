@@ -54,12 +54,11 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    BadInputError, connection_url, EXIT_OK, finite, input_file, int_in, non_negative,
-    non_negative_int, output_file, Parser, positive, positive_int, run_command)
+    add_grid_options, BadInputError, connection_url, EXIT_OK, finite, input_file, int_in,
+    non_negative, non_negative_int, output_file, Parser, positive, positive_int, run_command)
 from igwo_planner.fence import (
     build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
 from igwo_planner.grid import InvalidMapError
-from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD
 from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
 from igwo_planner.mission.files import (
     check_plan_target, FORMATS, guess_format, MissionFileError, read_plan_home, write_mission,
@@ -242,10 +241,6 @@ def _add_fence_parser(sub: Any) -> None:
     where.add_argument('--origin-from', choices=VEHICLE_SOURCES,
                        help='ask the vehicle (--connection) for the map origin: its EKF '
                             'origin (GPS_GLOBAL_ORIGIN) or its home (HOME_POSITION)')
-    fence.add_argument('--inflation', type=non_negative, default=INFLATION_RADIUS, metavar='M',
-                       help="the planner's inflation radius (default "
-                            f'{INFLATION_RADIUS:g}, as igwo-plan and the planner node); the '
-                            'fence grows into that band only')
     fence.add_argument('--margin', type=non_negative, default=None, metavar='M',
                        help='how far the fence may grow beyond an obstacle (default half '
                             'the inflation, at most the inflation - 0.01 m)')
@@ -258,13 +253,10 @@ def _add_fence_parser(sub: Any) -> None:
     fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
                        metavar='N', help='fence items the autopilot stores (default '
                        f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
-    fence.add_argument('--occupied-threshold', type=int_in(1, 100),
-                       default=OCCUPIED_THRESHOLD, metavar='P',
-                       help='occupancy (1-100) from which a cell is an obstacle (default '
-                            f'{OCCUPIED_THRESHOLD}, as the planner)')
-    fence.add_argument('--unknown-is-free', action='store_true',
-                       help='do not fence unknown cells (the planner counts them as '
-                            'obstacles by default)')
+    add_grid_options(fence, inflation="the planner's inflation radius; the fence grows into "
+                     'that band only',
+                     unknown_is_free='do not fence unknown cells (the planner counts them as '
+                                     'obstacles by default)')
     fence.add_argument('--out', type=Path, metavar='FILE.plan',
                        help='write a QGroundControl .plan with the geoFence section instead '
                             'of uploading (an existing .plan keeps its mission and rally '

@@ -38,10 +38,9 @@ from typing import Any, ClassVar
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    BadInputError, finite, int_in, non_negative, non_negative_int, output_file, Parser,
+    add_grid_options, BadInputError, finite, non_negative_int, output_file, Parser,
     positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
-from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD
 from igwo_planner.planning import plan, PlanConfig
 from igwo_planner.planning.config import SEED_NEIGHBOURS
 import numpy as np
@@ -114,18 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
                         'P x number of obstacle crossings)')
-    p.add_argument('--inflation', type=non_negative, default=INFLATION_RADIUS,
-                   metavar='METRES',
-                   help='grow obstacles by this radius (vehicle radius + margin) before '
-                        f'planning (default {INFLATION_RADIUS:g}, as the planner node '
-                        'and igwo-mission fence; 0 plans for a point)')
-    p.add_argument('--occupied-threshold', type=int_in(1, 100),
-                   default=OCCUPIED_THRESHOLD, metavar='P',
-                   help='occupancy (1-100) from which a cell is an obstacle (default '
-                        f'{OCCUPIED_THRESHOLD}, as the planner node)')
-    p.add_argument('--unknown-is-free', action='store_true',
-                   help='plan through unknown cells (-1); by default they are obstacles, as '
-                        'in the planner node')
+    add_grid_options(p, inflation='grow obstacles by this radius (vehicle radius + margin) '
+                     'before planning; 0 plans for a point',
+                     unknown_is_free='plan through unknown cells (-1); by default they are '
+                                     'obstacles, as in the planner node')
     p.add_argument('--max-time', type=finite, default=5.0, metavar='S',
                    help='planning time budget in seconds; the best collision-free path '
                         'found so far is returned when it runs out; <= 0: no limit '
