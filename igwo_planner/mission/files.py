@@ -322,8 +322,8 @@ def read_plan_fence(path: str | Path) -> list[FencePolygon]:
     try:
         out = []
         for number, entry in enumerate(document.get('geoFence', {}).get('polygons', []), 1):
-            vertices = tuple((round(_plan_float(lat, f'fence polygon {number}') * 1e7),
-                              round(_plan_float(lon, f'fence polygon {number}') * 1e7))
+            vertices = tuple((round(_plan_float(lat, f'{path}: fence polygon {number}') * 1e7),
+                              round(_plan_float(lon, f'{path}: fence polygon {number}') * 1e7))
                              for lat, lon in entry['polygon'])
             if len(vertices) < 3:
                 raise MissionFileError(f'{path}: fence polygon {number} has '
@@ -353,7 +353,7 @@ def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
         items: list[MissionItem] = []
         if autopilot == 'ardupilot':
             home = mission.get('plannedHomePosition') or [0.0, 0.0, 0.0]
-            lat, lon, alt = (_plan_float(v, 'plannedHomePosition') for v in home[:3])
+            lat, lon, alt = (_plan_float(v, f'{path}: plannedHomePosition') for v in home[:3])
             items.append(MissionItem(seq=0, command=MAV_CMD_NAV_WAYPOINT,
                                      frame=MAV_FRAME_GLOBAL_INT, x=round(lat * 1e7),
                                      y=round(lon * 1e7), z=alt))
@@ -362,7 +362,7 @@ def read_plan(path: str | Path) -> tuple[list[MissionItem], str]:
             if kind != 'SimpleItem':
                 raise MissionFileError(
                     f'{path}: item {number} is a {kind!r}; only SimpleItem is supported')
-            params = [_plan_float(v, f'item {number} params') for v in entry['params']]
+            params = [_plan_float(v, f'{path}: item {number} params') for v in entry['params']]
             if len(params) != 7:
                 raise MissionFileError(f'{path}: item {number} has {len(params)} params, not 7')
             frame, x, y = _from_file_xy(int(entry['frame']), params[4], params[5])
