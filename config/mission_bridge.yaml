@@ -42,7 +42,7 @@
     fence_margin: 0.0           # m a fence polygon may grow beyond an obstacle; 0 = inflation / 2
     occupied_threshold: 65      # the planner's grid settings, repeated for the fence
     unknown_is_occupied: true
-    inflation_radius: 0.0       # m
+    inflation_radius: 0.2       # m
     vehicle_frame: base_link    # TF child frame of the vehicle (the planner's robot_base_frame)
     publish_vehicle_tf: true    # TF map_frame -> vehicle_frame from GLOBAL_POSITION_INT
     telemetry_timeout: 1.0      # s without a valid position: stale, no TF

@@ -144,9 +144,12 @@ def _read_yaml(path: Path) -> _Params:
     """Parse and check the map YAML (``loadMapYaml``)."""
     try:
         text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = getattr(exc, 'strerror', None) or str(exc)
-        raise MapFileError(f'cannot read map file {path}: {reason}') from None
+    except UnicodeDecodeError as exc:
+        raise MapFileError(f'cannot read map file {path}: not a text YAML file (byte '
+                           f'0x{exc.object[exc.start]:02x} at offset {exc.start} is not '
+                           'UTF-8)') from None
+    except OSError as exc:
+        raise MapFileError(f'cannot read map file {path}: {exc.strerror or exc}') from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -161,7 +164,7 @@ def _read_yaml(path: Path) -> _Params:
         raise MapFileError(f"{path}: tag 'image' missing or empty")
     image_path = Path(image)  # relative to the YAML's directory; '~' is not expanded here
     if not image_path.is_absolute():
-        image_path = path.parent / image_path
+        image_path = Path(os.path.abspath(path.parent / image_path))
 
     resolution = _number(doc, 'resolution', path)
     if resolution <= 0.0:
@@ -192,39 +195,49 @@ def _read_yaml(path: Path) -> _Params:
 STRIP_PIXELS = 1 << 18
 
 
-def _read_cells(params: _Params) -> np.ndarray:
+def _read_cells(yaml_path: Path, params: _Params) -> np.ndarray:
     """
     Decode the image and convert it into OccupancyGrid values, (height, width).
 
     Pixels are read as Q16 quanta (colour and, when the image has one (``img.matte()``),
     alpha) strip by strip (:data:`STRIP_PIXELS`), each strip through :func:`_convert` and
-    written rows flipped: row 0 of the grid is the bottom row of the picture.
+    written rows flipped: row 0 of the grid is the bottom row of the picture. Every error
+    names the YAML and the image path it resolved to: a relative ``image`` tag is the usual
+    cause, and the resolved path shows where it was looked for.
     """
     image_path = params.image
+    where = f'{yaml_path}: image {image_path}'
+    if image_path.is_dir():
+        raise MapFileError(f'{where} is a directory, not an image')
     try:
         with Image.open(image_path) as img:
             img.load()
             width, height = img.size
             if width == 0 or height == 0:
-                raise MapFileError(f'image {image_path}: empty image')
+                raise MapFileError(f'{where}: empty image')
             if img.mode == 'F':
-                raise MapFileError(f'image {image_path}: floating-point images are not maps')
+                raise MapFileError(f'{where}: floating-point images are not maps')
             cells = np.empty((height, width), dtype=np.int8)
             rows = max(1, STRIP_PIXELS // width)
             for top in range(0, height, rows):
                 bottom = min(top + rows, height)
-                colour, alpha = _channels(img.crop((0, top, width, bottom)), image_path)
+                colour, alpha = _channels(img.crop((0, top, width, bottom)), where)
                 cells[height - bottom:height - top] = _convert(params, colour, alpha)[::-1]
     except MapFileError:
         raise
     except FileNotFoundError:
-        raise MapFileError(f'image file not found: {image_path}') from None
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
-        raise MapFileError(f'cannot read image {image_path}: {exc}') from None
+        raise MapFileError(f'{where}: image file not found') from None
+    except UnidentifiedImageError:
+        raise MapFileError(f'{where}: cannot read image: not a picture format Pillow '
+                           'reads (PGM, PNG, ...)') from None
+    except OSError as exc:
+        raise MapFileError(f'{where}: cannot read image: {exc.strerror or exc}') from None
+    except (ValueError, SyntaxError) as exc:
+        raise MapFileError(f'{where}: cannot read image: malformed picture ({exc})') from None
     return cells
 
 
-def _channels(img: Image.Image, image_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+def _channels(img: Image.Image, where: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Return the Q16 quanta of (a strip of) an image: colour (h, w, 3), alpha or None."""
     mode = img.mode
     has_alpha = mode in ('RGBA', 'LA', 'PA', 'La', 'RGBa') or 'transparency' in img.info
@@ -232,7 +245,7 @@ def _channels(img: Image.Image, image_path: Path) -> tuple[np.ndarray, np.ndarra
         # 16-bit grey (PGM maxval > 255, 16-bit PNG): already on the Q16 scale.
         grey = np.asarray(img, dtype=np.float64)
         if mode == 'I' and grey.size and grey.max() > _QUANTUM_MAX:
-            raise MapFileError(f'image {image_path}: values exceed 16 bits')
+            raise MapFileError(f'{where}: values exceed 16 bits')
         return np.repeat(grey[..., None], 3, axis=2), None
     target = 'RGBA' if has_alpha else 'RGB'
     pixels = np.asarray(img.convert(target), dtype=np.float64) * 257.0
@@ -279,7 +292,7 @@ def load_map(yaml_path: str | os.PathLike[str]) -> MapData:
     if path.is_dir():
         raise MapFileError(f'{path} is a directory, not a map YAML')
     params = _read_yaml(path)
-    cells = _read_cells(params)
+    cells = _read_cells(path, params)
     height, width = cells.shape
     data = cells.reshape(-1)
     data.setflags(write=False)

@@ -24,7 +24,8 @@ named ``planner_server`` (managed: the bringup's lifecycle manager, which lists
 ``planner_server``, configures and activates it and keeps a bond with it). The planner
 reads the robot pose from TF with the costmap's defaults (``global_frame`` the costmap's
 frame, ``robot_base_frame`` base_link, ``transform_tolerance`` 0.3 s) and blocks lethal and
-inscribed cells (``occupied_threshold`` 99), as Nav2's planners do; nothing else needs
+inscribed cells (``occupied_threshold`` 99), as Nav2's planners do, with no inflation of its
+own (``inflation_radius`` 0: the costmap is inflated already); nothing else needs
 configuring. The arguments are navigation_launch.py's.
 """
 
@@ -78,7 +79,7 @@ def generate_launch_description() -> LaunchDescription:
             namespace=namespace,
             output='screen',
             parameters=[params_file, {'use_sim_time': use_sim_time, 'managed': True,
-                                      'occupied_threshold': 99}],
+                                      'occupied_threshold': 99, 'inflation_radius': 0.0}],
             remappings=[*REMAPPINGS, ('map', 'global_costmap/costmap')],
         ),
     ])

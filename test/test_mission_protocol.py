@@ -23,7 +23,7 @@ each changing one behaviour) cover NACKs, silence, out-of-range requests, addres
 signing, ArduPilot's seq 0 and faults.
 """
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import replace
 import json
 from pathlib import Path
@@ -43,7 +43,7 @@ from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.protocol import (
     LinkConfig, MissionCancelledError, MissionClient, MissionLinkLostError,
     MissionProtocolError, MissionRejectedError, MissionTimeoutError, MissionVerifyError)
-from igwo_planner.mission.upload import upload_fence
+from igwo_planner.mission.upload import upload, upload_fence
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.lossy_relay import LossyRelay
 from igwo_planner.testing.missions import ORIGIN, random_mission
@@ -173,12 +173,11 @@ class NackVehicle(FakeVehicle):
     (MAV.MAV_MISSION_INVALID_PARAM5_X, 0, 'MAV_MISSION_INVALID_PARAM5_X'),
 ])
 def test_nack_ends_the_upload_with_its_name(result: int, at_seq: int | None, name: str) -> None:
-    with NackVehicle(result, at_seq) as vehicle:
-        started = time.monotonic()
-        with pytest.raises(MissionRejectedError, match=name) as info:
-            _upload(vehicle, _items(10), attempts=3)
+    with NackVehicle(result, at_seq) as vehicle, pytest.raises(
+            MissionRejectedError, match=name) as info:
+        _upload(vehicle, _items(10), attempts=3)
     assert info.value.result == result and info.value.result_name == name
-    assert time.monotonic() - started < 1.5 and vehicle.counts == 1  # no retry after a NACK
+    assert vehicle.counts == 1  # no retry after a NACK
 
 
 class SilentVehicle(FakeVehicle):
@@ -192,8 +191,10 @@ def test_vehicle_that_never_answers_times_out_clearly() -> None:
         with pytest.raises(MissionTimeoutError, match='no MISSION_REQUEST for MISSION_COUNT'):
             _upload(vehicle, _items(5), attempts=3)
         elapsed = time.monotonic() - started
-    # (retries + 1) x timeout = 1.2 s, once: no restart when nothing ever came back.
-    assert 1.1 < elapsed < 2.5
+    # (retries + 1) x timeout = 1.2 s, once: no restart when nothing ever came back. Only
+    # the lower bound is real time (a loaded machine makes waits longer, never shorter);
+    # the schedule itself is tested on a fake clock in test_resend_timer.py.
+    assert elapsed >= 1.2 - 0.05
     assert vehicle.types().count('MISSION_COUNT') == 4  # first + 3 retries
 
 
@@ -203,7 +204,7 @@ def test_no_heartbeat_is_a_clear_timeout() -> None:
         started = time.monotonic()
         with pytest.raises(MissionTimeoutError, match='no HEARTBEAT from system 1'):
             client.wait_heartbeat()
-        assert time.monotonic() - started < 1.5
+        assert time.monotonic() - started >= 0.5 - 0.05  # it waited the heartbeat timeout
 
 
 class OutOfRangeVehicle(FakeVehicle):
@@ -438,24 +439,29 @@ class DyingVehicle(FakeVehicle):
 
 
 def test_vehicle_lost_mid_upload_fails_within_the_heartbeat_timeout() -> None:
-    with DyingVehicle() as vehicle:
-        started = time.monotonic()
-        with pytest.raises(MissionLinkLostError, match='no HEARTBEAT'):
-            _upload(vehicle, _items(8), heartbeat_timeout=0.7, timeout=1.0, attempts=3)
-        assert time.monotonic() - started < 2.5
+    # Link lost, not a timeout: the silence ends it before the (retries + 1) x 1 s x 3
+    # attempts of mission timeouts, which would end in MissionTimeoutError.
+    with DyingVehicle() as vehicle, pytest.raises(MissionLinkLostError, match='no HEARTBEAT'):
+        _upload(vehicle, _items(8), heartbeat_timeout=0.7, timeout=1.0, attempts=3)
 
 
 def test_cancel_stops_the_upload_and_tells_the_vehicle() -> None:
-    started = time.monotonic()
-    cancel: Callable[[], bool] = lambda: time.monotonic() - started > 0.4  # noqa: E731
     with SilentVehicle() as vehicle:
+        def cancel() -> bool:  # cancel once the vehicle has the first MISSION_COUNT
+            return 'MISSION_COUNT' in vehicle.types()
+
         with MissionClient(_link(vehicle.connection, timeout=5.0), cancel=cancel) as client:
             client.wait_heartbeat()
             with pytest.raises(MissionCancelledError):
                 client.upload(_items(5))
-        assert time.monotonic() - started < 1.5
-        time.sleep(0.1)
+        deadline = time.monotonic() + 10.0   # a wide margin: the ACK is on its way
+        while 'MISSION_ACK' not in vehicle.types() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        kinds = [t for t in vehicle.types() if t.startswith('MISSION')]
         acks = [m.type for m in vehicle.received if m.get_type() == 'MISSION_ACK']
+    # Event order, no clock: one MISSION_COUNT (no resend after the cancel, though the
+    # timeout is 5 s), then the cancellation.
+    assert kinds == ['MISSION_COUNT', 'MISSION_ACK']
     assert acks == [MAV.MAV_MISSION_OPERATION_CANCELLED]
 
 
@@ -469,7 +475,8 @@ def test_fixed_timeouts_resend_exactly_at_the_timeout() -> None:
         with vehicle.lock:
             times = [m._timestamp for m in vehicle.received if m.get_type() == 'MISSION_COUNT']
     gaps = np.diff(times)
-    assert len(times) == 3 and np.all(gaps > 0.24) and np.all(gaps < 0.4)
+    # Never sooner than the timeout (the exact schedule: test_resend_timer.py, fake clock).
+    assert len(times) == 3 and np.all(gaps > 0.24)
 
 
 @pytest.mark.parametrize('options, words', [
@@ -586,6 +593,36 @@ def test_mission_and_fence_are_separate_transfers(decoy: bool) -> None:
     assert (client.ignored > 0) == decoy  # every decoy was seen and ignored
 
 
+def _rally(points: int = 3) -> list[MissionItem]:
+    """Return `points` rally points (MAV_CMD_NAV_RALLY_POINT) 30 m above home near ORIGIN."""
+    return [MissionItem(seq=i, command=MAV.MAV_CMD_NAV_RALLY_POINT,
+                        frame=mission_items.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                        x=round((ORIGIN.lat + 2e-4 * i) * 1e7), y=round(ORIGIN.lon * 1e7),
+                        z=30.0, mission_type=MAV.MAV_MISSION_TYPE_RALLY)
+            for i in range(points)]
+
+
+def test_rally_points_upload_verified_beside_mission_and_fence() -> None:
+    mission, fence, rally = _items(6), _fence(4), _rally(3)
+    with TypedVehicle() as vehicle:
+        vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION] = list(mission)
+        vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE] = list(fence)
+        result = upload(rally, _link(vehicle.connection), mission_type=MAV.MAV_MISSION_TYPE_RALLY)
+        assert result.verified and result.message.startswith('rally of 3 items'), result.message
+        same = mission_items.compare_missions
+        assert same(rally, vehicle.stored[MAV.MAV_MISSION_TYPE_RALLY]) == []
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+        rally_messages = {m.get_type() for m in vehicle.received
+                          if getattr(m, 'mission_type', None) == MAV.MAV_MISSION_TYPE_RALLY}
+        assert {'MISSION_COUNT', 'MISSION_ITEM_INT', 'MISSION_REQUEST_LIST'} <= rally_messages
+        done = _cli('clear', '--type', 'rally', '--connection', vehicle.connection, '--json')
+        assert done.returncode == 0 and json.loads(done.stdout)['type'] == 'rally', done.stderr
+        assert vehicle.stored[MAV.MAV_MISSION_TYPE_RALLY] == []
+        assert same(mission, vehicle.stored[MAV.MAV_MISSION_TYPE_MISSION]) == []
+        assert same(fence, vehicle.stored[MAV.MAV_MISSION_TYPE_FENCE]) == []
+
+
 def test_mission_type_mismatch_is_a_clear_error() -> None:
     with TypedVehicle() as vehicle, MissionClient(_link(vehicle.connection)) as client:
         client.wait_heartbeat()
@@ -668,7 +705,7 @@ def test_cli_fence_uploads_and_writes_a_plan(tmp_path: Path) -> None:
     done = _cli('fence', '--map', str(MAPS / 'depot.yaml'), '--origin', '47.4', '8.5', '488',
                 '--start', '2', '2', '--out', str(out))
     assert done.returncode == 2
-    assert 'more than fence_max_vertices 64' in done.stderr and done.stderr.count('\n') == 1
+    assert 'more than --max-vertices 64' in done.stderr and done.stderr.count('\n') == 1
 
 
 @pytest.mark.parametrize('source, legacy, expected, how', [
