@@ -195,9 +195,10 @@ def test_set_current_skips_to_the_item() -> None:
 
 @pytest.mark.parametrize('rule', ['keep', 'reset'])
 def test_a_mission_uploaded_in_flight_is_flown_from_where_the_vehicle_is(rule: str) -> None:
-    first = mission([(20.0, 0.0), (40.0, 0.0), (60.0, 0.0)])
-    second = [(20.0, 20.0), (40.0, 20.0), (60.0, 20.0)]
-    speed = 15.0
+    # Item 1 is 3 s away when the new mission is sent: it arrives before the vehicle is there.
+    first = mission([(20.0, 0.0), (80.0, 0.0), (140.0, 0.0)])
+    second = [(20.0, 20.0), (80.0, 20.0), (140.0, 20.0)]
+    speed = 20.0
     with FlyingVehicle(FlightOptions(speed=speed, current_on_upload=rule)) as vehicle:
         upload(vehicle.connection, first)
         vehicle.log.wait('reached', WAIT, lambda e: e['seq'] == 0)
@@ -331,7 +332,7 @@ def mavsdk_flying(tmp_path: Any) -> Iterator[AutopilotProcess]:
 
 def test_the_mavsdk_autopilot_flies_streams_and_reports_progress(
         mavsdk_flying: AutopilotProcess) -> None:
-    items = mission([(30.0, 0.0), (30.0, 30.0), (0.0, 30.0)])
+    items = mission([(30.0, 0.0), (30.0, 120.0), (0.0, 30.0)])  # item 1: 8 s after item 0
     with ground(mavsdk_flying.connection) as station:
         upload(mavsdk_flying.connection, items)
         assert station.receive('MISSION_ITEM_REACHED').seq == 0
@@ -351,7 +352,7 @@ def test_the_mavsdk_autopilot_flies_streams_and_reports_progress(
     track = mavsdk_flying.track()
     assert done['seq'] == 2 and [e['seq'] for e in mavsdk_flying.log.of('reached')] == [0, 2]
     assert np.allclose(track.xy[-1], [0.0, 30.0], atol=0.01)
-    assert np.min(np.linalg.norm(track.xy - [30.0, 30.0], axis=1)) > 5.0  # item 1 skipped
+    assert np.min(np.linalg.norm(track.xy - [30.0, 120.0], axis=1)) > 60.0  # item 1 skipped
     assert np.all(segment_speeds(track) <= 15.0 * (1 + 1e-6))
     # The streamed positions, back in the map frame, lie on one straight line to item 2.
     back = geodetic_to_map(np.array([m.lat for m in streamed]) / 1e7,

@@ -256,7 +256,9 @@ class Flight:
                 break
             self._reached(min(tick_start + (speed * dt - budget) / speed, now))
         self.position_time = now
-        if dt > 0:
+        if self.state != 'flying':
+            self.velocity = (0.0, 0.0, 0.0)  # it stopped in this step, or was not moving
+        elif dt > 0:
             self.velocity = tuple((b - a) / dt for a, b in zip(
                 start, (self.x, self.y, self.alt), strict=True))
 
@@ -270,7 +272,6 @@ class Flight:
             self.set_current(seq + 1, at)
         else:
             self.state = 'done'
-            self.velocity = (0.0, 0.0, 0.0)
             self.report('done', at, seq=seq)
 
     # ------------------------------------------------------------------ orders
