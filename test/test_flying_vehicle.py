@@ -163,6 +163,8 @@ def test_pause_holds_the_position_and_continue_resumes() -> None:
             assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 0) == MAV.MAV_RESULT_ACCEPTED
             paused = vehicle.log.wait('paused', WAIT)
             held = [vehicle.log.wait('position', WAIT) for _ in range(10)]
+            assert (vehicle.state, vehicle.current) == ('paused', 0)
+            assert (vehicle.x, vehicle.y) == (paused['x'], paused['y'])
             current = station.receive('MISSION_CURRENT')
             assert current.mission_state == MAV.MISSION_STATE_PAUSED
             assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 1) == MAV.MAV_RESULT_ACCEPTED

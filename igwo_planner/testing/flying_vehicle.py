@@ -92,7 +92,8 @@ class FlyingVehicle(FakeVehicle):
 
     ``link`` are FakeVehicle's options (``port``, ``device``, ``baud``, ``key``...).
     ``on_event`` is called with every event besides its going to ``log``. ``flight`` is
-    the serving thread's; read the events from another thread.
+    the serving thread's; another thread reads the events, or glances at ``state``,
+    ``current``, ``x`` and ``y`` (each read alone is whole; two reads may straddle a move).
     """
 
     def __init__(self, options: FlightOptions | None = None,
@@ -122,6 +123,26 @@ class FlyingVehicle(FakeVehicle):
     def track(self) -> Track:
         """Return the track flown so far."""
         return Track.of(self.log.events)
+
+    @property
+    def state(self) -> str:
+        """Return the flight state: 'idle', 'flying', 'paused' or 'done'."""
+        return self.flight.state
+
+    @property
+    def current(self) -> int:
+        """Return the current item."""
+        return self.flight.current
+
+    @property
+    def x(self) -> float:
+        """Return the vehicle's east coordinate in the map frame, metres."""
+        return self.flight.x
+
+    @property
+    def y(self) -> float:
+        """Return the vehicle's north coordinate in the map frame, metres."""
+        return self.flight.y
 
     def _on_report(self, kind: str, at: float, **fields: Any) -> None:
         """Record what the flight did and tell the ground station what it must hear."""
