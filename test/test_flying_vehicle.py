@@ -141,6 +141,7 @@ def test_flies_a_straight_mission_at_its_speed_and_reports_each_item() -> None:
     flown = track.xy[track.t >= vehicle.log.of('started')[0]['t']]
     assert np.all(np.diff(flown[:, 0]) >= -1e-9) and np.allclose(flown[:, 1], 0.0, atol=0.01)
     assert np.allclose(flown[-1], [40.0, 0.0], atol=0.01)
+    assert np.allclose(geodetic_to_map(*track.latlon.T, ORIGIN), track.xy, atol=1e-6)
     speeds = segment_speeds(Track(track.t[-len(flown):], flown, track.alt[-len(flown):]))
     moving = speeds[speeds > 0]
     assert len(moving) >= 5 and np.allclose(moving, 20.0, rtol=1e-6)

@@ -116,19 +116,28 @@ class FlightOptions:
 
 @dataclass(frozen=True)
 class Track:
-    """The flown track: ``t`` (s since the vehicle started), ``xy`` (k, 2) map metres, ``alt``."""
+    """
+    The flown track: ``t`` (s since the vehicle started), ``xy`` (k, 2) map metres, ``alt``.
+
+    ``latlon`` (k, 2) are the same samples in WGS84 degrees, when they were recorded.
+    """
 
     t: np.ndarray
     xy: np.ndarray
     alt: np.ndarray
+    latlon: np.ndarray | None = None
 
     @classmethod
     def of(cls, events: list[dict]) -> Track:
         """Collect the 'position' events of a vehicle's events."""
         samples = [e for e in events if e.get('event') == 'position']
-        return cls(np.array([e['t'] for e in samples], dtype=float),
-                   np.array([(e['x'], e['y']) for e in samples], dtype=float).reshape(-1, 2),
-                   np.array([e['alt'] for e in samples], dtype=float))
+
+        def column(*names: str) -> np.ndarray:
+            return np.array([[e[name] for name in names] for e in samples],
+                            dtype=float).reshape(-1, len(names))
+
+        return cls(column('t')[:, 0], column('x', 'y'), column('alt')[:, 0],
+                   column('lat', 'lon'))
 
     def enters(self, x0: float, x1: float, y0: float, y1: float) -> bool:
         """Whether the track (its samples joined by straight lines) touches the box."""
