@@ -313,6 +313,13 @@ def test_the_program_explains_its_flags_and_refuses_bad_options() -> None:
     assert bad.returncode == 2 and 'speed must be a positive number' in bad.stderr
     with pytest.raises(ValueError, match='current_on_upload'):
         FlyingVehicleProcess(FlightOptions(current_on_upload='px4'))
+    autopilot = [sys.executable, '-m', 'igwo_planner.testing.autopilot']
+    shown = subprocess.run([*autopilot, '--help'], capture_output=True, text=True, timeout=60)
+    assert shown.returncode == 0 and '--fly' in shown.stdout and '--speed' in shown.stdout
+    assert '--current-on-upload' not in shown.stdout  # MAVSDK resets: no choice to offer
+    bad = subprocess.run([*autopilot, '--fly', '--climb-rate', '-1'], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and 'climb_rate must be a positive number' in bad.stderr
     with pytest.raises(ValueError, match='track_rate'):
         FlyingVehicle(FlightOptions(track_rate=math.nan))
 
