@@ -141,6 +141,7 @@ def test_flies_a_straight_mission_at_its_speed_and_reports_each_item() -> None:
     flown = track.xy[track.t >= vehicle.log.of('started')[0]['t']]
     assert np.all(np.diff(flown[:, 0]) >= -1e-9) and np.allclose(flown[:, 1], 0.0, atol=0.01)
     assert np.allclose(flown[-1], [40.0, 0.0], atol=0.01)
+    assert np.allclose(geodetic_to_map(*track.latlon.T, ORIGIN), track.xy, atol=1e-6)
     speeds = segment_speeds(Track(track.t[-len(flown):], flown, track.alt[-len(flown):]))
     moving = speeds[speeds > 0]
     assert len(moving) >= 5 and np.allclose(moving, 20.0, rtol=1e-6)
@@ -163,6 +164,8 @@ def test_pause_holds_the_position_and_continue_resumes() -> None:
             assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 0) == MAV.MAV_RESULT_ACCEPTED
             paused = vehicle.log.wait('paused', WAIT)
             held = [vehicle.log.wait('position', WAIT) for _ in range(10)]
+            assert (vehicle.state, vehicle.current) == ('paused', 0)
+            assert (vehicle.x, vehicle.y) == (paused['x'], paused['y'])
             current = station.receive('MISSION_CURRENT')
             assert current.mission_state == MAV.MISSION_STATE_PAUSED
             assert station.command(MAV.MAV_CMD_DO_PAUSE_CONTINUE, 1) == MAV.MAV_RESULT_ACCEPTED
@@ -195,9 +198,10 @@ def test_set_current_skips_to_the_item() -> None:
 
 @pytest.mark.parametrize('rule', ['keep', 'reset'])
 def test_a_mission_uploaded_in_flight_is_flown_from_where_the_vehicle_is(rule: str) -> None:
-    first = mission([(20.0, 0.0), (40.0, 0.0), (60.0, 0.0)])
-    second = [(20.0, 20.0), (40.0, 20.0), (60.0, 20.0)]
-    speed = 15.0
+    # Item 1 is 3 s away when the new mission is sent: it arrives before the vehicle is there.
+    first = mission([(20.0, 0.0), (80.0, 0.0), (140.0, 0.0)])
+    second = [(20.0, 20.0), (80.0, 20.0), (140.0, 20.0)]
+    speed = 20.0
     with FlyingVehicle(FlightOptions(speed=speed, current_on_upload=rule)) as vehicle:
         upload(vehicle.connection, first)
         vehicle.log.wait('reached', WAIT, lambda e: e['seq'] == 0)
@@ -309,6 +313,13 @@ def test_the_program_explains_its_flags_and_refuses_bad_options() -> None:
     assert bad.returncode == 2 and 'speed must be a positive number' in bad.stderr
     with pytest.raises(ValueError, match='current_on_upload'):
         FlyingVehicleProcess(FlightOptions(current_on_upload='px4'))
+    autopilot = [sys.executable, '-m', 'igwo_planner.testing.autopilot']
+    shown = subprocess.run([*autopilot, '--help'], capture_output=True, text=True, timeout=60)
+    assert shown.returncode == 0 and '--fly' in shown.stdout and '--speed' in shown.stdout
+    assert '--current-on-upload' not in shown.stdout  # MAVSDK resets: no choice to offer
+    bad = subprocess.run([*autopilot, '--fly', '--climb-rate', '-1'], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and 'climb_rate must be a positive number' in bad.stderr
     with pytest.raises(ValueError, match='track_rate'):
         FlyingVehicle(FlightOptions(track_rate=math.nan))
 
@@ -331,7 +342,7 @@ def mavsdk_flying(tmp_path: Any) -> Iterator[AutopilotProcess]:
 
 def test_the_mavsdk_autopilot_flies_streams_and_reports_progress(
         mavsdk_flying: AutopilotProcess) -> None:
-    items = mission([(30.0, 0.0), (30.0, 30.0), (0.0, 30.0)])
+    items = mission([(30.0, 0.0), (30.0, 120.0), (0.0, 30.0)])  # item 1: 8 s after item 0
     with ground(mavsdk_flying.connection) as station:
         upload(mavsdk_flying.connection, items)
         assert station.receive('MISSION_ITEM_REACHED').seq == 0
@@ -351,7 +362,7 @@ def test_the_mavsdk_autopilot_flies_streams_and_reports_progress(
     track = mavsdk_flying.track()
     assert done['seq'] == 2 and [e['seq'] for e in mavsdk_flying.log.of('reached')] == [0, 2]
     assert np.allclose(track.xy[-1], [0.0, 30.0], atol=0.01)
-    assert np.min(np.linalg.norm(track.xy - [30.0, 30.0], axis=1)) > 5.0  # item 1 skipped
+    assert np.min(np.linalg.norm(track.xy - [30.0, 120.0], axis=1)) > 60.0  # item 1 skipped
     assert np.all(segment_speeds(track) <= 15.0 * (1 + 1e-6))
     # The streamed positions, back in the map frame, lie on one straight line to item 2.
     back = geodetic_to_map(np.array([m.lat for m in streamed]) / 1e7,

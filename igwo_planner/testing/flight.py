@@ -116,19 +116,28 @@ class FlightOptions:
 
 @dataclass(frozen=True)
 class Track:
-    """The flown track: ``t`` (s since the vehicle started), ``xy`` (k, 2) map metres, ``alt``."""
+    """
+    The flown track: ``t`` (s since the vehicle started), ``xy`` (k, 2) map metres, ``alt``.
+
+    ``latlon`` (k, 2) are the same samples in WGS84 degrees, when they were recorded.
+    """
 
     t: np.ndarray
     xy: np.ndarray
     alt: np.ndarray
+    latlon: np.ndarray | None = None
 
     @classmethod
     def of(cls, events: list[dict]) -> Track:
         """Collect the 'position' events of a vehicle's events."""
         samples = [e for e in events if e.get('event') == 'position']
-        return cls(np.array([e['t'] for e in samples], dtype=float),
-                   np.array([(e['x'], e['y']) for e in samples], dtype=float).reshape(-1, 2),
-                   np.array([e['alt'] for e in samples], dtype=float))
+
+        def column(*names: str) -> np.ndarray:
+            return np.array([[e[name] for name in names] for e in samples],
+                            dtype=float).reshape(-1, len(names))
+
+        return cls(column('t')[:, 0], column('x', 'y'), column('alt')[:, 0],
+                   column('lat', 'lon'))
 
     def enters(self, x0: float, x1: float, y0: float, y1: float) -> bool:
         """Whether the track (its samples joined by straight lines) touches the box."""
@@ -256,7 +265,9 @@ class Flight:
                 break
             self._reached(min(tick_start + (speed * dt - budget) / speed, now))
         self.position_time = now
-        if dt > 0:
+        if self.state != 'flying':
+            self.velocity = (0.0, 0.0, 0.0)  # it stopped in this step, or was not moving
+        elif dt > 0:
             self.velocity = tuple((b - a) / dt for a, b in zip(
                 start, (self.x, self.y, self.alt), strict=True))
 
@@ -270,7 +281,6 @@ class Flight:
             self.set_current(seq + 1, at)
         else:
             self.state = 'done'
-            self.velocity = (0.0, 0.0, 0.0)
             self.report('done', at, seq=seq)
 
     # ------------------------------------------------------------------ orders
