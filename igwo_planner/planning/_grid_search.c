@@ -23,8 +23,9 @@
  * cell cost one byte per cell per move (16 per cell at 32 directions).  A move costs its
  * length plus, with a cost field v and a scale s, s * sum_k len_k * v[cell_k] over the
  * footprint (len_k: the length of the segment inside cell k); with v >= 0 the
- * straight-line distance stays a consistent A* heuristic.  Per query the search holds 9
- * bytes per cell (g as double, one byte of closed flag and parent move).  The GIL is
+ * straight-line distance stays a consistent A* heuristic.  Per query the search holds up
+ * to 9 bytes per cell (g as double, one byte of closed flag and parent move), touched
+ * only where it explores.  The GIL is
  * released while searching and labelling.
  */
 
@@ -117,10 +118,14 @@ PyDoc_STRVAR(shortest_doc,
   "float32 cost field (>= 0): a move costs its length + scale * sum(lengths * values) over\n"
   "its footprint; None or scale 0 give the plain lengths.");
 
-// The flag bit of a node's state byte: popped (its g is final).  The low bits hold the
-// directed move that reached it (0 .. 2M - 1), NO_MOVE for the source / not reached.
+// A node's state byte: the CLOSED bit once popped (its g is final); the low bits 0 while
+// not reached (its g not yet written), SOURCE for the source, else 1 + the directed move
+// (0 .. 2M - 1) that reached it.  0 = not reached lets both arrays come from calloc: the
+// system maps their pages as the search first writes them, so a search holds memory for
+// the part of the map it explores, not 9 bytes for every cell.
 #define CLOSED 0x80
-#define NO_MOVE 0x7F
+#define SOURCE 0x7F
+#define MOVE_OF(state) (((state) & ~CLOSED) - 1)
 
 // Whether the footprint cells at ``base`` + offsets are all free.
 static inline int footprint_free(const uint8_t * blocked, Py_ssize_t base,
@@ -169,7 +174,7 @@ static int get_values(PyObject * obj, Py_buffer * view, int * is_float)
 static int moves_valid(const int32_t * move, Py_ssize_t count, const int32_t * first,
   Py_ssize_t first_size, const int32_t * cell, Py_ssize_t cells, Py_ssize_t lengths)
 {
-  if (count < 1 || 2 * count > NO_MOVE || first_size != count + 1 || first[0] != 0 ||
+  if (count < 1 || 2 * count >= SOURCE || first_size != count + 1 || first[0] != 0 ||
     first[count] != cells || lengths != cells)
   {
     return 0;
@@ -271,8 +276,8 @@ static PyObject * shortest(PyObject * self, PyObject * args)
   const int costed = with_values && scale > 0.0;
   const uint8_t * v8 = costed && !values_float ? (const uint8_t *)values.buf : NULL;
   const float * v32 = costed && values_float ? (const float *)values.buf : NULL;
-  double * g = malloc((size_t)n * sizeof(double));
-  uint8_t * state = malloc((size_t)n);
+  double * g = calloc((size_t)n, sizeof(double));  // read only where state says reached
+  uint8_t * state = calloc((size_t)n, 1);
   double * weight = malloc((size_t)count * sizeof(double));
   Py_ssize_t * delta = malloc((size_t)count * sizeof(Py_ssize_t));
   Py_ssize_t * offset = malloc((size_t)(cells.shape[0] ? cells.shape[0] : 1) *
@@ -290,12 +295,9 @@ static PyObject * shortest(PyObject * self, PyObject * args)
     for (Py_ssize_t f = 0; f < cells.shape[0]; ++f) {
       offset[f] = (Py_ssize_t)cell[2 * f + 1] * width + cell[2 * f];
     }
-    for (Py_ssize_t i = 0; i < n; ++i) {
-      g[i] = INFINITY;
-    }
-    memset(state, NO_MOVE, (size_t)n);
     const double tx = (double)(target % width), ty = (double)(target / width);
     g[source] = 0.0;
+    state[source] = SOURCE;
     Entry first_entry = {0.0, 0.0, (int32_t)source};
     if (!goal) {
       const double dx = (double)(source % width) - tx, dy = (double)(source / width) - ty;
@@ -334,9 +336,9 @@ static PyObject * shortest(PyObject * self, PyObject * args)
           cost = e.g + (weight[k] + scale * footprint_cost(v8, v32, base, offset, length,
             begin[k], begin[k + 1]));
         }
-        if (cost < g[next]) {
+        if (!state[next] || cost < g[next]) {
           g[next] = cost;
-          state[next] = (uint8_t)m;
+          state[next] = (uint8_t)(m + 1);
           double h = 0.0;
           if (!goal) {
             const double dx = (double)nc - tx, dy = (double)nr - ty;
@@ -357,7 +359,7 @@ static PyObject * shortest(PyObject * self, PyObject * args)
     // walk back along the recorded moves: node - sign * delta of the move that reached it
     Py_ssize_t steps = 1;
     for (Py_ssize_t node = found; node != source; ++steps) {
-      const int m = state[node] & ~CLOSED;
+      const int m = MOVE_OF(state[node]);
       node -= (m < count ? 1 : -1) * delta[m % count];
     }
     result = PyBytes_FromStringAndSize(NULL, steps * (Py_ssize_t)sizeof(int64_t));
@@ -367,7 +369,7 @@ static PyObject * shortest(PyObject * self, PyObject * args)
       for (Py_ssize_t i = steps - 1; i >= 0; --i) {
         chain[i] = node;
         if (i > 0) {
-          const int m = state[node] & ~CLOSED;
+          const int m = MOVE_OF(state[node]);
           node -= (m < count ? 1 : -1) * delta[m % count];
         }
       }
