@@ -102,7 +102,11 @@ class _Tables:
         n_rows, n_cols = (height + 2) * stride, (width + 2) * stride
         self.flat = np.zeros(n_rows + n_cols + 2 * stride + 8, dtype=dtype)
         rows = self.flat[:n_rows].reshape(height + 2, stride)
-        np.cumsum(blocked, axis=1, dtype=dtype, out=rows[1:-1, 2:width + 2])
+        # Row prefix sums by strips of rows too: into the strided rows of the table, a
+        # whole-map cumsum goes through a whole-map temporary (2 bytes a cell).
+        for r0 in range(0, height, _STRIP_ROWS):
+            r1 = min(r0 + _STRIP_ROWS, height)
+            np.cumsum(blocked[r0:r1], axis=1, dtype=dtype, out=rows[1 + r0:1 + r1, 2:width + 2])
         rows[1:-1, width + 2:] = rows[1:-1, width + 1:width + 2]
         cols = self.flat[n_rows:n_rows + n_cols].reshape(width + 2, stride)
         # Column prefix sums down strips of _STRIP columns: the transposed write of one
@@ -123,8 +127,10 @@ class _Tables:
                               dtype=float)
 
 
-#: Columns per strip of the column table's build (see :class:`_Tables`).
+#: Columns per strip of the column table's build, rows per strip of the row table's (see
+#: :class:`_Tables`).
 _STRIP = 32
+_STRIP_ROWS = 256
 #: log2 of the side (cells) of the blocks of :func:`_block_table`, and the bands per box
 #: test of the compiled walk: chunks, then sub-chunks of blocked chunks (32 / 8 measured
 #: fastest of 8..64 / 4..16 at 4000 x 4000).  Defined in _collision.c.
