@@ -213,6 +213,19 @@ def test_components_are_scipys_four_connected_labels(seed: int) -> None:
     assert np.array_equal(labels, expected)
 
 
+@pytest.mark.parametrize('spacing', [2, 3])
+def test_components_take_a_wider_label_type_only_when_the_count_needs_it(spacing: int) -> None:
+    # isolated free cells every `spacing` cells: 400 (spacing 2) or 196 components
+    blocked = np.ones((40, 40), dtype=bool)
+    blocked[::spacing, ::spacing] = False
+    expected, count = ndimage.label(~blocked, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    labels = seeding._components(blocked)
+    assert labels.dtype == (np.uint16 if count > 255 else np.uint8)
+    assert np.array_equal(labels, expected)
+    narrow = np.empty(blocked.shape, dtype=np.uint8)
+    assert seeding._grid_search.label4(blocked, narrow) == (-1 if count > 255 else count)
+
+
 def test_the_compiled_search_refuses_bad_arguments_with_a_clear_error() -> None:
     graph = seeding.SearchGraph(np.zeros((4, 5), dtype=bool))
     native = seeding._grid_search

@@ -455,8 +455,33 @@ static int32_t queue_pop(Queue * q)
 PyDoc_STRVAR(label4_doc,
   "label4(blocked, labels) -> int\n\n"
   "Label the 4-connected components of the cells of ``blocked`` ((H, W) bool/uint8) that\n"
-  "are 0 into ``labels`` ((H, W) int32, written): 0 for blocked cells, 1.. in raster order\n"
-  "of each component's first cell, as scipy.ndimage.label does; return the count.");
+  "are 0 into ``labels`` ((H, W) uint8, uint16 or int32, written): 0 for blocked cells,\n"
+  "1.. in raster order of each component's first cell, as scipy.ndimage.label does;\n"
+  "return the count, or -1 (labels unusable) when it does not fit the labels' type.");
+
+// Label storage of one of three widths: a map of a few components labels in one byte a
+// cell instead of four, and the caller retries wider only when the count overflows.
+typedef struct {
+  void * data;
+  int width;  // bytes per label
+} Labels;
+
+static inline int32_t label_at(const Labels * l, Py_ssize_t i)
+{
+  return l->width == 1 ? ((uint8_t *)l->data)[i] :
+         l->width == 2 ? ((uint16_t *)l->data)[i] : ((int32_t *)l->data)[i];
+}
+
+static inline void set_label(const Labels * l, Py_ssize_t i, int32_t value)
+{
+  if (l->width == 1) {
+    ((uint8_t *)l->data)[i] = (uint8_t)value;
+  } else if (l->width == 2) {
+    ((uint16_t *)l->data)[i] = (uint16_t)value;
+  } else {
+    ((int32_t *)l->data)[i] = value;
+  }
+}
 
 static PyObject * label4(PyObject * self, PyObject * args)
 {
@@ -469,7 +494,17 @@ static PyObject * label4(PyObject * self, PyObject * args)
   if (!get_buffer(blocked_obj, &blocked_view, "blocked", "B?", 1, 2, 0)) {
     return NULL;
   }
-  if (!get_buffer(labels_obj, &labels_view, "labels", "i", 4, 2, 1)) {
+  int ok = 0;
+  for (int k = 0; k < 3 && !ok; ++k) {
+    static const char * formats[3] = {"B", "H", "i"};
+    ok = get_buffer(labels_obj, &labels_view, "labels", formats[k], (Py_ssize_t)1 << k, 2, 1);
+    if (!ok) {
+      PyErr_Clear();
+    }
+  }
+  if (!ok) {
+    PyErr_SetString(PyExc_TypeError,
+      "labels: expected a C-contiguous writable 2-d uint8, uint16 or int32 array");
     PyBuffer_Release(&blocked_view);
     return NULL;
   }
@@ -481,17 +516,23 @@ static PyObject * label4(PyObject * self, PyObject * args)
     goto release;
   }
   const uint8_t * blocked = (const uint8_t *)blocked_view.buf;
-  int32_t * label = (int32_t *)labels_view.buf;
+  const Labels label = {labels_view.buf, (int)labels_view.itemsize};
+  const int32_t most = label.width == 1 ? UINT8_MAX : label.width == 2 ? UINT16_MAX :
+    INT32_MAX;
   Queue queue = {NULL, 0, 0, 0};
   int32_t components = 0;
-  int out_of_memory = 0;
+  int out_of_memory = 0, overflow = 0;
   Py_BEGIN_ALLOW_THREADS
-  memset(label, 0, (size_t)n * sizeof(int32_t));
-  for (Py_ssize_t seed = 0; seed < n && !out_of_memory; ++seed) {
-    if (blocked[seed] || label[seed]) {
+  memset(label.data, 0, (size_t)n * (size_t)label.width);
+  for (Py_ssize_t seed = 0; seed < n && !out_of_memory && !overflow; ++seed) {
+    if (blocked[seed] || label_at(&label, seed)) {
       continue;
     }
-    label[seed] = ++components;
+    if (components == most) {
+      overflow = 1;
+      break;
+    }
+    set_label(&label, seed, ++components);
     out_of_memory = !queue_push(&queue, (int32_t)seed);
     while (queue.size > 0 && !out_of_memory) {
       const Py_ssize_t node = queue_pop(&queue);
@@ -500,8 +541,8 @@ static PyObject * label4(PyObject * self, PyObject * args)
         col > 0 ? node - 1 : -1, col + 1 < width ? node + 1 : -1,
         row > 0 ? node - width : -1, row + 1 < height ? node + width : -1};
       for (int k = 0; k < 4 && !out_of_memory; ++k) {
-        if (next[k] >= 0 && !blocked[next[k]] && !label[next[k]]) {
-          label[next[k]] = components;
+        if (next[k] >= 0 && !blocked[next[k]] && !label_at(&label, next[k])) {
+          set_label(&label, next[k], components);
           out_of_memory = !queue_push(&queue, (int32_t)next[k]);
         }
       }
@@ -512,7 +553,7 @@ static PyObject * label4(PyObject * self, PyObject * args)
   if (out_of_memory) {
     PyErr_NoMemory();
   } else {
-    result = PyLong_FromLong(components);
+    result = PyLong_FromLong(overflow ? -1 : components);
   }
 release:
   PyBuffer_Release(&labels_view);

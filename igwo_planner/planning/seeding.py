@@ -127,14 +127,17 @@ def _components(blocked: np.ndarray) -> np.ndarray:
     """
     Label the 4-connected components of the free cells (0 = blocked).
 
-    The labels take the smallest unsigned type that holds their count (one byte per cell
-    on most maps instead of four); they are only ever compared with each other.
+    The labels take the smallest type that holds their count (one byte per cell on most
+    maps instead of four; they are only ever compared with each other), labelled straight
+    into it: a wider type is tried only when the count overflows the narrower one.
     """
-    labels = np.empty(blocked.shape, dtype=np.int32)
-    count = _grid_search.label4(np.ascontiguousarray(blocked), labels)
+    blocked = np.ascontiguousarray(blocked)
     for dtype in (np.uint8, np.uint16):
-        if count <= np.iinfo(dtype).max:
-            return labels.astype(dtype)
+        labels = np.empty(blocked.shape, dtype=dtype)
+        if _grid_search.label4(blocked, labels) >= 0:
+            return labels
+    labels = np.empty(blocked.shape, dtype=np.int32)  # any count: a grid has < 2^31 cells
+    _grid_search.label4(blocked, labels)
     return labels
 
 
