@@ -86,6 +86,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/node_load.py --out $(RESULTS)/bench --report docs/results/reliability.md
 	$(BIN)/python bench/mission_faults.py --out $(RESULTS)/bench --report docs/results/reliability.md
 	$(BIN)/python bench/planners.py --out docs/results
+	$(BIN)/python bench/cost.py --out docs/results
 	$(BIN)/igwo-experiments benchmarks --runs 30 --shifted --equal-evaluations --ablation \
 		--options-ablation --out $(RESULTS)/benchmarks
 	$(BIN)/igwo-experiments maps --runs 30 --out $(RESULTS)/maps

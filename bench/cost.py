@@ -257,12 +257,42 @@ def figure(grid: Grid, start: np.ndarray, goal: np.ndarray, out: Path, title: st
         j4 = PathCost(grid, 4.0).polyline(result.path)
         ax.plot(*result.path.T, '-', color=colour, lw=2,
                 label=f'w = {weight:g}: L {result.length:.2f} m, J(w=4) {j4:.2f}')
-    ax.plot(*start, 'o', color='k', ms=8)
-    ax.plot(*goal, '*', color='k', ms=12)
+    ax.plot(*start, 'o', color='k', ms=8, label='start')
+    ax.plot(*goal, '*', color='k', ms=12, label='goal')
     ax.legend(loc='upper left', fontsize=8)
     ax.set_xlabel('x (m)')
     ax.set_ylabel('y (m)')
     ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def ratio_figure(rows: list[dict[str, Any]], out: Path) -> None:
+    """Plot the ratio's distribution per weight and the time against w = 0 per query."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for weight, colour in zip(WEIGHTS, ('#2e7d32', '#6a1b9a'), strict=True):
+        mine = [r for r in rows if r['weight'] == weight]
+        ratios = np.sort([r['ratio'] for r in mine])
+        left.step(ratios, np.arange(1, ratios.size + 1) / ratios.size, where='post',
+                  color=colour, label=f'w = {weight:g}')
+        right.scatter([r['time_w0_s'] for r in mine], [r['time_s'] for r in mine], s=12,
+                      color=colour, label=f'w = {weight:g}')
+    left.axvline(1.0, color='k', lw=0.8, ls='--')
+    left.set_xlabel('J(IGWO) / J(best Dijkstra, 8- or 32-connected)')
+    left.set_ylabel('share of queries')
+    left.legend(fontsize=8)
+    top = max(max(r['time_s'], r['time_w0_s']) for r in rows)
+    right.plot([0, top], [0, 2 * top], 'k--', lw=0.8, label='2 x the w = 0 time')
+    right.set_xlim(0, top * 1.05)
+    right.set_ylim(0, top * 1.05)
+    right.set_xlabel('plan time at w = 0 (s)')
+    right.set_ylabel('plan time at w > 0 (s)')
+    right.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -285,7 +315,8 @@ def markdown(result: dict[str, Any]) -> str:
                      f'{s["p90"]:.4f} | {s["worst"]:.4f} | {100 * s["no_worse_than_8"]:.0f} % '
                      f'| {100 * s["collision_free"]:.0f} % | {s["time_ratio"]:.2f} | '
                      f'{s["median_time_s"]:.3f} |')
-    lines += ['', '![one query at w = 0, 1, 4](cost_figures/query.png)', '']
+    lines += ['', '![ratio distribution and time per query](cost_figures/ratios.png)', '',
+              '![one query at w = 0, 1, 4](cost_figures/query.png)', '']
     return '\n'.join(lines)
 
 
@@ -315,6 +346,7 @@ def main() -> int:
     (args.out / 'bench').mkdir(parents=True, exist_ok=True)
     (args.out / 'cost_figures').mkdir(parents=True, exist_ok=True)
     (args.out / 'bench' / 'cost.json').write_text(json.dumps(result, indent=1) + '\n')
+    ratio_figure(rows, args.out / 'cost_figures' / 'ratios.png')
     depot = grids['depot']
     start, goal = sample_queries(depot, 1, seed=0)[0]
     figure(depot, start, goal, args.out / 'cost_figures' / 'query.png',
