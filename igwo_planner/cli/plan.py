@@ -149,7 +149,8 @@ def _plot(path: Path, grid: Any, data: mapfile.MapData, start: np.ndarray, goal:
     if field is not None:
         shown = ax.imshow(field, origin='lower', extent=grid.extent, cmap='YlOrRd', vmin=0,
                           vmax=100, interpolation='nearest')
-        fig.colorbar(shown, ax=ax, shrink=0.6, pad=0.02, label='cell value v in J')
+        fig.colorbar(shown, ax=ax, orientation='horizontal', shrink=0.6, pad=0.1,
+                     label='cell value v in J')
     pts = np.asarray(result.path)
     if len(pts):
         ax.plot(pts[:, 0], pts[:, 1], '-', color='#1565c0', lw=2, label='path')
