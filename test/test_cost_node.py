@@ -63,8 +63,8 @@ def found_after(diagnostics: list[DiagnosticArray], plan: int) -> dict[str, str]
     return {}
 
 
-def test_cost_weight_set_at_runtime_plans_by_j_and_reports_it(probe: Probe,
-                                                             planners: Planners) -> None:
+def test_cost_weight_set_at_runtime_plans_by_j_and_reports_it(
+        probe: Probe, planners: Planners) -> None:  # noqa: F811 (the imported fixtures)
     msg = costmap()
     grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(msg), occupied_threshold=99)
     map_pub = probe.publisher(OccupancyGrid, 'map', MAP_QOS)
