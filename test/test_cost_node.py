@@ -29,7 +29,7 @@ import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from test_planner_node import (  # noqa: F401 (fixtures)
-    assert_good_path, first_plan, PLAN_S, planners, Planners, Probe, probe, STARTUP_S,
+    assert_good_path, first_plan, Planners, planners, Probe, probe, STARTUP_S,
     wait_for_planner)
 
 pytestmark = pytest.mark.ros
