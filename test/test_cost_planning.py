@@ -162,3 +162,20 @@ def test_a_cost_of_another_grid_is_refused() -> None:
 def test_plan_config_refuses_bad_cost_settings(field: str) -> None:
     with pytest.raises(ValueError, match=field):
         PlanConfig(**{field: -1.0})
+
+
+def test_unknown_cells_are_priced_by_unknown_cost_in_the_plan() -> None:
+    # An unknown square on the direct route, traversable (unknown_is_occupied false): free
+    # to cross at unknown_cost 0, gone round at unknown_cost 90 (the search prices it too).
+    data = np.zeros((20, 20), dtype=np.int8)
+    data[5:15, 5:15] = -1
+    grid = Grid.from_occupancy_grid(data.reshape(-1), 20, 20, 1.0, 0.0, 0.0,
+                                    unknown_is_occupied=False)
+    start, goal = (2.5, 10.0), (17.5, 10.0)
+    through = plan(grid, start, goal, PlanConfig(seed=0, cost_weight=4.0, unknown_cost=0.0))
+    around = plan(grid, start, goal, PlanConfig(seed=0, cost_weight=4.0, unknown_cost=90.0,
+                                                max_planning_time=0))
+    assert through.length == through.cost == 15.0  # the straight segment, J = L
+    assert around.feasible and around.length > 20.0
+    assert around.cost == pytest.approx(PathCost(grid, 4.0, 90.0).polyline(around.path))
+    assert around.cost < 0.7 * PathCost(grid, 4.0, 90.0).polyline(through.path)
