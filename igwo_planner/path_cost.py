@@ -104,10 +104,19 @@ class CostField:
         return self._search[key]
 
 
+#: Rows per strip of :func:`_cost_field`'s count: np.bincount widens its input to int64, so
+#: the free cells' values are counted a strip at a time (a whole 4000 x 4000 map at once
+#: held 128 MB for it).
+_COUNT_ROWS = 256
+
+
 def _cost_field(grid: Grid) -> CostField:
     if grid.values is None:
         return CostField(None, np.zeros(0, dtype=np.intp))
-    counts = np.bincount(grid.values[~grid.blocked], minlength=256)
+    counts = np.zeros(256, dtype=np.int64)
+    for r0 in range(0, grid.height, _COUNT_ROWS):
+        rows = slice(r0, r0 + _COUNT_ROWS)
+        counts += np.bincount(grid.values[rows][~grid.blocked[rows]], minlength=256)
     return CostField(grid.values, np.flatnonzero(counts))
 
 
@@ -221,10 +230,11 @@ class PathCost:
         self.weight = float(weight)
         self.unknown_cost = float(unknown_cost)
         self.rate = rate_table(self.weight, self.unknown_cost)
-        field = cost_field(grid)
-        self.max_rate = field.max_rate(self.rate)
-        self.active = self.weight > 0.0 and self.max_rate > 0.0
-        self._values = field.values
+        # w = 0 needs nothing of the grid's values (J is the length): no per-grid entry
+        field = cost_field(grid) if self.weight > 0.0 else None
+        self.max_rate = field.max_rate(self.rate) if field is not None else 0.0
+        self.active = self.max_rate > 0.0
+        self._values = field.values if field is not None else None
         self._corner = np.array([grid.origin_x, grid.origin_y])
 
     def segments(self, p0: Any, p1: Any) -> np.ndarray:
