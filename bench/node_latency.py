@@ -164,7 +164,8 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     params = {'algorithm': args.algorithm, 'agents': args.agents,
               'iterations': args.iterations, 'waypoints': args.waypoints,
-              'seed': args.seed}
+              'seed': args.seed,
+              'inflation_radius': 0.0}  # the paper's 1 m maps are planned for a point
     client = PlannerClient('igwo_demo')
     plan_times: dict[int, float] = {}  # diagnostics 'plan' counter -> planning time
     lock = threading.Lock()

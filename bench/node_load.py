@@ -155,7 +155,8 @@ def run_phase(args: argparse.Namespace, mode: str, env: dict[str, str],
     calls: list[tuple[float, float, str]] = []  # (time, answer s, 'ok'|'empty'|'collides'|...)
     try:
         peer.map_pub.publish(messages[0])
-        process = NodeProcess('planner', env=env, log_path=log)
+        # The paper's 1 m map is planned for a point, as the goals above were drawn.
+        process = NodeProcess('planner', {'inflation_radius': 0.0}, env=env, log_path=log)
         deadline = time.monotonic() + args.startup
         while not (peer.goal_pub.get_subscription_count() and peer.client.service_is_ready()
                    and peer.start_pub.get_subscription_count()):
@@ -338,7 +339,8 @@ def report_section(result: dict[str, Any]) -> str:
              f"{first['goal_rate_hz']:g} goals/s on `goal_pose` for "
              f"{first['duration_s']:g} s while `map` is republished at "
              f"{first['map_rate_hz']:g} Hz and `make_plan` is called back to back; paper "
-             f"map `{result['paper_map']}`, default planner parameters, "
+             f"map `{result['paper_map']}`, default planner parameters but inflation 0 "
+             '(a point, as in the paper), '
              f"{result['cpu_count']} cores (shared).", '',
              '| map republished | goals | make_plan calls | answer median / p95 / max | '
              'over 2 s | plans published | stale | threads | RSS growth | pass |',

@@ -79,10 +79,11 @@ def failure_document(reason: str, message: str, exit_code: int,
                        'message': message, 'exit_code': exit_code})
 
 
-def _print_json(text: str) -> None:
+def emit(text: str) -> None:
+    """Print `text` (a result) to stdout; a closed pipe (``... | head``) is not an error."""
     try:
         print(text, flush=True)
-    except BrokenPipeError:  # `... --json | head -c 0`: nobody reads, not an error
+    except BrokenPipeError:  # nobody reads: drop the rest instead of failing at exit
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
 
@@ -117,7 +118,7 @@ def run_command(prog: str, run: Callable[[], int], failures: tuple[type[Exceptio
         line = f'internal error, please report it: {type(exc).__name__}: {one_line(exc)}'
     print(f'{prog}: {line}', file=sys.stderr)
     if json_output:
-        _print_json(failure_document(reason, line, code, json_extra))
+        emit(failure_document(reason, line, code, json_extra))
     return code
 
 
@@ -166,7 +167,7 @@ class Parser(argparse.ArgumentParser):
         """Print ``PROG: error: MESSAGE`` (one line, without the usage block) and exit 2."""
         line = f'error: {one_line(message)}{self.hint}'
         if self._json:
-            _print_json(failure_document('BAD_INPUT', line, EXIT_BAD_INPUT, self.json_extra))
+            emit(failure_document('BAD_INPUT', line, EXIT_BAD_INPUT, self.json_extra))
         self.exit(EXIT_BAD_INPUT, f'{self.prog}: {line}\n')
 
 

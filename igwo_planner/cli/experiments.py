@@ -30,7 +30,7 @@ import shlex
 import sys
 
 from igwo_planner.cli.arguments import (
-    at_least, BadInputError, non_negative_int, output_directory, Parser, positive_int,
+    at_least, BadInputError, emit, non_negative_int, output_directory, Parser, positive_int,
     run_command)
 
 #: The paper's Table I protocol: the bare command's run flags, and what --from-json refuses.
@@ -150,7 +150,7 @@ def _run_benchmarks(args: argparse.Namespace) -> int:
         summary = f'{len(results.records) * protocol.runs} runs in {results.wall_time:.1f} s'
     written = write_report(results, args.out, protocol_command(protocol),
                            figures=not args.no_figures)
-    print(f'{summary}; wrote ' + ', '.join(str(p) for p in written.values()))
+    emit(f'{summary}; wrote ' + ', '.join(str(p) for p in written.values()))
     return 0
 
 
@@ -201,8 +201,8 @@ def _run_maps(args: argparse.Namespace) -> int:
             words += ['--' + name, ','.join(value) if isinstance(value, tuple) else str(value)]
     command = ' '.join(shlex.quote(w) for w in words) + ' --out DIR'
     written = write_report(results, args.out, command, figures=not args.no_figures)
-    print(f'{len(results.runs)} runs in {results.wall_time:.1f} s; wrote '
-          + ', '.join(str(p) for p in written.values()))
+    emit(f'{len(results.runs)} runs in {results.wall_time:.1f} s; wrote '
+         + ', '.join(str(p) for p in written.values()))
     return 0
 
 

@@ -54,7 +54,7 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    add_grid_options, BadInputError, connection_url, EXIT_OK, finite, input_file, int_in,
+    add_grid_options, BadInputError, connection_url, emit, EXIT_OK, finite, input_file, int_in,
     non_negative, non_negative_int, output_file, Parser, positive, positive_int, run_command)
 from igwo_planner.fence import (
     build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
@@ -450,14 +450,14 @@ def run_fence(args: argparse.Namespace) -> int:
         result = upload_fence(placed, config, progress=progress)
     finally:
         progress.close()
-    print(_result_json(result) if args.json else f'{summary}: {result.message}')
+    emit(_result_json(result) if args.json else f'{summary}: {result.message}')
     return EXIT_OK
 
 
 def _report(args: argparse.Namespace, message: str, **figures: Any) -> int:
     """Print the outcome of a command that succeeded: its line, or one JSON object."""
-    print(json.dumps({'success': True, 'message': message, **figures, 'exit_code': EXIT_OK})
-          if args.json else message)
+    emit(json.dumps({'success': True, 'message': message, **figures, 'exit_code': EXIT_OK})
+         if args.json else message)
     return EXIT_OK
 
 
@@ -559,7 +559,7 @@ def run(args: argparse.Namespace) -> int:
                             progress=progress)
         finally:
             progress.close()
-        print(_result_json(result) if args.json else result.message)
+        emit(_result_json(result) if args.json else result.message)
         return EXIT_OK
     config = link_config(args)  # clear
     with MissionClient(config) as client:

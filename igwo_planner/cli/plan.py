@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 from pathlib import Path
 import secrets
 import sys
@@ -38,7 +37,7 @@ from typing import Any, ClassVar
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    add_grid_options, BadInputError, finite, non_negative_int, output_file, Parser,
+    add_grid_options, BadInputError, emit, finite, non_negative_int, output_file, Parser,
     positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError
 from igwo_planner.planning import plan, PlanConfig
@@ -205,16 +204,6 @@ def _check_plot(path: Path) -> None:
                             + ', '.join('.' + name for name in sorted(formats)))
 
 
-def _emit(lines: list[str]) -> None:
-    """Print to stdout; a closed pipe (``igwo-plan ... | head``) is not an error."""
-    try:
-        sys.stdout.write('\n'.join(lines) + '\n')
-        sys.stdout.flush()
-    except BrokenPipeError:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-
-
 def _json_number(value: Any) -> float | None:
     value = float(value)
     return value if math.isfinite(value) else None
@@ -294,7 +283,7 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise BadInputError(f'cannot write plot {args.plot}: {exc.strerror or exc}') from None
     if args.json:
-        _emit([json.dumps({
+        emit(json.dumps({
             'success': bool(result.feasible),
             'feasible': bool(result.feasible),
             'reason': reason,
@@ -308,12 +297,12 @@ def run(args: argparse.Namespace) -> int:
             'algorithm': args.algorithm,
             'seed': seed,
             'exit_code': code,
-        })])
+        }))
     elif result.feasible:
-        _emit([f'path found: length {result.length:.3f} m, {len(path)} points, '
-               f'{result.iterations} iterations, {result.evaluations} evaluations, '
-               f'{result.time_s:.3f} s ({args.algorithm}, seed {seed})']
-              + [f'{x:.4f} {y:.4f}' for x, y in path])
+        emit('\n'.join([f'path found: length {result.length:.3f} m, {len(path)} points, '
+                        f'{result.iterations} iterations, {result.evaluations} evaluations, '
+                        f'{result.time_s:.3f} s ({args.algorithm}, seed {seed})']
+                       + [f'{x:.4f} {y:.4f}' for x, y in path]))
     if not result.feasible:
         print(failure, file=sys.stderr)
     return code
