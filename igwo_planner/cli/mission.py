@@ -475,11 +475,11 @@ def _vehicle_home(args: argparse.Namespace, config: LinkConfig, items: list[Miss
     if args.origin is not None:
         origin = _origin(args.origin)
         return (origin.lat, origin.lon, origin.alt), '--origin'
-    try:  # one resend: a vehicle without HOME_POSITION should not hold the download long
-        home = fetch_origin(dataclasses.replace(config, retries=1), 'home_position').origin
+    try:  # no resend: a vehicle without HOME_POSITION should not hold the download long
+        home = fetch_origin(dataclasses.replace(config, retries=0), 'home_position').origin
     except (MissionError, MissionConfigError):
-        return None, ('the first item (ardupilot: seq 0); the vehicle sent no HOME_POSITION'
-                      if items else 'none: the vehicle sent no HOME_POSITION')
+        return None, ("the first item's position: the vehicle sent no HOME_POSITION"
+                      if items else 'nowhere (0, 0, 0): the vehicle sent no HOME_POSITION')
     return (home.lat, home.lon, home.alt), "the vehicle's HOME_POSITION"
 
 
