@@ -422,6 +422,19 @@ def test_vehicle_commands_print_one_json_object_and_set_current_checks_the_count
             'download', '--out', str(down), '--origin', *ORIGIN, *link]))
         assert result['items'] == 3 and result['home'] == [float(v) for v in ORIGIN]
         assert compare_missions(files.read_plan(down)[0], vehicle.mission) == []
+        # Without --origin: the vehicle's HOME_POSITION; this one sends none, and says so.
+        result = _one_json(_run(capsys, 'igwo-mission', ['download', '--out', str(down),
+                                                         *link]))
+        assert result['message'].endswith(f'{down} as it was: the vehicle sent no '
+                                          'HOME_POSITION') and result['home'][2] == 488.0
+        fresh = tmp_path / 'fresh.plan'
+        result = _one_json(_run(capsys, 'igwo-mission', ['download', '--out', str(fresh),
+                                                         *link]))
+        assert "the first item's position: the vehicle sent no HOME_POSITION" in (
+            result['message'])
+        first = vehicle.mission[0]
+        assert json.loads(fresh.read_text())['mission']['plannedHomePosition'][:2] == [
+            first.x / 1e7, first.y / 1e7]
         current = _one_json(_run(capsys, 'igwo-mission', ['set-current', '--seq', '2', *link]))
         assert current['count'] == 3
         assert any(m.get_type() == 'MISSION_SET_CURRENT' and m.seq == 2

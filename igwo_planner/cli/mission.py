@@ -478,8 +478,10 @@ def _vehicle_home(args: argparse.Namespace, config: LinkConfig, items: list[Miss
     try:  # no resend: a vehicle without HOME_POSITION should not hold the download long
         home = fetch_origin(dataclasses.replace(config, retries=0), 'home_position').origin
     except (MissionError, MissionConfigError):
-        return None, ("the first item's position: the vehicle sent no HOME_POSITION"
-                      if items else 'nowhere (0, 0, 0): the vehicle sent no HOME_POSITION')
+        kept = read_plan_home(args.out) if args.out.exists() else None
+        where = (f'{args.out} as it was' if kept is not None else "the first item's position"
+                 if items else 'nowhere (0, 0, 0)')
+        return kept, f'{where}: the vehicle sent no HOME_POSITION'
     return (home.lat, home.lon, home.alt), "the vehicle's HOME_POSITION"
 
 
