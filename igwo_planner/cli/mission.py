@@ -54,7 +54,7 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    add_grid_options, BadInputError, connection_url, EXIT_OK, finite, input_file, int_in,
+    add_grid_options, BadInputError, connection_url, emit, EXIT_OK, finite, input_file, int_in,
     non_negative, non_negative_int, output_file, Parser, positive, positive_int, run_command)
 from igwo_planner.fence import (
     build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
@@ -474,14 +474,14 @@ def run_fence(args: argparse.Namespace) -> int:
         result = upload_fence(placed, config, progress=progress)
     finally:
         progress.close()
-    print(_result_json(result) if args.json else f'{summary}: {result.message}')
+    emit(_result_json(result) if args.json else f'{summary}: {result.message}')
     return EXIT_OK
 
 
 def _report(args: argparse.Namespace, message: str, **figures: Any) -> int:
     """Print the outcome of a command that succeeded: its line, or one JSON object."""
-    print(json.dumps({'success': True, 'message': message, **figures, 'exit_code': EXIT_OK})
-          if args.json else message)
+    emit(json.dumps({'success': True, 'message': message, **figures, 'exit_code': EXIT_OK})
+         if args.json else message)
     return EXIT_OK
 
 
@@ -499,11 +499,13 @@ def _vehicle_home(args: argparse.Namespace, config: LinkConfig, items: list[Miss
     if args.origin is not None:
         origin = _origin(args.origin)
         return (origin.lat, origin.lon, origin.alt), '--origin'
-    try:  # one resend: a vehicle without HOME_POSITION should not hold the download long
-        home = fetch_origin(dataclasses.replace(config, retries=1), 'home_position').origin
+    try:  # no resend: a vehicle without HOME_POSITION should not hold the download long
+        home = fetch_origin(dataclasses.replace(config, retries=0), 'home_position').origin
     except (MissionError, MissionConfigError):
-        return None, ('the first item (ardupilot: seq 0); the vehicle sent no HOME_POSITION'
-                      if items else 'none: the vehicle sent no HOME_POSITION')
+        kept = read_plan_home(args.out) if args.out.exists() else None
+        where = (f'{args.out} as it was' if kept is not None else "the first item's position"
+                 if items else 'nowhere (0, 0, 0)')
+        return kept, f'{where}: the vehicle sent no HOME_POSITION'
     return (home.lat, home.lon, home.alt), "the vehicle's HOME_POSITION"
 
 
@@ -583,6 +585,13 @@ def run(args: argparse.Namespace) -> int:
             items, autopilot, _ = load_mission(args)
         else:
             input_file(args.path, '--path')
+            try:
+                mission_file = is_mission_file(args.path)
+            except MissionFileError as exc:
+                raise BadInputError(str(exc)) from None
+            if mission_file:
+                raise BadInputError(f'--origin-from: only for converting an igwo-plan path; '
+                                    f'{args.path} is a mission file, sent as it is')
             items, autopilot = [], ''
         config = link_config(args)
         progress = _Progress(enabled=not args.quiet)
@@ -591,7 +600,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             progress.close()
         origin = '' if args.origin_from is None else f' at {result.notes[-1]}'
-        print(_result_json(result) if args.json else result.message + origin)
+        emit(_result_json(result) if args.json else result.message + origin)
         return EXIT_OK
     config = link_config(args)  # clear
     with MissionClient(config) as client:
