@@ -21,59 +21,77 @@ obstacle by default).  The inflated band around them is not fenced as such; it i
 the fence is allowed to grow into.  The inclusion polygon is one of (:data:`INCLUSIONS`):
 
 - ``free_space`` (the default): the outline of the free space that holds ``start`` (a point
-  the planned paths start from: the bridge takes its plan's, the CLI ``--start``).  Walls
-  along the map's border become the inclusion polygon's edges instead of an exclusion ring
-  (which, having a hole, had to be cut in two), and obstacles outside the start's free
-  space are not fenced at all: depot needs 726 vertices instead of 1612 at the default
-  margin.  It fences in only the paths from that start's side of the map (and fills free
-  pockets no such path can reach, which counts as free area given up).
+  the planned paths start from: the bridge takes its plan's, the CLI ``--start``; without
+  one, a cell of the largest free component, :func:`largest_free_point`).  Walls along the
+  map's border become the inclusion polygon's edges instead of an exclusion ring, and
+  obstacles outside the start's free space are not fenced at all.  It fences in only the
+  paths from that start's side of the map (and fills free pockets no such path can reach,
+  which counts as free area given up).
 - ``extent``: the map's extent grown by the margin (4 vertices; the planner never leaves
   the map, and the map's exterior is not an obstacle), every obstacle an exclusion.
 
+The margin is measured from each obstacle's *outline*: its cells with the staircase closed
+(per group of obstacles within 2 D of each other, their convex hull within D of their
+cells, D = R - m - guard with R the inflation radius and m the margin), the shape the
+cells stand for.  So a round obstacle's cell corners and a scanned wall's scattered cells
+do not make a dent in the band per cell; D is what the inflation leaves beyond the margin.
+
 The two promises, both checked on the result before it is returned (an exact polygon test
-with shapely/GEOS, not a sampled one):
+with shapely/GEOS, not a sampled one), with d(x) the distance from x to the nearest
+occupied cell (a closed square):
 
-- **Conservative.**  Every occupied cell (a closed square) lies inside an exclusion polygon
-  or outside the inclusion polygon, with ``guard`` metres to spare all round, so that
-  rounding the vertices to MAVLink's 1e-7 degrees (at most 0.56 cm per axis, 0.79 cm
-  diagonally) cannot uncover an obstacle.  The construction only ever offsets outward from
-  the exact cell squares.
-- **Flyable.**  No fence edge lies farther than ``margin - guard`` from an occupied cell
-  (except the inclusion's edges on the grown extent), and (``extent``) no exclusion reaches
-  farther.  The planner keeps every point of every path at least R (the inflation radius,
-  to 1e-12 relative) from every occupied square: a cell is blocked when its closed square
-  is closer than R to an occupied square, and a path only touches the closed squares of
-  free cells (see :mod:`igwo_planner.grid`).  Both the path's waypoints and the fence's
-  vertices are rounded to 1e-7 degrees on the way to the autopilot, each by at most
-  0.79 cm < ``guard``; so with ``margin <= R - guard`` a fence edge (rounded) stays within
-  ``R - 2 guard + 0.79 cm`` of an obstacle and a path (rounded) at least ``R - 0.79 cm``
-  from it: at least 0.4 cm apart.  A path starts in the start's free region and never
-  meets a fence edge, so it stays inside the inclusion and outside every exclusion, for
-  every path :func:`igwo_planner.planning.plan` returns on that grid.  A larger margin is
-  refused.  The default margin is half the inflation radius, capped at that bound.
+- **Conservative.**  Every occupied cell lies inside an exclusion polygon or outside the
+  inclusion polygon, with the ``guard`` to spare all round (the offset arcs are chords, at
+  most 0.08 guard inside the true arc: 0.92 cm at the default guard), so that rounding the
+  vertices to MAVLink's 1e-7 degrees (at most 0.56 cm per axis, 0.79 cm diagonally) cannot
+  uncover an obstacle.
+- **Flyable.**  Let U be the points farther than m - guard from every outline, at most
+  2 guard outside the map, that a path from the start reaches without leaving that set
+  (``extent``: all of them).  No fence edge enters U.  The planner keeps every point of
+  every path at least R (to 1e-12 relative) from every occupied square: a cell is blocked
+  when its closed square is closer than R to an occupied square, and a path only touches
+  the closed squares of free cells (see :mod:`igwo_planner.grid`); an outline lies within
+  D of its cells, so paths lie in U.  A fence point b outside U is at least 2 guard from
+  every path point p: the segment from p to b leaves U where d <= D + m - guard =
+  R - 2 guard, or 2 guard outside the map.  Both are rounded to 1e-7 degrees on the way to
+  the autopilot, each by at most 0.79 cm < ``guard``; so a path stays inside the inclusion
+  and outside every exclusion, for every path :func:`igwo_planner.planning.plan` returns on
+  that grid.  ``m <= R - guard`` (then D = 0: no closing); a larger margin is refused.
+  The default margin is half the inflation radius, capped at that bound.  Every
+  exclusion lies within m - guard of its outlines, so within R - 2 guard of its cells
+  (``free_space`` fills the pockets they enclose too, which no path reaches).
 
-Construction.  The occupied cells' exact outlines are traced on the cell-corner lattice
-(rectilinear rings, vectorized: every corner vertex finds its successor with one sorted
-search per direction, and rings are ordered by pointer doubling), one polygon with holes per
-4-connected component.  Components closer than 2 margin are grouped (:func:`_clusters`);
-each group is offset outward, closed (offset out then back in, which merges obstacles and
-fills notches narrower than the margin allows) and simplified with Douglas-Peucker at a
-tolerance inside the band ``[guard, margin - guard]``; its convex hull and its oriented
-bounding rectangle (4 vertices: a box) are candidates too.  The candidate with the fewest
-vertices that lies in the band is kept; the last resort, an offset to the middle of the
-band, lies in it by construction.  MAVLink fence polygons have no holes.  ``extent``: a
-hole that lies within the band is filled, any other one is removed by cutting the polygon
-in two along a vertical line through the hole.  ``free_space``: the grown extent minus the
-group outlines, the part that holds the start; its shell is the inclusion and its holes
-(simple rings by nature) the exclusions.
+Construction: each polygon is nested in a band between an inner and an outer boundary
+(:func:`igwo_planner.nested_polygon.nested_polygons`: greedy longest-chord walks, measured
+against the lower bound below), from the true grown shapes (offsets with round joins):
+
+- inclusion (``free_space``): inner = U with its holes filled; outer = the map grown by
+  the margin, minus every obstacle outside U's outline grown by the guard (mitred, so that
+  the polygon turns round a corner in one vertex), within R - 3 guard of U's outline (so
+  that it cannot leak through a gap in a wall that U does not pass and enclose the wall).
+  Obstacles that this outer region still encloses get an exclusion each, from their guard
+  outline to half the band beyond it.
+- exclusions: one per hole of U (``extent``: per part of the outlines grown by m - guard),
+  inner = its obstacles grown by the guard (filled), outer = the hole (the part).  Where
+  the obstacles of a hole are apart (a box and a stray cell), one polygon per piece is
+  tried too, and the fewer vertices kept.  MAVLink fence polygons have no holes: an
+  ``extent`` part around free space (a ring obstacle) is cut in two along a vertical line
+  through the free space (the pieces overlap by 2 mm, so that no obstacle point lies only
+  on the boundary of two polygons).
 
 Lower bound.  :func:`lower_bound` counts the vertices below which no fence within the
-margin exists, whatever its construction: an exclusion stays within the margin of its
-obstacles so it cannot span two groups, and the (simple) inclusion polygon must hold every
-free cell a path may reach, hence every region those cells enclose, so each group in such a
-region needs an exclusion of >= 3 vertices; the inclusion has >= 3.  :class:`FenceError`
-gives it beside the count the map needs, so a miss says whether a better simplification
-could fit the budget or no fence can (depot at 0.2 m: 726 needed, at least 108).
+margin (of the outlines) exists, whatever its construction.  The inclusion polygon must
+hold every free cell a path from the start may reach (F: the start's 4-connected free
+cells), hence, being simple, every region those cells enclose, and it stays within the map
+grown by the margin.  Each group of obstacles inside such a region (outlines closer than
+2 m, mitred, share a group: merged more than needed, never less) needs exclusions of its
+own that cover it and stay within m of its outlines; their convex hull holds the largest
+disc inscribed in the group's largest obstacle, and its vertices lie within the farthest
+outline point plus m of the disc's centre, which bounds their vertex count
+(:func:`igwo_planner.nested_polygon.vertex_lower_bound`, never below 3; 4 for a group
+whose band holds no triangle).  The inclusion is bounded the same way from F's inscribed
+disc and the grown map's corners.  :attr:`Fence.groups` gives the count behind the simpler
+bound 3 groups + 3.
 
 Vertex budget.  Autopilots store few fence points.  ArduPilot: "polygon fences with up to
 70 points" (ardupilot.org/plane/docs/common-polygon_fence.html) in the fence area of its
@@ -86,7 +104,7 @@ PX4/PX4-Autopilot#18870 proposed 128 and was closed.  :data:`DEFAULT_MAX_VERTICE
 therefore 64 items, the common floor, every polygon's vertices counted, the inclusion
 polygon included; raise it for an ArduPilot with ``BRD_SD_FENCE``.  When the map cannot be
 fenced within budget and margin, :class:`FenceError` says so in one line, with the count it
-needs and the lower bound.
+needs, the lower bound and the polygons that cost the most.
 
 Limits: 2-D only (altitude is not fenced), and an exclusion polygon is a promise about the
 map as received: obstacles that appear later are not in it.
@@ -97,9 +115,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from igwo_planner.grid import Grid, inflate
+from igwo_planner.grid import Grid
+from igwo_planner.nested_polygon import nested_polygons, vertex_lower_bound
+from igwo_planner.planning.seeding import free_components
 import numpy as np
-from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 import shapely
@@ -116,18 +135,17 @@ DEFAULT_INCLUSION = 'free_space'
 #: (at most 0.56 cm per axis, 0.79 cm diagonally, at any latitude).
 GUARD = 0.01
 
-#: Douglas-Peucker tolerances tried, as fractions of the band width (margin - 2 guard).
-_TOLERANCES = (0.45, 0.2)
-
 #: Segments per quarter circle of the offset arcs (chords lie inside the true offset).
 _QUAD_SEGS = 4
 
-_OUT_OF_BAND = np.iinfo(np.int64).max
+#: Candidate vertices per band width along each outer ring (see nested_polygons).
+_CANDIDATES_PER_BAND = 4
 
-FOUR_CONNECTED = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+#: Metres below which a closing depth is no closing (the margin at its largest).
+_TINY = 1e-9
 
-# Direction codes in counter-clockwise order, so that a left turn is +1 (mod 4).
-_STEP = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
+#: How many of the costliest polygons an over-budget message names.
+_COSTLIEST = 3
 
 
 class FenceError(ValueError):
@@ -144,7 +162,9 @@ class Fence:
     Along obstacles it is in the inflated band, which the planner does not use either;
     ``free_space`` also gives up what no path from its start reaches.  ``free_area`` is the
     map's area outside occupied cells, for scale.  ``kind`` is the inclusion's
-    (:data:`INCLUSIONS`), ``lower_bound`` :func:`lower_bound` at this margin and start.
+    (:data:`INCLUSIONS`), ``start`` the point whose free space it fences in (None for
+    ``extent``), ``lower_bound`` :func:`lower_bound` at this margin and start, ``groups``
+    the obstacle groups that bound counts (each needs an exclusion).
     """
 
     inclusion: np.ndarray
@@ -153,13 +173,20 @@ class Fence:
     guard: float
     area_given_up: float
     free_area: float
-    kind: str = 'extent'
-    lower_bound: int = 4
+    kind: str = DEFAULT_INCLUSION
+    lower_bound: int = 3
+    groups: int = 0
+    start: tuple[float, float] | None = None
 
     @property
     def vertex_count(self) -> int:
         """Return the number of fence items: every vertex of every polygon."""
         return int(len(self.inclusion) + sum(len(p) for p in self.exclusions))
+
+    @property
+    def group_bound(self) -> int:
+        """Return the simpler lower bound: 3 vertices per group and 3 for the inclusion."""
+        return 3 + 3 * self.groups
 
 
 def default_margin(grid: Grid, guard: float = GUARD) -> float:
@@ -181,7 +208,8 @@ def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     (n, 2) array of integer lattice vertices (x = column, y = row of the original mask), with
     the cells on its left: outer boundaries counter-clockwise (positive area), holes
     clockwise.  Components are 4-connected; where two cells touch only at a corner, each
-    ring turns towards its own cell, so rings are simple and only touch.
+    ring turns towards its own cell, so rings are simple and only touch.  Directions are
+    coded 0..3 = +x, +y, -x, -y, counter-clockwise, so that a left turn is +1 (mod 4).
     """
     padded = np.pad(mask, 1)
     # 2x2 neighbourhood of every lattice vertex (i, j) of the mask, i in 0..W, j in 0..H.
@@ -241,7 +269,7 @@ def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     rings = np.split(xy, bounds)
     starts = np.concatenate([[0], bounds])
     # The cell on the left of each ring's first edge gives its component.
-    labels, _ = ndimage.label(padded, structure=FOUR_CONNECTED)
+    labels = free_components(padded)
     first = order[starts]
     fo, fi, fj = node_out[first], node_i[first], node_j[first]
     cell_dx = np.array([1, 0, 0, 1])[fo]  # vertex (i, j) has padded cells i, i + 1
@@ -256,9 +284,9 @@ def _signed_area(ring: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
-    """Return the exact outline of each 4-connected component of occupied cells (metres)."""
-    rings, ring_label, area = _rings(np.asarray(grid.occupied))
+def _outlines(mask: np.ndarray, grid: Grid) -> list[shapely.Geometry]:
+    """Return the exact outline of each 4-connected component of ``mask``'s cells (metres)."""
+    rings, ring_label, area = _rings(np.asarray(mask))
     origin = np.array([grid.origin_x, grid.origin_y])
     shells: dict[int, np.ndarray] = {}
     holes: dict[int, list[np.ndarray]] = {}
@@ -274,191 +302,300 @@ def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
     return list(shapely.make_valid(np.array(polygons, dtype=object)))
 
 
-# ---------------------------------------------------------------- simplification
-def _clusters(grid: Grid, margin: float) -> tuple[np.ndarray, np.ndarray]:
+def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
+    """Return the exact outline of each 4-connected component of occupied cells (metres)."""
+    return _outlines(grid.occupied, grid)
+
+
+def _parts(geometry: shapely.Geometry) -> list[shapely.Polygon]:
+    return [p for p in shapely.get_parts(geometry)
+            if isinstance(p, shapely.Polygon) and not p.is_empty and p.area > 0]
+
+
+def _filled(geometry: shapely.Geometry) -> shapely.Geometry:
+    """Return ``geometry`` with its holes filled (a polygon fence holds what it encloses)."""
+    return shapely.union_all([shapely.Polygon(p.exterior) for p in _parts(geometry)])
+
+
+def _part_covering(geometry: shapely.Geometry, point: shapely.Point) -> shapely.Polygon:
+    return next(p for p in _parts(geometry) if p.covers(point))
+
+
+def _members(points: np.ndarray, regions: list[shapely.Geometry]) -> np.ndarray:
+    """Return the index of the region that holds each point, -1 for none."""
+    out = np.full(len(points), -1, dtype=np.int64)
+    if regions:
+        found, region = shapely.STRtree(regions).query(points, predicate='within')
+        out[found] = region
+    return out
+
+
+# ---------------------------------------------------------------- free components
+def largest_free_point(grid: Grid) -> tuple[float, float] | None:
     """
-    Label the obstacle components and the groups no fence within ``margin`` can split.
+    Return a free cell's centre in the largest free component (None: no free cell).
 
-    Returns (component label per occupied cell, 4-connected, 0 elsewhere; group label per
-    component 1..n, at index label - 1).  Two components whose squares are closer than
-    2 margin share a group: the cells whose square is closer than the margin to an occupied
-    one (:func:`igwo_planner.grid.inflate`) join them, 8-connected.  Components further apart
-    can only share a group when the cells in between do (a few cells over), so groups may be
-    merged more than needed, never less: a polygon within the margin of its obstacles never
-    spans two groups.
+    The cell nearest the component's mean cell, so that the point is inside it; this is the
+    start ``free_space`` fences in when it is given none.
     """
-    occupied = np.asarray(grid.occupied)
-    labels, count = ndimage.label(occupied, structure=FOUR_CONNECTED)
-    near, _ = ndimage.label(inflate(occupied, margin / grid.resolution),
-                            structure=np.ones((3, 3), dtype=bool))
-    group = ndimage.labeled_comprehension(near, labels, np.arange(1, count + 1),
-                                          lambda v: v[0], np.int64, 0)
-    return labels, group
+    labels = free_components(~np.asarray(grid.blocked))
+    sizes = np.bincount(labels.reshape(-1))
+    sizes[0] = 0
+    if sizes.max(initial=0) == 0:
+        return None
+    rows, cols = np.nonzero(labels == np.argmax(sizes))
+    pick = np.argmin((cols - cols.mean()) ** 2 + (rows - rows.mean()) ** 2)
+    x, y = grid.cell_to_world(np.array([cols[pick], rows[pick]]))
+    return float(x), float(y)
 
 
-def _groups(grid: Grid, margin: float) -> list[np.ndarray]:
-    """Return the indices of obstacle polygons close enough (2 margin) to share a polygon."""
-    _, group = _clusters(grid, margin)
-    # obstacle_polygons() is sorted by component label 1..n: map each to its group.
-    order = np.argsort(group, kind='stable')
-    return np.split(order, np.flatnonzero(np.diff(group[order])) + 1)
+# ---------------------------------------------------------------- lower bound
+def _groups(shapes: np.ndarray, margin: float, points: np.ndarray) -> np.ndarray:
+    """
+    Label the groups no fence within ``margin`` of ``shapes`` can split: one per point.
+
+    Two shapes share a group when they grown by ``margin`` with mitred joins (which hold
+    the true round offsets) overlap, so groups may be merged more than needed, never less:
+    a connected polygon within the margin of its shapes never spans two.
+    """
+    grown = _parts(shapely.union_all(shapely.buffer(shapes, margin, join_style='mitre')))
+    return _members(points, grown)
+
+
+def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: float
+                   ) -> np.ndarray:
+    """
+    Return, per region, the fewest vertices of polygons that hold it within its reach.
+
+    ``regions[i]`` (filled) must be held; ``reach_points[i]`` are the points whose convex
+    hull, grown by ``margin``, holds every vertex (see the module docstring).  Two discs
+    are tried, the largest inscribed one and the one round the centroid (a box's inscribed
+    disc may sit off its centre), and the larger bound kept.
+    """
+    circles = shapely.maximum_inscribed_circle(regions)
+    centroids = shapely.centroid(regions)
+    inside = shapely.contains(regions, centroids)
+    discs = [(shapely.get_coordinates(shapely.get_point(circles, 0)), shapely.length(circles)),
+             (shapely.get_coordinates(centroids),
+              np.where(inside, shapely.distance(centroids, shapely.boundary(regions)), 0.0))]
+    return np.array([max(vertex_lower_bound(float(radii[i]), float(np.max(np.hypot(
+        *(points - centres[i]).T))) + margin) for centres, radii in discs)
+        for i, points in enumerate(reach_points)], dtype=np.int64)
+
+
+def _bound(grid: Grid, margin: float, start: tuple[float, float] | None,
+           obstacles: np.ndarray, closed: np.ndarray) -> tuple[int, int]:
+    """Return (lower bound, enclosed groups) of :func:`lower_bound`."""
+    labels = free_components(~np.asarray(grid.blocked))
+    start = largest_free_point(grid) if start is None else start
+    if start is None:
+        return 3, 0
+    col, row = grid.world_to_cell(np.asarray(start, dtype=float))
+    if labels[row, col] == 0:  # a blocked start reaches nothing
+        return 3, 0
+    reached = _filled(shapely.union_all(_outlines(labels == labels[row, col], grid)))
+    xmin, xmax, ymin, ymax = grid.extent
+    corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]]) + \
+        margin * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    bound = int(_polygon_bound(np.array([reached], dtype=object), [corners], 0.0)[0])
+    if obstacles.size == 0:
+        return bound, 0
+    group = _groups(closed, margin, shapely.point_on_surface(obstacles))
+    shape_group = _groups(closed, margin, shapely.point_on_surface(closed))
+    inside = shapely.contains(reached, shapely.point_on_surface(obstacles))
+    enclosed = np.unique(group[inside])
+    if enclosed.size == 0:
+        return bound, 0
+    areas = shapely.area(obstacles)
+    regions, reach = [], []
+    for label in enclosed:  # per group (tens on a map), not per cell
+        members = np.flatnonzero(group == label)
+        regions.append(_filled(obstacles[members[np.argmax(areas[members])]]))
+        reach.append(shapely.get_coordinates(closed[shape_group == label]))
+    per_group = _polygon_bound(np.array(regions, dtype=object), reach, margin)
+    return bound + int(per_group.sum()), int(enclosed.size)
 
 
 def lower_bound(grid: Grid, margin: float, start: tuple[float, float] | None = None) -> int:
     """
     Return a number of vertices below which no fence within ``margin`` exists.
 
-    Any fence polygon is simple and stays within ``margin`` of an obstacle, so no exclusion
-    spans two groups of :func:`_clusters`.  The inclusion polygon must hold every free cell
-    the planner may reach (from ``start``, or anywhere when it is None), hence, being
-    simple, every bounded region those cells enclose: each group inside one needs an
-    exclusion of its own (>= 3 vertices), and the inclusion has >= 3.  Groups that touch
-    the unbounded outside (walls along the map's border) may be left outside it.
+    For the paths from ``start`` (None: from the largest free component); see the module
+    docstring for the argument.  Never below 3 (the inclusion polygon alone).
     """
-    occupied = np.asarray(grid.occupied)
-    if not occupied.any():
-        return 3
-    free = ~np.asarray(grid.blocked)
-    if start is not None:
-        cell = grid.world_to_cell(np.asarray(start, dtype=float))
-        reached, _ = ndimage.label(free, structure=FOUR_CONNECTED)
-        free &= reached == reached[cell[1], cell[0]]  # nothing when its cell is blocked
-    outside, _ = ndimage.label(np.pad(~free, 1, constant_values=True),
-                               structure=np.ones((3, 3), dtype=bool))
-    enclosed = outside[1:-1, 1:-1] != outside[0, 0]
-    labels, group = _clusters(grid, margin)
-    inside = np.unique(labels[occupied & enclosed])
-    return 3 + 3 * int(np.unique(group[inside - 1]).size)
+    obstacles = np.array(obstacle_polygons(grid), dtype=object)
+    closed = _closed(obstacles, _closing_depth(grid, margin))
+    return _bound(grid, margin, start, obstacles, closed)[0]
 
 
-def _without_holes(part: shapely.Polygon, outer: shapely.Geometry) -> list[shapely.Polygon]:
-    """Fill the holes that lie within ``outer``; cut the polygon through the others."""
-    kept = [h for h in part.interiors if not outer.covers(shapely.Polygon(h))]
-    part = shapely.Polygon(part.exterior, kept)
-    if not kept:
-        return [part]
-    # Cut along x = x0 through a point inside the hole; the two pieces overlap by 2 eps
-    # (both lines x0 +- eps still cross the hole), so that no point of the obstacle lies
-    # only on the boundary of two polygons, where a point-in-polygon test may say neither.
-    hole = shapely.Polygon(kept[0])
-    point = hole.representative_point()
-    eps = min(1e-3, 0.5 * hole.exterior.distance(point))
-    xmin, ymin, xmax, ymax = part.bounds
-    pieces = []
-    for box in (shapely.box(xmin - 1.0, ymin - 1.0, point.x + eps, ymax + 1.0),
-                shapely.box(point.x - eps, ymin - 1.0, xmax + 1.0, ymax + 1.0)):
-        for piece in shapely.get_parts(part.intersection(box)):
-            if isinstance(piece, shapely.Polygon) and piece.area > 0:
-                pieces.extend(_without_holes(piece, outer))
-    return pieces
+def _closing_depth(grid: Grid, margin: float, guard: float = GUARD) -> float:
+    """Return how far an outline is closed beyond its cells: R - m - guard (see module)."""
+    return max(0.0, grid.inflation_radius - margin - guard)
 
 
-def _polygon_parts(geometry: shapely.Geometry) -> list[shapely.Polygon]:
-    return [p for p in shapely.get_parts(geometry)
-            if isinstance(p, shapely.Polygon) and not p.is_empty and p.area > 0]
-
-
-def _outlines(obstacles: np.ndarray, margin: float, guard: float, clip: shapely.Polygon
-              ) -> tuple[np.ndarray, np.ndarray]:
+# ---------------------------------------------------------------- bands
+def _closed(obstacles: np.ndarray, depth: float) -> np.ndarray:
     """
-    Return each group's outline (holes kept) and its outer limit (the group grown by the band).
+    Return the obstacles' outlines with their cell staircase closed, at most ``depth`` out.
 
-    All groups go through each shapely operation in one vectorized call; per group, the
-    candidate with the fewest vertices that passes the band check is kept.
+    Per group of obstacles within 2 ``depth`` of each other, their convex hull within
+    ``depth`` of their cells: the notches between a round obstacle's cell corners and the
+    gaps between the scattered cells of a scanned one are filled, so that the margin is
+    measured from the shape they stand for and the band has no dent per cell (see the
+    module docstring).
     """
-    inner = shapely.intersection(shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS), clip)
-    outer = shapely.buffer(obstacles, margin - guard, quad_segs=_QUAD_SEGS)
-    band = margin - 2.0 * guard
-    # The last resort: a single offset to the middle of the band, inside it by construction.
-    best = shapely.intersection(shapely.buffer(obstacles, 0.5 * margin, quad_segs=_QUAD_SEGS),
-                                clip)
-    best_count = _count_in_band(best, inner, outer)
-    for fraction in _TOLERANCES:
-        tolerance = fraction * band
-        low, high = guard + 1.05 * tolerance, margin - guard - 1.05 * tolerance
-        closed = shapely.buffer(shapely.buffer(obstacles, high, quad_segs=_QUAD_SEGS),
-                                low - high, quad_segs=_QUAD_SEGS)
-        simplified = shapely.simplify(closed, tolerance, preserve_topology=True)
-        # A convex obstacle's hull is a polygon of few vertices within the band.
-        for candidate in (simplified, shapely.simplify(shapely.convex_hull(simplified),
-                                                       tolerance)):
-            candidate = shapely.intersection(candidate, clip)
-            count = _count_in_band(candidate, inner, outer)
-            better = count < best_count
-            best = np.where(better, candidate, best)
-            best_count = np.where(better, count, best_count)
-    # A box (the commonest obstacle) fits its oriented bounding rectangle: 4 vertices (grown
-    # by a micrometre, mitred, as the rectangle through inner's own vertices may not cover
-    # them in floating point).
-    candidate = shapely.intersection(shapely.buffer(shapely.oriented_envelope(inner), 1e-6,
-                                                    join_style='mitre'), clip)
-    count = _count_in_band(candidate, inner, outer)
-    better = count < best_count
-    best = np.where(better, candidate, best)
-    best_count = np.where(better, count, best_count)
-    if np.any(best_count == _OUT_OF_BAND):
-        raise RuntimeError('fence: an offset outline left the band it was built in (a bug)')
-    return best, outer
+    if depth <= _TINY:
+        return obstacles
+    near = np.array(_parts(shapely.union_all(shapely.buffer(obstacles, depth,
+                                                            quad_segs=_QUAD_SEGS))),
+                    dtype=object)
+    pieces = shapely.get_parts(obstacles)
+    owner = _members(shapely.point_on_surface(pieces), list(near))
+    order = np.argsort(owner, kind='stable')
+    hulls = shapely.convex_hull(shapely.multipolygons(pieces[order], indices=owner[order]))
+    return shapely.intersection(hulls, near)
 
 
-def _extent_fence(best: np.ndarray, outer: np.ndarray, clip: shapely.Polygon
-                  ) -> tuple[np.ndarray, list[shapely.Polygon]]:
-    """Return the map's extent (grown by the margin) and every outline, holes cut away."""
-    exclusions = [q for geometry, keep in zip(best, outer, strict=True)
-                  for p in _polygon_parts(geometry) for q in _without_holes(p, keep)]
-    return np.asarray(clip.exterior.coords)[:-1], exclusions
+@dataclass
+class _Bands:
+    """The nesting problems of one fence: per polygon, what it holds and where it may go."""
+
+    inners: list[shapely.Geometry]
+    outers: list[shapely.Polygon]
+    usable: shapely.Geometry  # U: no fence edge enters it (see the module docstring)
+    near: np.ndarray  # each obstacle grown by the guard
+    #: (one polygon round all, one per piece) where a group's guard outline has pieces:
+    #: whichever needs fewer vertices is kept.
+    choices: list[tuple[int, list[int]]]
+
+    def add(self, held: shapely.Geometry, outer: shapely.Polygon) -> None:
+        """Add the band of an exclusion that holds ``held`` within ``outer``."""
+        pieces = _parts(held)
+        self.inners.append(_filled(held))
+        self.outers.append(outer)
+        if len(pieces) > 1:
+            first = len(self.inners)
+            self.inners += [shapely.Polygon(p.exterior) for p in pieces]
+            self.outers += [outer] * len(pieces)
+            self.choices.append((first - 1, list(range(first, len(self.inners)))))
+
+    def chosen(self, polygons: list[np.ndarray]) -> list[np.ndarray]:
+        """Return the polygons with each choice made for the fewer vertices."""
+        dropped = set()
+        for together, apart in self.choices:
+            if sum(len(polygons[i]) for i in apart) < len(polygons[together]):
+                dropped.add(together)
+            else:
+                dropped.update(apart)
+        return [p for i, p in enumerate(polygons) if i not in dropped]
 
 
-def _free_space_fence(best: np.ndarray, outer: np.ndarray, obstacles: np.ndarray,
-                      guard: float, clip: shapely.Polygon, box: shapely.Polygon,
-                      start: tuple[float, float]) -> tuple[np.ndarray, list[shapely.Polygon]]:
-    """
-    Return the outline of the free space that holds ``start``, and the outlines inside it.
-
-    The free space is the grown extent minus every group's outline; the part that holds the
-    start is one polygon whose shell is the inclusion and whose holes are the exclusions
-    (hole-free by nature: a hole's ring is one simple ring, whatever it encloses).  Outlines
-    outside the shell are dropped: the shell already fences them off.  Both promises are
-    checked here on the result, independently of how it was built.
-    """
+def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
+                      margin: float, guard: float, clip: shapely.Polygon,
+                      box: shapely.Polygon, start: tuple[float, float]) -> _Bands:
+    """Return the inclusion's band (first) and the exclusions' (see the module docstring)."""
     point = shapely.Point(start)
-    reach = shapely.union_all(outer)
+    reach = shapely.union_all(shapely.buffer(closed, margin - guard, quad_segs=_QUAD_SEGS))
     if reach.covers(point):
         raise FenceError(f'the start ({start[0]:g}, {start[1]:g}) is within fence_margin of '
                          f'an obstacle: no planned path starts there')
-    if not box.covers(point):
-        raise FenceError(f'the start ({start[0]:g}, {start[1]:g}) is outside the map')
-    free = shapely.difference(clip, shapely.union_all(
-        [p for g in best for p in _polygon_parts(g)]))
-    part = next(p for p in _polygon_parts(free) if p.covers(point))
-    shell = shapely.Polygon(part.exterior)
-    exclusions = [shapely.Polygon(ring) for ring in part.interiors]
-    # Flyable: the points a path from the start can reach without coming within the band of
-    # an obstacle lie inside the shell and outside every hole.
-    usable = next(p for p in _polygon_parts(shapely.difference(box, reach)) if p.covers(point))
+    room = shapely.buffer(box, 2.0 * guard, join_style='mitre')
+    usable = _part_covering(shapely.difference(room, reach), point)
+    held = shapely.Polygon(usable.exterior)
+    near = shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS)
+    inside = shapely.contains(held, shapely.point_on_surface(obstacles))
+    # The outer limit: no farther from U's outline than an occupied cell's guard outline can
+    # be, so that it cannot leak through a gap in a wall too narrow for U (closed over) and
+    # enclose the wall.
+    grown = shapely.intersection(shapely.buffer(held, depth + margin - 2.0 * guard,
+                                                quad_segs=_QUAD_SEGS), clip)
+    # Mitred: the inclusion may turn round an obstacle's corner in one vertex.
+    walls = shapely.buffer(obstacles[~inside], guard, join_style='mitre')
+    allowed = _part_covering(shapely.difference(grown, shapely.union_all(walls)), point)
+    bands = _Bands([held], [shapely.Polygon(allowed.exterior)], usable, near, [])
+    holes = [shapely.Polygon(ring) for ring in usable.interiors]
+    owner = _members(shapely.point_on_surface(obstacles), holes)
+    for index, hole in enumerate(holes):  # per obstacle group, not per cell
+        members = near[inside & (owner == index)]
+        if members.size:
+            bands.add(shapely.union_all(members), hole)
+    # Obstacles the allowed region encloses lie in no hole of U: an exclusion each, from
+    # their guard outline to half the band beyond it (within m - guard of them).
+    for ring in allowed.interiors:
+        walled = shapely.Polygon(ring)
+        bands.add(walled, shapely.buffer(walled, 0.5 * (margin - 2.0 * guard),
+                                         quad_segs=_QUAD_SEGS))
+    return bands
+
+
+def _extent_bands(obstacles: np.ndarray, closed: np.ndarray, margin: float, guard: float,
+                  box: shapely.Polygon) -> _Bands:
+    """Return one band per part of the obstacles grown by m - guard, ring parts cut."""
+    parts = _parts(shapely.union_all(shapely.buffer(closed, margin - guard,
+                                                    quad_segs=_QUAD_SEGS)))
+    near = shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS)
+    owner = _members(shapely.point_on_surface(obstacles), parts)
+    room = shapely.buffer(box, 2.0 * guard, join_style='mitre')
+    bands = _Bands([], [], shapely.difference(room, shapely.union_all(parts)), near, [])
+    for index, part in enumerate(parts):  # per obstacle group, not per cell
+        for outer, inner in _without_holes(part, shapely.union_all(near[owner == index])):
+            bands.add(inner, outer)
+    return bands
+
+
+def _without_holes(outer: shapely.Polygon, inner: shapely.Geometry
+                   ) -> list[tuple[shapely.Polygon, shapely.Geometry]]:
+    """
+    Cut a band whose outer polygon has holes into bands without: (outer, filled inner) pairs.
+
+    Along x = x0 through a point of the first hole; the outer pieces reach eps across the
+    line (both lines x0 +- eps still cross the hole), the inner pieces stop at it, so the
+    pieces together hold the whole inner region and overlap by 2 eps.
+    """
+    if not outer.interiors:
+        return [(outer, inner)]
+    hole = shapely.Polygon(outer.interiors[0])
+    point = hole.representative_point()
+    eps = min(1e-3, 0.5 * hole.exterior.distance(point))
+    xmin, ymin, xmax, ymax = outer.bounds
+    pieces = []
+    x0 = point.x
+    for low, high, held_low, held_high in ((xmin - 1.0, x0 + eps, xmin - 1.0, x0),
+                                           (x0 - eps, xmax + 1.0, x0, xmax + 1.0)):
+        held = shapely.intersection(inner, shapely.box(held_low, ymin - 1.0, held_high,
+                                                       ymax + 1.0))
+        for piece in _parts(shapely.intersection(outer, shapely.box(low, ymin - 1.0, high,
+                                                                    ymax + 1.0))):
+            mine = shapely.intersection(held, piece)
+            if _parts(mine):
+                pieces.extend(_without_holes(piece, mine))
+    return pieces
+
+
+def _check_promises(shell: shapely.Polygon, exclusions: list[shapely.Polygon],
+                    bands: _Bands) -> None:
+    """Raise RuntimeError unless the fence is conservative and flyable (module docstring)."""
     fenced = shapely.union_all(exclusions)
-    # Conservative: an obstacle grown by the guard is inside an exclusion or outside the shell.
-    naked = shapely.difference(shapely.union_all(shapely.buffer(obstacles, guard,
-                                                                quad_segs=_QUAD_SEGS)), fenced)
-    if not shell.covers(usable) or shapely.relate_pattern(fenced, usable, 'T********') or \
+    naked = shapely.difference(shapely.union_all(bands.near), fenced)
+    if not shell.covers(bands.usable) or \
+            shapely.relate_pattern(fenced, bands.usable, 'T********') or \
             shapely.relate_pattern(naked, shell, 'T********'):
-        raise RuntimeError('fence: the free-space fence broke a promise it was built to keep '
-                           '(a bug)')
-    return np.asarray(part.exterior.coords)[:-1], exclusions
+        raise RuntimeError('fence: the fence broke a promise it was built to keep (a bug)')
 
 
-def _count_in_band(candidate: np.ndarray, inner: np.ndarray, outer: np.ndarray) -> np.ndarray:
-    """
-    Return each candidate's vertex count, or :data:`_OUT_OF_BAND` when it leaves the band.
-
-    In the band: it covers its obstacle grown by the guard and stays within the margin.
-    """
-    ok = shapely.covers(candidate, inner) & shapely.covers(outer, candidate)
-    return np.where(ok, shapely.get_num_coordinates(candidate).astype(np.int64), _OUT_OF_BAND)
-
-
-def _count(parts: list[shapely.Polygon]) -> int:
-    return sum(len(p.exterior.coords) - 1 for p in parts)
+def _over_budget(needed: int, shell: np.ndarray, exclusions: list[np.ndarray], margin: float,
+                 inclusion: str, max_vertices: int, bound: int, groups: int) -> FenceError:
+    costs = sorted([(len(shell), f'the {inclusion} inclusion {len(shell)}')] + [
+        (len(p), f'the exclusion at ({p[:, 0].mean():.1f}, {p[:, 1].mean():.1f}) {len(p)}')
+        for p in exclusions], key=lambda cost: -cost[0])
+    costliest = ', '.join(text for _, text in costs[:_COSTLIEST])
+    return FenceError(
+        f'the map needs {needed} fence vertices at fence_margin {margin:g} m '
+        f'(inclusion {inclusion}: {len(shell)} + {len(exclusions)} exclusion polygons; '
+        f'costliest: {costliest}), {needed - max_vertices} more than fence_max_vertices '
+        f'{max_vertices}, and no fence within this margin has fewer than {bound} '
+        f'({groups} obstacle groups the margin cannot join); raise fence_max_vertices if '
+        f'the autopilot stores more, or the inflation radius to allow a larger margin')
 
 
 def build_fence(grid: Grid, margin: float | None = None,
@@ -469,10 +606,11 @@ def build_fence(grid: Grid, margin: float | None = None,
     Build the fence of ``grid`` (see the module docstring for what it promises).
 
     ``margin`` defaults to :func:`default_margin`.  ``inclusion`` is one of
-    :data:`INCLUSIONS`; 'free_space' needs ``start``, a point a planned path starts from
-    (or passes).  Raises :class:`FenceError` when the margin is outside
-    ``(2 guard, max_margin]`` (when there are obstacles to fence), when the start is not
-    free, or when the fence needs more than ``max_vertices`` items.
+    :data:`INCLUSIONS`; 'free_space' fences in the free space that holds ``start``, a point
+    a planned path starts from (or passes), by default :func:`largest_free_point`.  Raises
+    :class:`FenceError` when the margin is outside ``(2 guard, max_margin]`` (when there
+    are obstacles to fence), when the start is not free, or when the fence needs more than
+    ``max_vertices`` items.
     """
     if not isinstance(grid, Grid):
         raise FenceError(f'grid must be an igwo_planner.grid.Grid, got {type(grid).__name__}')
@@ -493,10 +631,11 @@ def build_fence(grid: Grid, margin: float | None = None,
     box = shapely.box(xmin, ymin, xmax, ymax)
     free_area = float(box.area) - occupied_area
     clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
-    polygons = obstacle_polygons(grid) if occupied_area > 0 else []
-    if not polygons:  # nothing to fence: the grown extent is the whole fence
+    obstacles = np.array(obstacle_polygons(grid) if occupied_area > 0 else [], dtype=object)
+    if obstacles.size == 0:  # nothing to fence: the grown extent is the whole fence
+        bound, groups = _bound(grid, margin, start, obstacles, obstacles)
         return Fence(np.asarray(clip.exterior.coords)[:-1], (), margin, guard, 0.0, free_area,
-                     inclusion, 4)
+                     inclusion, bound, groups, start)
     limit = max_margin(grid, guard)
     if margin > limit + 1e-12:
         raise FenceError(
@@ -508,43 +647,51 @@ def build_fence(grid: Grid, margin: float | None = None,
             f'fence_margin {margin:g} m leaves no room to fence: it must exceed twice '
             f'the {guard:g} m rounding guard (inflation {grid.inflation_radius:g} m '
             f'gives at most {limit:g} m)')
-    groups = np.array([polygons[m[0]] if len(m) == 1 else
-                       shapely.union_all([polygons[i] for i in m])
-                       for m in _groups(grid, margin)], dtype=object)
-    best, outer = _outlines(groups, margin, guard, clip)
+    depth = _closing_depth(grid, margin, guard)
+    closed = _closed(obstacles, depth)
     if inclusion == 'extent':
-        shell, exclusions = _extent_fence(best, outer, clip)
+        bands = _extent_bands(obstacles, closed, margin, guard, box)
     else:
-        shell, exclusions = _free_space_fence(best, outer, groups, guard, clip, box, start)
-    needed = len(shell) + _count(exclusions)
+        bands = _free_space_bands(obstacles, closed, depth, margin, guard, clip, box, start)
+    spacing = (margin - 2.0 * guard) / _CANDIDATES_PER_BAND
+    polygons = nested_polygons(np.array(bands.inners, dtype=object),
+                               np.array(bands.outers, dtype=object), spacing,
+                               0.5 * (margin - 2.0 * guard))
+    polygons = bands.chosen(polygons)
+    if inclusion == 'extent':
+        shell, exclusions = np.asarray(clip.exterior.coords)[:-1], polygons
+    else:
+        shell, exclusions = polygons[0], polygons[1:]
+    shell_polygon = shapely.Polygon(shell)
+    exclusion_polygons = [shapely.Polygon(p) for p in exclusions]
+    _check_promises(shell_polygon, exclusion_polygons, bands)
+    bound, groups = _bound(grid, margin, start, obstacles, closed)
+    needed = len(shell) + sum(len(p) for p in exclusions)
     if needed > max_vertices:
-        floor = lower_bound(grid, margin, start)
-        raise FenceError(
-            f'the map needs {needed} fence vertices at fence_margin {margin:g} m '
-            f'(inclusion {inclusion}: {len(shell)} + {len(exclusions)} exclusion polygons), '
-            f'{needed - max_vertices} more than fence_max_vertices {max_vertices}, and no '
-            f'fence within this margin has fewer than {floor} ({(floor - 3) // 3} obstacle '
-            f'groups the margin cannot join, 3 each, + 3); raise fence_max_vertices if the '
-            f'autopilot stores more, or the inflation radius to allow a larger margin')
-    allowed = shapely.difference(shapely.Polygon(shell), shapely.union_all(exclusions))
+        raise _over_budget(needed, shell, exclusions, margin, inclusion, max_vertices, bound,
+                           groups)
+    allowed = shapely.difference(shell_polygon, shapely.union_all(exclusion_polygons))
     return Fence(
-        inclusion=shell,
-        exclusions=tuple(np.asarray(p.exterior.coords)[:-1] for p in exclusions),
-        margin=margin, guard=guard,
+        inclusion=shell, exclusions=tuple(exclusions), margin=margin, guard=guard,
         area_given_up=max(0.0, free_area - float(shapely.intersection(allowed, box).area)),
-        free_area=free_area, kind=inclusion, lower_bound=lower_bound(grid, margin, start))
+        free_area=free_area, kind=inclusion, lower_bound=bound, groups=groups,
+        start=start if inclusion == 'free_space' else None)
 
 
 def _start_point(grid: Grid, start: tuple[float, float] | None) -> tuple[float, float]:
-    """Return ``start`` as two floats, or raise FenceError: free_space needs a free point."""
+    """Return ``start`` (or the largest free component's point) as two floats, or raise."""
     if start is None:
-        raise FenceError("fence_inclusion 'free_space' needs the start of a planned path (the "
-                         "free space that holds it is fenced in); or use 'extent'")
+        chosen = largest_free_point(grid)
+        if chosen is None:
+            raise FenceError("fence_inclusion 'free_space' found no free cell to fence in "
+                             "(every cell is blocked); use 'extent'")
+        return chosen
     try:
-        x, y = (float(v) for v in start)
+        point = np.asarray(start, dtype=float)
     except (TypeError, ValueError):
-        raise FenceError(f'the start must be two numbers (x, y in metres), got {start!r}') \
-            from None
-    if not (math.isfinite(x) and math.isfinite(y)) or not bool(grid.contains((x, y))):
-        raise FenceError(f'the start ({x:g}, {y:g}) is not a point of the map')
-    return x, y
+        point = None
+    if point is None or point.shape != (2,):
+        raise FenceError(f'the start must be two numbers (x, y in metres), got {start!r}')
+    if not bool(grid.contains(point)):  # NaN and infinities included
+        raise FenceError(f'the start ({point[0]:g}, {point[1]:g}) is not a point of the map')
+    return float(point[0]), float(point[1])

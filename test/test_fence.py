@@ -15,19 +15,20 @@
 """
 The fence's two promises, checked with an oracle written here (no shapely, no fence code).
 
-- Conservative: every occupied cell is inside an exclusion polygon.  Oracle: even-odd ray
-  casting of a 5 x 5 lattice of points over each closed cell square (corners and edges
-  included) against every exclusion polygon.
+- Conservative: every occupied cell is inside an exclusion polygon or outside the inclusion.
+  Oracle: even-odd ray casting of a 5 x 5 lattice of points over each closed cell square
+  (corners and edges included) against every polygon.
 - Flyable: planned paths (``plan()`` with the grid's inflation) stay inside the inclusion
-  polygon and outside every exclusion.  Oracle: no path segment meets an exclusion edge
-  (orientation tests, touching counts), and the path's first point is outside every
-  exclusion, so the whole path is; every vertex is inside the inclusion polygon.
-- Growth bound: every sampled point inside an exclusion is within ``margin`` of an occupied
-  cell (brute-force point-to-square distances).
+  polygon and outside every exclusion.  Oracle: no path segment meets a fence edge
+  (orientation tests, touching counts), and the path's first point is inside the
+  inclusion and outside every exclusion, so the whole path is.
+- Clearance: every fence edge point is within R - 2 guard of an occupied cell or 2 guard
+  from every free cell square a path may reach (brute-force point-to-square distances), so
+  no path can come within the rounding of an edge.
 
-On random maps (hypothesis) and on the Nav2 maps in ``maps/``. The example counts are set
-here, below the profile's: each example builds a fence (and plans), and 40-80 of them keep
-this file near 20 s.
+On random maps (hypothesis), on shapes whose fewest vertices are known, and on the Nav2
+maps in ``maps/``. The example counts are set here, below the profile's: each example
+builds a fence (and plans).
 """
 
 from __future__ import annotations
@@ -38,12 +39,13 @@ from pathlib import Path
 from hypothesis import assume, given, settings, strategies as st
 from igwo_planner import mapfile
 from igwo_planner.fence import (
-    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, INCLUSIONS, lower_bound,
-    obstacle_polygons)
+    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, INCLUSIONS,
+    largest_free_point, lower_bound, obstacle_polygons)
 from igwo_planner.grid import Grid
 from igwo_planner.planning import plan, PlanConfig
 import numpy as np
 import pytest
+from scipy import ndimage
 
 MAPS = Path(__file__).resolve().parents[1] / 'maps'
 UNLIMITED = 10 ** 6
@@ -87,7 +89,7 @@ def distance_to_occupied(grid: Grid, points: np.ndarray) -> np.ndarray:
     lo = np.stack([cols, rows], axis=1) * grid.resolution + np.array(
         [grid.origin_x, grid.origin_y])
     out = np.full(len(points), np.inf)
-    for start in range(0, len(points), 2048):
+    for start in range(0, len(points) if rows.size else 0, 2048):
         chunk = points[start:start + 2048, None, :]
         gap = np.maximum(np.maximum(lo[None] - chunk, chunk - (lo[None] + grid.resolution)),
                          0.0)
@@ -133,29 +135,58 @@ def edge_samples(polygon: np.ndarray, per_edge: int = 8) -> np.ndarray:
     return (polygon[None] + t * (np.roll(polygon, -1, axis=0) - polygon)[None]).reshape(-1, 2)
 
 
+def reachable_cells(grid: Grid, start: np.ndarray | None) -> np.ndarray:
+    """Return the free cells a path from ``start`` may touch (all free cells for None)."""
+    free = ~np.asarray(grid.blocked)
+    if start is None:
+        return free
+    labels, _ = ndimage.label(free)  # 4-connected, as the planner's free space
+    col, row = np.floor((np.asarray(start) - [grid.origin_x, grid.origin_y])
+                        / grid.resolution).astype(int)
+    return labels == labels[row, col]
+
+
+def distance_to_cells(grid: Grid, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest closed square of ``cells`` within 2 cells."""
+    out = np.full(len(points), np.inf)
+    home = np.floor((points - [grid.origin_x, grid.origin_y]) / grid.resolution).astype(int)
+    for dc in range(-2, 3):
+        for dr in range(-2, 3):
+            col, row = home[:, 0] + dc, home[:, 1] + dr
+            on = (col >= 0) & (col < grid.width) & (row >= 0) & (row < grid.height)
+            hit = np.zeros(len(points), dtype=bool)
+            hit[on] = cells[row[on], col[on]]
+            lo = np.stack([col, row], axis=1) * grid.resolution + [grid.origin_x,
+                                                                   grid.origin_y]
+            gap = np.maximum(np.maximum(lo - points, points - (lo + grid.resolution)), 0.0)
+            out = np.where(hit, np.minimum(out, np.hypot(gap[:, 0], gap[:, 1])), out)
+    return out
+
+
 def assert_bounded(grid: Grid, fence: Fence) -> None:
     """
-    Check that every fence edge lies within the margin of an obstacle (or on the extent).
+    Check that no fence edge comes within 2 guard of a place a planned path may touch.
 
-    For the 'extent' kind, sampled points inside exclusions are checked too: its exclusions
-    grow only into the band.  A 'free_space' hole may enclose free space no path from the
-    start reaches (it fills it), so only its outline is bounded.
+    A path keeps the inflation radius R from every occupied cell and only touches the
+    squares of free cells it can reach; rounding moves an edge and a path by 0.79 cm each.
+    So every edge point must be within R - 2 guard of an occupied cell, or 2 guard from
+    every reachable free square.  For the 'extent' kind, sampled points inside exclusions
+    are checked too: its exclusions fill nothing a path may reach.
     """
     xmin, xmax, ymin, ymax = grid.extent
-    m = fence.margin
-    edges = np.vstack([edge_samples(p) for p in (fence.inclusion, *fence.exclusions)])
-    on_extent = (np.isclose(edges[:, 0], xmin - m) | np.isclose(edges[:, 0], xmax + m)
-                 | np.isclose(edges[:, 1], ymin - m) | np.isclose(edges[:, 1], ymax + m))
-    points = edges[~on_extent]
+    limit = grid.inflation_radius - 2.0 * fence.guard
+    assert 2.0 * fence.guard <= 2.0 * grid.resolution  # the 5 x 5 cell search suffices
+    points = np.vstack([edge_samples(p) for p in (fence.inclusion, *fence.exclusions)])
     if fence.kind == 'extent' and fence.exclusions:
         step = grid.resolution / 3.0
         xs, ys = np.meshgrid(np.arange(xmin, xmax, step) + step / 2,
                              np.arange(ymin, ymax, step) + step / 2)
         grid_points = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
         points = np.vstack([points, grid_points[inside_any(grid_points, fence.exclusions)]])
-    if len(points):
-        reach = distance_to_occupied(grid, points)
-        assert reach.max() <= m - fence.guard + 1e-9, reach.max()
+    near = distance_to_occupied(grid, points) <= limit + 1e-9
+    clear = distance_to_cells(grid, reachable_cells(grid, fence.start), points) \
+        >= 2.0 * fence.guard - 1e-9
+    assert (near | clear).all(), points[~(near | clear)][:3].tolist()
 
 
 def assert_flyable(grid: Grid, fence: Fence, path: np.ndarray) -> None:
@@ -253,6 +284,7 @@ def test_depot_misses_the_default_budget_with_one_clear_line() -> None:
     floor = int(message.split('fewer than ')[1].split(' ')[0])
     assert DEFAULT_MAX_VERTICES < floor <= needed  # no fence within 0.1 m fits 64
     assert floor == lower_bound(grid, 0.1, (2.0, 2.0))
+    assert 'costliest: ' in message
 
 
 # ---------------------------------------------------------------- edges and refusals
@@ -263,6 +295,7 @@ def test_an_empty_map_is_the_inclusion_polygon_alone(inclusion: str) -> None:
     assert fence.exclusions == ()
     assert fence.vertex_count == 4
     assert fence.area_given_up == 0.0
+    assert fence.lower_bound == lower_bound(grid, fence.margin, (2.0, 2.5))
     xs, ys = fence.inclusion[:, 0], fence.inclusion[:, 1]
     assert (xs.min(), xs.max(), ys.min(), ys.max()) == pytest.approx(
         (1.0 - 0.15, 3.0 + 0.15, 2.0 - 0.15, 3.0 + 0.15))
@@ -301,7 +334,9 @@ def test_free_space_fences_in_the_start_s_side_of_a_ring() -> None:
     assert_conservative(grid, fence)
     assert_bounded(grid, fence)
     assert_flyable(grid, fence, np.array([[0.02, 0.02], [1.97, 0.02], [1.97, 1.97]]))
-    assert fence.lower_bound == 6
+    # The inclusion holds the filled map (a square: no triangle fits within the margin), the
+    # ring's exclusion its filled square (likewise): 4 + 4, and the fence meets the bound.
+    assert fence.groups == 1 and fence.lower_bound == 8 == fence.vertex_count
     assert fence.vertex_count < build_fence(grid, max_vertices=UNLIMITED,
                                             inclusion='extent').vertex_count
 
@@ -327,7 +362,8 @@ def test_nearby_obstacles_merge_within_the_margin() -> None:
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.3)
     fence = build_fence(grid, start=(0.02, 0.02))
     assert len(fence.exclusions) == 2
-    assert fence.lower_bound == 3 + 2 * 3
+    assert fence.groups == 2 and fence.group_bound == 3 + 2 * 3
+    assert fence.group_bound <= fence.lower_bound <= fence.vertex_count
     assert_conservative(grid, fence)
 
 
@@ -347,8 +383,8 @@ def test_refusals_are_clear() -> None:
         build_fence(grid, max_vertices=3, start=start)
     with pytest.raises(FenceError, match='Grid'):
         build_fence(mask, start=start)  # type: ignore[arg-type]
-    with pytest.raises(FenceError, match="'free_space' needs the start"):
-        build_fence(grid)
+    with pytest.raises(FenceError, match='found no free cell'):
+        build_fence(Grid.from_mask(np.ones((4, 4), dtype=bool), 0.05))
     with pytest.raises(FenceError, match='within fence_margin of an obstacle'):
         build_fence(grid, start=(0.25, 0.25))
     with pytest.raises(FenceError, match='not a point of the map'):
@@ -378,3 +414,78 @@ def test_traced_outlines_are_the_cells_exactly(height: int, width: int, seed: in
     for ring in rings:
         hits += inside(centres, ring)
     assert np.array_equal(hits % 2 == 1, mask.reshape(-1))
+
+
+# ---------------------------------------------------------------- few vertices
+def disc_grid(radius: float, resolution: float, inside_free: bool) -> Grid:
+    """Return a disc of occupied cells (or a free disc in occupied space: a round arena)."""
+    size = int(2 * radius / resolution) + 20
+    centre = size * resolution / 2.0
+    xs = (np.arange(size) + 0.5) * resolution - centre
+    disc = np.hypot(*np.meshgrid(xs, xs)) <= radius
+    return Grid.from_mask(~disc if inside_free else disc, resolution, -centre, -centre,
+                          inflation_radius=0.2)
+
+
+@pytest.mark.parametrize('resolution', [0.05, 0.1])
+def test_a_round_obstacle_needs_few_vertices_not_its_staircase(resolution: float) -> None:
+    grid = disc_grid(1.5, resolution, inside_free=False)
+    fence = build_fence(grid, start=(grid.extent[0] + 0.05, grid.extent[2] + 0.05))
+    (circle,) = fence.exclusions
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    # A polygon holding a 1.5 m disc within 0.1 m needs 9 vertices; the disc inscribed in
+    # the cells is a little smaller and their outline's corners stick out a little, and the
+    # guard takes 2 cm of the band.
+    assert 7 <= fence.lower_bound - len(fence.inclusion) <= len(circle) <= 13
+
+
+def test_a_round_arena_is_fenced_in_by_a_handful_of_vertices() -> None:
+    grid = disc_grid(2.0, 0.05, inside_free=True)
+    rng = np.random.default_rng(1)
+    mask = np.array(grid.occupied)
+    edge = mask & ~ndimage.binary_erosion(mask)  # scatter scan noise along the wall
+    rows, cols = np.nonzero(ndimage.binary_dilation(edge, iterations=2) & ~mask)
+    noise = rng.random(rows.size) < 0.15
+    mask[rows[noise], cols[noise]] = True
+    grid = Grid.from_mask(mask, 0.05, grid.origin_x, grid.origin_y, inflation_radius=0.2)
+    fence = build_fence(grid, start=(0.0, 0.0))
+    assert fence.exclusions == ()
+    assert 4 <= len(fence.inclusion) <= 16
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+
+
+def test_a_box_is_four_vertices() -> None:
+    mask = np.zeros((60, 80), dtype=bool)
+    mask[20:35, 25:60] = True
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    fence = build_fence(grid, start=(0.1, 0.1))
+    assert [len(p) for p in fence.exclusions] == [4]
+    # The map (4 x 3 m) is no triangle's within the margin; a long box may be one's.
+    assert fence.vertex_count == 8 and fence.lower_bound == 4 + 3
+    assert_conservative(grid, fence)
+
+
+def test_without_a_start_the_largest_free_component_is_fenced_in() -> None:
+    mask = np.zeros((40, 60), dtype=bool)
+    mask[:, 20:23] = True  # a wall: 1 m on the left, 1.85 m on the right
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    chosen = largest_free_point(grid)
+    assert chosen is not None and chosen[0] > 1.15 and bool(grid.is_free(chosen))
+    fence = build_fence(grid)
+    assert fence.start == chosen
+    assert inside(np.array([[2.5, 1.0]]), fence.inclusion).all()
+    assert not inside(np.array([[0.5, 1.0]]), fence.inclusion).any()
+
+
+def test_over_budget_names_the_costliest_polygons() -> None:
+    grid = disc_grid(1.5, 0.05, inside_free=False)
+    fence = build_fence(grid, start=(grid.extent[0] + 0.05, grid.extent[2] + 0.05))
+    with pytest.raises(FenceError) as info:
+        build_fence(grid, max_vertices=fence.vertex_count - 1, start=fence.start)
+    message = str(info.value)
+    circle = fence.exclusions[0]
+    assert (f'costliest: the exclusion at ({circle[:, 0].mean():.1f}, '
+            f'{circle[:, 1].mean():.1f}) {len(circle)}') in message
+    assert f'fewer than {fence.lower_bound} (1 obstacle groups' in message

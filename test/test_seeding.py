@@ -96,7 +96,7 @@ def test_search_is_shortest_against_scipy_dijkstra(neighbours: int, seed: int) -
 def test_components_are_scipys_four_connected_labels(seed: int) -> None:
     free = ~_random_grid(seed, size=60, density=0.4).blocked
     expected, count = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
-    labels = seeding._components(free)
+    labels = seeding.free_components(free)
     assert labels.max() == count
     assert np.array_equal(labels, expected)
 

@@ -62,7 +62,7 @@ class CoarseGrid:
         self.factor = factor
         self.free = padded.reshape(rows, factor, cols, factor).all(axis=(1, 3))
         self.graph = SearchGraph(self.free)
-        self.labels = _components(self.free)
+        self.labels = free_components(self.free)
 
 
 class GridIndex:
@@ -70,7 +70,7 @@ class GridIndex:
 
     def __init__(self, grid: Grid) -> None:
         free = ~grid.blocked
-        self.labels = _components(free)
+        self.labels = free_components(free)
         self.free = free
         self.factor = 1 if free.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(free.size / COARSE_NODES))
@@ -103,8 +103,8 @@ class GridIndex:
 grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 
-def _components(free: np.ndarray) -> np.ndarray:
-    """Label the 4-connected components of the free cells (0 = blocked)."""
+def free_components(free: np.ndarray) -> np.ndarray:
+    """Label the 4-connected components of the True cells of ``free`` (0 elsewhere)."""
     labels = np.empty(free.shape, dtype=np.int32)
     _grid_search.label4(np.ascontiguousarray(free), labels)
     return labels

@@ -1,0 +1,376 @@
+# Copyright 2026 The igwo_planner Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Polygons of few vertices nested between an inner and an outer boundary, and a lower bound.
+
+The problem.  Given an inner region I (hole-free polygons) inside an outer polygon O (no
+holes), find a simple polygon P with I inside P inside O and as few vertices as possible:
+the minimum-vertex nested polygon (Aggarwal, Booth, O'Rourke, Suri and Yap, "Finding
+minimal convex nested polygons", 1989, for convex I and O; for general simple ones the
+minimum-link closed path around I in the annulus O minus I, Guibas, Hershberger, Mitchell
+and Snoeyink, "Approximating polygons and subdivisions with minimum-link paths", 1993).
+Its boundary is a closed path in the band (O minus the interior of I) that winds once
+round I, and a fewest-link such path is what :func:`nested_polygons` looks for.
+
+The method: greedy longest-chord walks on the band, the standard near-optimal approach for
+minimum-link paths (measured against the lower bound below).  Candidate vertices lie on
+O's boundary, pulled in by :data:`INSET` so that a chord between neighbours lies strictly
+inside the band, and spaced at most ``spacing`` apart; a second ring lies deeper in the
+band, where the vertices of a reflex turn round a curved outer boundary go.  From a vertex
+the walk takes the farthest candidate along the ring whose chord may be an edge: the band
+covers it (an exact GEOS ``covers`` on a prepared polygon) and the chord keeps the inner
+region on the ring's side (an angle count round a point of I).  Visibility along the ring
+flickers (a dent of the outer boundary hides near candidates but not far ones), so the
+search probes far steps first (:meth:`_Band.farthest`).  The walk ends when it sees its
+start; then every vertex whose neighbours see each other is removed.  Walks from
+``starts`` points spread over the ring run in lockstep, every walk of every problem in one
+vectorized ``covers`` call per search step, and as many again from the vertices of the
+best; the walk with the fewest vertices that passes the exact checks (a valid polygon,
+covering I, covered by O) is kept.  The inset ring itself lies in the band by
+construction: it is the last resort.
+
+The lower bound (:func:`vertex_lower_bound`): every polygon that contains a disc of radius
+a centred at c and has its vertices within b of c has at least pi / arccos(a / b)
+vertices.  Its convex hull has no more vertices and also contains the disc, so every edge
+line is at least a from c; an edge whose ends are within b of c subtends at most
+2 arccos(a / b) at c, and the edges of a convex polygon round an interior point subtend
+2 pi in all.  A circle of radius 1.5 m fenced within 0.1 m needs 9 vertices; a polygon of
+fewer than 4 vertices (a triangle) fits only where b >= 2 a.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+import shapely
+
+#: Metres by which candidate vertices are pulled inside the outer boundary: chords between
+#: neighbouring candidates then lie strictly inside the band, whatever the rounding.
+INSET = 1e-6
+
+#: The dense search after the probes reaches this many times the largest visible probe.
+REACH = 4
+
+#: Evenly spaced steps tested between the largest visible probe and REACH times it.
+SAMPLES = 16
+
+#: Segments per quarter circle of the inner candidate ring's arcs.
+_QUAD_SEGS = 4
+
+#: Walks per problem, from start points spread evenly over the candidate ring.
+DEFAULT_STARTS = 8
+
+
+def vertex_lower_bound(inscribed_radius: float, reach: float) -> int:
+    """
+    Return the fewest vertices of a polygon that holds a disc and stays within ``reach``.
+
+    ``inscribed_radius`` is the radius a of a disc the polygon must contain, ``reach`` the
+    distance b from the disc's centre beyond which no vertex may lie (see the module
+    docstring); never less than 3.
+    """
+    if not inscribed_radius > 0.0 or reach <= inscribed_radius:
+        return 3
+    sides = math.pi / math.acos(min(1.0, inscribed_radius / reach))
+    return max(3, math.ceil(sides - 1e-9))
+
+
+def _ragged(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (row, rank within row) of a ragged array with these row lengths."""
+    row = np.repeat(np.arange(lengths.size), lengths)
+    return row, np.arange(row.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Return angles wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _ring_points(rings: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return the points of each ring (not repeating its first) at most ``spacing`` apart."""
+    points, ring = shapely.get_coordinates(shapely.segmentize(rings, spacing),
+                                           return_index=True)
+    last = np.flatnonzero(np.diff(ring, append=-1) != 0)
+    keep = np.ones(len(points), dtype=bool)
+    keep[last] = False
+    return points[keep], ring[keep]
+
+
+def _insets(outers: np.ndarray, inners: np.ndarray) -> np.ndarray:
+    """Return each outer pulled in by INSET where that still holds the inner (else itself)."""
+    inset = shapely.buffer(outers, -INSET, join_style='mitre')
+    usable = (shapely.get_type_id(inset) == shapely.GeometryType.POLYGON) & \
+        shapely.covers(inset, inners)
+    return np.where(usable, inset, outers)
+
+
+def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spacing: float,
+                depth: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return (candidate points, first index per problem, count per problem).
+
+    Two rings per problem: the outer boundary pulled in by :data:`INSET` (vertices of a
+    convex turn lie there) and pulled in by ``depth`` (those of a reflex turn round a
+    curved outer boundary lie inside the band), merged in the order of their projections
+    on the outer ring; points of the second that are not in the band are dropped.
+    """
+    edge, edge_of = _ring_points(shapely.get_exterior_ring(_insets(outers, inners)), spacing)
+    deep = shapely.buffer(outers, -depth, quad_segs=_QUAD_SEGS)
+    parts, part_of = shapely.get_parts(deep, return_index=True)
+    inside, ring = _ring_points(shapely.get_exterior_ring(parts), spacing)
+    inside_of = part_of[ring]
+    kept = shapely.covers(bands[inside_of], shapely.points(inside))
+    # Along the ring: the edge ring's own arc length; a deep point takes its nearest edge
+    # point's (a third coordinate keeps each problem's points apart).
+    step = np.hypot(*np.diff(edge, axis=0, prepend=edge[:1]).T)
+    step[np.flatnonzero(np.diff(edge_of, prepend=-1) != 0)] = 0.0
+    along_edge = np.cumsum(step)
+    inside, inside_of = inside[kept], inside_of[kept]
+    apart = 10.0 * (np.ptp(edge, axis=0).max() + 1.0)
+    tree = cKDTree(np.column_stack([edge, edge_of * apart]))
+    _, nearest = tree.query(np.column_stack([inside, inside_of * apart]))
+    points = np.concatenate([edge, inside])
+    problem = np.concatenate([edge_of, inside_of])
+    along = np.concatenate([along_edge, along_edge[nearest] + 0.5 * spacing])
+    order = np.lexsort((along, problem))
+    points, problem = points[order], problem[order]
+    deep = order >= len(edge)
+    # A walk steps at least to the next candidate: drop the deep ones their neighbours in
+    # that order do not see (the pairs of the edge ring lie in the band by construction).
+    while True:
+        count = np.bincount(problem, minlength=len(outers))
+        first = np.cumsum(count) - count
+        after = np.arange(len(points)) + 1
+        wrap = after == (first + count)[problem]
+        after[wrap] = first[problem[wrap]]
+        chords = shapely.linestrings(np.stack([points, points[after]], axis=1))
+        blind = ~shapely.covers(bands[problem], chords)
+        drop = deep & (blind | np.roll(blind, 1) & ~np.roll(wrap, 1))
+        drop |= deep & np.isin(np.arange(len(points)), after[blind & wrap])
+        if not drop.any():
+            return points, first, count
+        points, problem, deep = points[~drop], problem[~drop], deep[~drop]
+
+
+class _Band:
+    """The candidates of several problems and the exact test of a chord between two."""
+
+    def __init__(self, bands: np.ndarray, inners: np.ndarray, points: np.ndarray,
+                 first: np.ndarray, count: np.ndarray) -> None:
+        self.bands, self.points, self.first, self.count = bands, points, first, count
+        # Per piece of each inner region: the angle of each candidate of its problem round
+        # a point of the piece, unwrapped along the ring, and the ring's whole turn (+-2 pi
+        # or 0): how a chord winds round that piece.
+        pieces, owner = shapely.get_parts(inners, return_index=True)
+        self.pieces = np.bincount(owner, minlength=len(count))
+        self.piece_first = np.cumsum(self.pieces) - self.pieces
+        self.centre = shapely.get_coordinates(shapely.point_on_surface(pieces))
+        piece, rank = _ragged(count[owner])
+        offset = points[first[owner[piece]] + rank] - self.centre[piece]
+        angle = np.arctan2(offset[:, 1], offset[:, 0])
+        self.angle_first = np.cumsum(count[owner]) - count[owner]
+        last = self.angle_first + count[owner] - 1
+        turn = _wrap(np.diff(angle, append=angle[:1]))
+        turn[last] = _wrap(angle[self.angle_first] - angle[last])
+        total = np.cumsum(turn)
+        before = np.concatenate([[0.0], total])[self.angle_first]
+        self.angle = angle[self.angle_first][piece] + np.concatenate([[0.0], total[:-1]]) - \
+            before[piece]
+        self.turn = total[last] - before
+
+    def visible(self, problem: np.ndarray, frm: np.ndarray, to: np.ndarray) -> np.ndarray:
+        """
+        Whether each chord from ring index ``frm`` to ``to`` (unwrapped) may be an edge.
+
+        It may when the band covers it and it keeps the inner region on the side the ring
+        does: the ring from ``frm`` to ``to`` and the chord back wind zero times round
+        every piece of it.
+        """
+        size = self.count[problem]
+        i, j = self.first[problem] + frm % size, self.first[problem] + to % size
+        row, rank = _ragged(self.pieces[problem])
+        piece = self.piece_first[problem[row]] + rank
+        base = self.angle_first[piece]
+        swept = self.angle[base + (frm % size)[row]] - self.angle[base + (to % size)[row]]
+        swept = -swept + ((to // size) - (frm // size))[row] * self.turn[piece]
+        back = self.points[i[row]] - self.centre[piece], self.points[j[row]] - self.centre[piece]
+        chord = _wrap(np.arctan2(back[0][:, 1], back[0][:, 0]) -
+                      np.arctan2(back[1][:, 1], back[1][:, 0]))
+        out = np.logical_and.reduceat(np.abs(swept + chord) < math.pi,
+                                      np.cumsum(self.pieces[problem]) - self.pieces[problem])
+        sel = np.flatnonzero(out)
+        ends = np.stack([self.points[i[sel]], self.points[j[sel]]], axis=1)
+        out[sel] = shapely.covers(self.bands[problem[sel]], shapely.linestrings(ends))
+        return out
+
+    def farthest(self, problem: np.ndarray, current: np.ndarray, most: np.ndarray
+                 ) -> np.ndarray:
+        """
+        Return a far visible step d <= ``most`` from ``current`` (0: none found).
+
+        Probes the steps 1, 2, 4, ... and ``most`` together and takes the largest visible
+        one, p (not the first failure: a dent of the outer ring hides near candidates but
+        not far ones); then :data:`SAMPLES` steps spread up to :data:`REACH` p, and every
+        step from the largest visible one to the next sample, as the dents make
+        visibility along the ring flicker at the scale of a cell.
+        """
+        low = np.zeros(problem.size, dtype=np.int64)
+        probes = np.floor(np.log2(np.maximum(most, 1))).astype(np.int64) + 2
+        row, rank = _ragged(probes)
+        step = np.minimum(2 ** rank, most[row])
+        seen = self.visible(problem[row], current[row], current[row] + step)
+        np.maximum.at(low, row[seen], step[seen])
+        reach = np.minimum(np.maximum(REACH * low, low + REACH), most)
+        gap = np.maximum((reach - low) // SAMPLES, 1)
+        row, rank = _ragged(np.minimum(SAMPLES, reach - low))
+        step = low[row] + gap[row] * (rank + 1)
+        seen = self.visible(problem[row], current[row], current[row] + step)
+        np.maximum.at(low, row[seen], step[seen])
+        row, rank = _ragged(np.maximum(np.minimum(gap, most - low) - 1, 0))
+        step = low[row] + 1 + rank
+        seen = self.visible(problem[row], current[row], current[row] + step)
+        np.maximum.at(low, row[seen], step[seen])
+        return low
+
+    def walk(self, problem: np.ndarray, start: np.ndarray
+             ) -> tuple[list[np.ndarray], np.ndarray]:
+        """Walk from each start until it sees it again: (ring indices per walk, failed)."""
+        size = problem.size
+        current = start.copy()
+        count = self.count[problem]
+        taken = [current.copy()]
+        length = np.ones(size, dtype=np.int64)
+        active = np.ones(size, dtype=bool)
+        failed = np.zeros(size, dtype=bool)
+        while active.any():
+            sel = np.flatnonzero(active)
+            remaining = start[sel] + count[sel] - current[sel]
+            most = np.where(length[sel] >= 3, remaining, remaining - 1)  # >= 3 vertices
+            step = self.farthest(problem[sel], current[sel], np.maximum(most, 1))
+            stuck = (step == 0) | (most < 1)
+            failed[sel[stuck]] = True
+            active[sel[stuck]] = False
+            current[sel] += step
+            closed = current[sel] == start[sel] + count[sel]
+            active[sel[closed]] = False
+            length[sel[~closed & ~stuck]] += 1
+            taken.append(np.where(active, current, -1))
+        steps = np.stack(taken, axis=1)
+        return [row[row >= 0] for row in steps], failed
+
+    def prune(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray
+              ) -> list[np.ndarray]:
+        """
+        Remove the vertices whose neighbours see each other, until none is left.
+
+        Even then odd positions in turn, every walk at once: vertices removed together are
+        never neighbours, so each new edge is a chord just checked (the walk's start is
+        arbitrary, and a later vertex may let an earlier one go).
+        """
+        rings = list(rings)
+        removed = True
+        while removed:
+            removed = False
+            for parity in (0, 1):
+                lengths = np.array([len(r) if len(r) >= 4 and not bad else 0
+                                    for r, bad in zip(rings, failed, strict=True)])
+                if not lengths.any():
+                    return rings
+                walk, position = _ragged(lengths)
+                flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
+                size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
+                count = self.count[problem[walk]]
+                chosen = np.flatnonzero((position % 2 == parity) &
+                                        ~((size % 2 == 1) & (position == size - 1)))
+                at, length = position[chosen], size[chosen]
+                before = flat[offset[chosen] + (at - 1) % length] - \
+                    np.where(at == 0, count[chosen], 0)
+                after = flat[offset[chosen] + (at + 1) % length] + \
+                    np.where(at == length - 1, count[chosen], 0)
+                drop = chosen[self.visible(problem[walk[chosen]], before, after)]
+                if drop.size == 0:
+                    continue
+                removed = True
+                keep = np.ones(flat.size, dtype=bool)
+                keep[drop] = False
+                left = lengths - np.bincount(walk[drop], minlength=lengths.size)
+                pieces = np.split(flat[keep], np.cumsum(left)[:-1])
+                for w in np.flatnonzero(lengths):
+                    rings[w] = pieces[w]
+        return rings
+
+    def best(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
+             start: np.ndarray) -> list[np.ndarray | None]:
+        """Return per problem the ring indices of its fewest-vertex walk that checks out."""
+        rings, failed = self.walk(problem, start)
+        rings = self.prune(problem, rings, failed)
+        vertices = [self.points[self.first[p] + ring % self.count[p]]
+                    for p, ring in zip(problem, rings, strict=True)]
+        sizes = np.array([len(v) for v in vertices])
+        shaped = [v if len(v) >= 3 else np.zeros((3, 2)) for v in vertices]
+        polygons = shapely.polygons(shapely.linearrings(
+            np.concatenate(shaped), indices=np.repeat(np.arange(len(shaped)),
+                                                      [len(v) for v in shaped])))
+        ok = ~failed & (sizes >= 3) & shapely.is_valid(polygons) & \
+            shapely.covers(polygons, inners[problem]) & shapely.covers(outers[problem], polygons)
+        out: list[np.ndarray | None] = [None] * len(self.count)
+        for walk in np.flatnonzero(ok)[np.argsort(-sizes[ok], kind='stable')]:
+            out[problem[walk]] = rings[walk] % self.count[problem[walk]]  # fewest last
+        return out
+
+
+def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, depth: float,
+                    starts: int | None = None) -> list[np.ndarray]:
+    """
+    Return, per problem, the vertices ((k, 2), not closed) of a polygon between its bounds.
+
+    ``inners[i]`` (a polygon or multipolygon without holes) must lie inside ``outers[i]``
+    (a polygon without holes) at some distance everywhere: the band between them is where
+    the polygon's boundary runs.  ``spacing`` is the largest gap between candidate vertices
+    along the outer ring (smaller finds fewer vertices, slower), ``depth`` how far inside
+    the outer boundary the second ring of candidates lies (about half the band's width).
+    ``starts`` walks per problem spread over the ring, then as many again from the
+    vertices of the best one.  See the module docstring.
+    """
+    inners = np.asarray(inners, dtype=object)
+    outers = np.asarray(outers, dtype=object)
+    if outers.size == 0:
+        return []
+    bands = shapely.difference(outers, inners)
+    shapely.prepare(bands)
+    points, first, count = _candidates(inners, outers, bands, spacing, depth)
+    band = _Band(bands, inners, points, first, count)
+    starts = starts or DEFAULT_STARTS
+    per = np.minimum(starts, count)
+    problem, rank = _ragged(per)
+    found = band.best(inners, outers, problem, rank * count[problem] // per[problem])
+    # Again from the best walk's vertices: a vertex of a good polygon is a good start.
+    again = [(p, ring[np.linspace(0, len(ring) - 1, min(starts, len(ring))).astype(int)])
+             for p, ring in enumerate(found) if ring is not None]
+    if again:
+        problem = np.concatenate([np.full(len(s), p) for p, s in again])
+        second = band.best(inners, outers, problem, np.concatenate([s for _, s in again]))
+        found = [b if a is None or (b is not None and len(b) < len(a)) else a
+                 for a, b in zip(found, second, strict=True)]
+    fallback = _ring_points(shapely.get_exterior_ring(_insets(outers, inners)), math.inf)
+    out = []
+    for index, ring in enumerate(found):
+        if ring is None:  # the inset ring lies in the band by construction
+            out.append(fallback[0][fallback[1] == index])
+        else:
+            out.append(points[first[index] + ring])
+    return out
