@@ -633,7 +633,7 @@ def test_map_fence_is_uploaded_read_back_identical_and_leaves_the_mission() -> N
 
 def test_a_fence_too_big_for_the_vehicle_is_a_clear_failure() -> None:
     polygons = _map_fence()
-    with FenceVehicle(capacity=64) as vehicle:
+    with FenceVehicle(capacity=len(polygon_items(polygons)) - 1) as vehicle:
         with pytest.raises(MissionRejectedError, match=r'no room for a fence of \d+ vertices '
                                                        r'\(MAV_MISSION_NO_SPACE\)'):
             upload_fence(polygons, _link(vehicle.connection))
