@@ -35,14 +35,20 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+import subprocess
 
+from conftest import executable
 from hypothesis import assume, given, settings, strategies as st
 from igwo_planner import mapfile
 from igwo_planner.fence import (
     build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, INCLUSIONS,
     largest_free_point, lower_bound, obstacle_polygons)
 from igwo_planner.grid import Grid
+from igwo_planner.mission import files
+from igwo_planner.mission.fence_items import fence_to_polygons, polygon_items
+from igwo_planner.mission.items import GeoOrigin
 from igwo_planner.planning import plan, PlanConfig
+from igwo_planner.testing.autopilot import AutopilotProcess
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -489,3 +495,40 @@ def test_over_budget_names_the_costliest_polygons() -> None:
     assert (f'costliest: the exclusion at ({circle[:, 0].mean():.1f}, '
             f'{circle[:, 1].mean():.1f}) {len(circle)}') in message
     assert f'fewer than {fence.lower_bound} (1 obstacle groups' in message
+
+
+# ---------------------------------------------------------------- the demo map's .plan
+def mavsdk_geofence(plan: Path) -> list[tuple[int, int, int, float]]:
+    """Return (command, x, y, param1) of each geofence item MAVSDK's importer reads."""
+    import mavsdk
+    from mavsdk.plugins.mission_raw import MissionRaw
+
+    # The importer hangs off a connected system: a ground station on a MAVSDK autopilot.
+    with AutopilotProcess() as autopilot:
+        config = mavsdk.Configuration.create_with_component_type(
+            mavsdk.ComponentType.GROUND_STATION)
+        ground = mavsdk.Mavsdk(config)
+        try:
+            port = autopilot.connection.rsplit(':', 1)[1]
+            ground.add_any_connection(f'udpout://127.0.0.1:{port}')
+            data = MissionRaw(ground.first_autopilot(30.0)).import_qgroundcontrol_mission(
+                str(plan))
+            return [(i.command, i.x, i.y, i.param1) for i in data.geofence_items]
+        finally:
+            ground.destroy()
+
+
+def test_cli_fences_the_demo_map_within_the_budget_and_mavsdk_imports_its_plan(
+        tmp_path: Path) -> None:
+    plan_file = tmp_path / 'fence.plan'
+    done = subprocess.run([executable('igwo-mission'), 'fence', '--map', str(MAPS / 'demo.yaml'),
+                           '--origin', '47.397742', '8.545594', '488', '--out', str(plan_file)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert 'no --start: fencing in the largest free component' in done.stderr
+    fence = build_fence(mapfile.load_grid(MAPS / 'demo.yaml', inflation_radius=0.2))
+    assert fence.vertex_count <= DEFAULT_MAX_VERTICES
+    polygons = fence_to_polygons(fence, GeoOrigin(47.397742, 8.545594, 488.0))
+    assert files.read_plan_fence(plan_file) == polygons
+    assert mavsdk_geofence(plan_file) == [(i.command, i.x, i.y, i.param1)
+                                          for i in polygon_items(polygons)]

@@ -51,7 +51,8 @@ from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
     BadInputError, finite, non_negative, non_negative_int, Parser, positive, run_command)
 from igwo_planner.fence import (
-    build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS)
+    build_fence, DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, Fence, FenceError, INCLUSIONS,
+    largest_free_point)
 from igwo_planner.grid import InvalidMapError
 from igwo_planner.mission.fence_items import fence_to_polygons, FencePolygon
 from igwo_planner.mission.files import FORMATS, MissionFileError, write_mission, write_plan
@@ -217,8 +218,9 @@ def _add_fence_parser(sub: Any) -> None:
                        help='the inclusion polygon: the outline of the free space that holds '
                             f"--start, or the map's extent (default {DEFAULT_INCLUSION})")
     fence.add_argument('--start', nargs=2, type=finite, metavar=('X', 'Y'),
-                       help='a point the planned paths start from, in map metres (needed by '
-                            '--inclusion free_space)')
+                       help='a point the planned paths start from, in map metres: '
+                            '--inclusion free_space fences in the free space that holds it '
+                            '(default: the largest free component, said on stderr)')
     fence.add_argument('--max-vertices', type=non_negative_int, default=DEFAULT_MAX_VERTICES,
                        metavar='N', help='fence items the autopilot stores (default '
                        f'{DEFAULT_MAX_VERTICES}: PX4 64, ArduPilot 70)')
@@ -315,8 +317,14 @@ def build_map_fence(args: argparse.Namespace, origin: GeoOrigin
         grid = mapfile.load_grid(args.map, occupied_threshold=args.occupied_threshold,
                                  unknown_is_occupied=not args.unknown_is_free,
                                  inflation_radius=args.inflation)
+        start = args.start
+        if start is None and args.inclusion == 'free_space':
+            start = largest_free_point(grid)
+            if start is not None:
+                print(f'no --start: fencing in the largest free component (around '
+                      f'{start[0]:.2f} {start[1]:.2f})', file=sys.stderr)
         fence = build_fence(grid, margin=args.margin, max_vertices=args.max_vertices,
-                            inclusion=args.inclusion, start=args.start)
+                            inclusion=args.inclusion, start=start)
         placed = fence_to_polygons(fence, origin)
     except (mapfile.MapFileError, InvalidMapError, FenceError) as exc:
         raise BadInputError(str(exc)) from None
