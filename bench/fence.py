@@ -13,22 +13,26 @@
 # limitations under the License.
 
 """
-Geofence figures: vertex count, lower bound, free area given up, conversion and upload time.
+Geofence figures: vertex count against lower bounds, free area given up, conversion, upload.
 
 Maps: ``maps/depot.yaml``, ``maps/tb3_sandbox.yaml`` and ``maps/demo.yaml`` at 0.2 m
 inflation (the issue's case), each fenced with both inclusion kinds (``free_space`` from a
 fixed start per map, and ``extent``) at the default margin (half the inflation) and at the
-largest one (inflation - guard); and a synthetic 4000 x 4000 grid (0.05 m cells, ~3000 blob
-obstacles) for the conversion time on a large map (``--quick`` skips it). Each fence is
-built with an unlimited budget to show what it needs, beside :func:`lower_bound` (no fence
-within that margin has fewer vertices) and the default budget's verdict (64). Depot is then
-scanned over inflation radii: at which margin would a fence of 64 exist, and do we build it.
-Conversion time is the best of ``--runs`` (wall clock).
+largest one (inflation - guard), plus ``--map YAML`` ones (``free_space`` from the largest
+free component); and a synthetic 4000 x 4000 grid (0.05 m cells, ~3000 blob obstacles) for
+the conversion time on a large map (``--quick`` skips it). Each fence is built with an
+unlimited budget to show what it needs, beside two lower bounds (no fence within that
+margin has fewer vertices): the per-polygon one of :func:`lower_bound` and the simpler one
+the issue's targets are set against, 3 per obstacle group + 3 (``group_bound``); the
+target is at most twice the latter. Depot is then scanned over inflation radii.
+Conversion time is the best of ``--runs`` (wall clock); the machine's load average is
+written beside it.
 
-The default-margin free_space fence of each Nav2 map is uploaded and read back (mission
-type FENCE) to the harness's pymavlink FenceVehicle in a thread on loopback (room for any
-size), or to ``--connection URL`` (a vehicle that stores fences; MAVSDK's MissionRawServer
-does not, PX4 SITL and ArduPilot SITL do). Prints tables and writes ``<out>/fence.json``.
+The default-margin free_space fence of each map is uploaded and read back (mission type
+FENCE) to the harness's pymavlink FenceVehicle in a thread on loopback (room for any size),
+or to ``--connection URL`` (a vehicle that stores fences; MAVSDK's MissionRawServer does
+not, PX4 SITL and ArduPilot SITL do). Prints tables, writes ``<out>/fence.json``, the
+markdown report ``--report`` and one PNG per map of its default fence beside it.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 from pathlib import Path
 import sys
 import time
@@ -43,7 +48,7 @@ from typing import Any
 
 from igwo_planner import mapfile
 from igwo_planner.fence import (
-    build_fence, DEFAULT_MAX_VERTICES, FenceError, GUARD, INCLUSIONS, lower_bound)
+    build_fence, DEFAULT_MAX_VERTICES, Fence, FenceError, GUARD, INCLUSIONS, lower_bound)
 from igwo_planner.grid import Grid
 from igwo_planner.mission.fence_items import fence_to_polygons
 from igwo_planner.mission.items import GeoOrigin
@@ -70,9 +75,9 @@ def synthetic(size: int = 4000, seed: int = 0) -> Grid:
     return Grid.from_mask(occupied, 0.05, inflation_radius=INFLATION)
 
 
-def measure(name: str, grid: Grid, start: tuple[float, float], inclusion: str,
-            margin: float | None, runs: int) -> dict[str, Any]:
-    """Fence one grid one way: figures and the default-budget verdict."""
+def measure(name: str, grid: Grid, start: tuple[float, float] | None, inclusion: str,
+            margin: float | None, runs: int) -> tuple[dict[str, Any], Fence]:
+    """Fence one grid one way: figures, the default-budget verdict, and the fence."""
     times = []
     for _ in range(runs):
         started = time.perf_counter()
@@ -80,30 +85,32 @@ def measure(name: str, grid: Grid, start: tuple[float, float], inclusion: str,
         times.append(time.perf_counter() - started)
     row: dict[str, Any] = {
         'map': name, 'cells': int(grid.occupied.size), 'inclusion': inclusion,
-        'start': list(start), 'margin_m': round(fence.margin, 4),
+        'start': None if fence.start is None else [round(v, 3) for v in fence.start],
+        'margin_m': round(fence.margin, 4),
         'vertices': fence.vertex_count, 'inclusion_vertices': len(fence.inclusion),
         'exclusions': len(fence.exclusions),
         'largest_exclusions': sorted((len(p) for p in fence.exclusions), reverse=True)[:10],
-        'lower_bound': fence.lower_bound,
+        'lower_bound': fence.lower_bound, 'groups': fence.groups,
+        'group_bound': fence.group_bound,
+        'ratio_to_group_bound': round(fence.vertex_count / fence.group_bound, 2),
         'area_given_up_m2': round(fence.area_given_up, 3),
         'free_area_m2': round(fence.free_area, 3),
         'given_up_percent': round(100.0 * fence.area_given_up / fence.free_area, 2),
-        'conversion_s': round(min(times), 3)}
+        'conversion_s': round(min(times), 3), 'load_average': round(os.getloadavg()[0], 2)}
     try:
         build_fence(grid, margin, inclusion=inclusion, start=start)
         row['default_budget'] = f'fits {DEFAULT_MAX_VERTICES}'
     except FenceError as exc:
         row['default_budget'] = str(exc)
-    return row
+    return row, fence
 
 
-def upload(row: dict[str, Any], grid: Grid, link: LinkConfig) -> None:
+def upload(row: dict[str, Any], fence: Fence, link: LinkConfig) -> None:
     """Upload the row's fence to ``link`` and read it back; add the times to the row."""
-    fence = build_fence(grid, row['margin_m'], UNLIMITED, inclusion=row['inclusion'],
-                        start=tuple(row['start']))
     result = upload_fence(fence_to_polygons(fence, ORIGIN), link)
     row.update(upload_s=round(result.upload_s, 3), verify_s=round(result.verify_s, 3),
-               upload_total_s=round(result.time_s, 3), upload_message=result.message)
+               upload_total_s=round(result.time_s, 3), upload_message=result.message,
+               verified=result.verified)
 
 
 def depot_scan() -> list[dict[str, Any]]:
@@ -116,64 +123,136 @@ def depot_scan() -> list[dict[str, Any]]:
             rows.append({'inflation_m': radius, 'margin_m': round(margin, 3),
                          'vertices': fence.vertex_count,
                          'lower_bound': lower_bound(grid, margin, STARTS['depot.yaml']),
+                         'group_bound': fence.group_bound,
                          'given_up_percent': round(
                              100.0 * fence.area_given_up / fence.free_area, 2)})
     return rows
 
 
+def plot(name: str, grid: Grid, fence: Fence, out: Path) -> Path:
+    """Draw the map's occupied cells and its fence; return the PNG's path."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    xmin, xmax, ymin, ymax = grid.extent
+    fig, ax = plt.subplots(figsize=(9, 9 * (ymax - ymin) / (xmax - xmin) + 0.8))
+    ax.imshow(np.asarray(grid.occupied), origin='lower', extent=(xmin, xmax, ymin, ymax),
+              cmap='Greys', interpolation='nearest')
+    for number, polygon in enumerate((fence.inclusion, *fence.exclusions)):
+        ring = np.vstack([polygon, polygon[:1]])
+        ax.plot(ring[:, 0], ring[:, 1], '.-', lw=1.0, ms=3,
+                color='tab:green' if number == 0 else 'tab:red',
+                label={0: f'inclusion ({len(fence.inclusion)})',
+                       1: f'exclusions ({fence.vertex_count - len(fence.inclusion)})'}.get(
+                           number))
+    if fence.start is not None:
+        ax.plot(*fence.start, 'b*', ms=10, label='start')
+    ax.set_title(f'{name}: {fence.vertex_count} vertices (lower bound {fence.lower_bound}, '
+                 f'3 per group + 3: {fence.group_bound}), margin {fence.margin:g} m')
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.legend(loc='upper right', fontsize=8)
+    fig.tight_layout()
+    path = out / f'fence_{Path(name).stem}.png'
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def report(rows: list[dict[str, Any]], scan: list[dict[str, Any]], figures: list[Path],
+           path: Path) -> None:
+    """Write the markdown report: the tables and the figures."""
+    lines = ['# Geofence: vertices against the lower bounds', '',
+             f'`bench/fence.py`, {INFLATION:g} m inflation, guard {GUARD:g} m. '
+             'Conversion: best wall-clock time of the runs, with the 1-minute load average '
+             'of the shared machine at that moment. Target: at most twice the bound of '
+             '3 vertices per obstacle group + 3.', '',
+             '| map | inclusion | margin | vertices (inclusion + exclusions) | lower bound '
+             '| 3 per group + 3 | ratio | given up | conversion (load) | upload + verify '
+             f'| default budget ({DEFAULT_MAX_VERTICES}) |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
+    for row in rows:
+        lines.append(_row_line(row))
+    lines += ['', '| depot: inflation | margin | free_space vertices | lower bound '
+              '| 3 per group + 3 | given up |', '|---|---|---|---|---|---|']
+    for row in scan:
+        lines.append(f'| {row["inflation_m"]:g} m | {row["margin_m"]:g} m | {row["vertices"]} | '
+                     f'{row["lower_bound"]} | {row["group_bound"]} | '
+                     f'{row["given_up_percent"]} % |')
+    lines.append('')
+    for figure in figures:
+        lines += [f'![{figure.stem}]({os.path.relpath(figure, path.parent)})', '']
+    path.write_text('\n'.join(lines))
+
+
+def _row_line(row: dict[str, Any]) -> str:
+    up = f'{row["upload_total_s"]:.2f} s' if 'upload_total_s' in row else '-'
+    verdict = row['default_budget'].split(' more than')[0].split(' (inclusion')[0]
+    return (f'| {row["map"]} | {row["inclusion"]} | {row["margin_m"]:g} m | '
+            f'{row["vertices"]} ({row["inclusion_vertices"]} + {row["exclusions"]} polygons) '
+            f'| {row["lower_bound"]} | {row["group_bound"]} | {row["ratio_to_group_bound"]} | '
+            f'{row["area_given_up_m2"]:.2f} m2 ({row["given_up_percent"]} %) | '
+            f'{row["conversion_s"]:.2f} s ({row["load_average"]:g}) | {up} | {verdict} |')
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the fence bench; print the tables and write fence.json."""
+    """Run the fence bench; print the tables, write fence.json, the report and the PNGs."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--runs', type=int, default=3, help='conversions per map (best of)')
-    parser.add_argument('--quick', action='store_true', help='skip the 4000 x 4000 grid')
+    parser.add_argument('--quick', action='store_true',
+                        help='skip the 4000 x 4000 grid and the depot scan')
+    parser.add_argument('--map', type=Path, action='append', default=[], metavar='YAML',
+                        help='also fence this Nav2 map (free_space from its largest free '
+                             'component, default margin); repeatable')
     parser.add_argument('--connection', default=None, metavar='URL',
                         help='upload to this vehicle instead of the harness FenceVehicle')
-    parser.add_argument('--out', type=Path, default=ROOT / 'results',
-                        help='directory for fence.json (default results/)')
+    parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'results' / 'bench',
+                        help='directory for fence.json (default docs/results/bench/)')
+    parser.add_argument('--report', type=Path, default=ROOT / 'docs' / 'results' / 'fence.md',
+                        help='markdown report; its PNGs go in a fence_figures/ directory '
+                             'beside it (default docs/results/fence.md)')
     args = parser.parse_args(argv)
-    rows = []
+    figures_dir = args.report.parent / 'fence_figures'
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    rows, figures = [], []
+    cases = [(ROOT / 'maps' / name, start) for name, start in STARTS.items()] + \
+        [(path, None) for path in args.map]
     with contextlib.ExitStack() as stack:
         if args.connection is None:
             vehicle = stack.enter_context(FenceVehicle(capacity=UNLIMITED))
             link, uploaded_to = LinkConfig(vehicle.connection), 'harness FenceVehicle'
         else:
             link, uploaded_to = LinkConfig(args.connection), args.connection
-        for name, start in STARTS.items():
-            grid = mapfile.load_grid(ROOT / 'maps' / name, inflation_radius=INFLATION)
-            for margin in (None, INFLATION - GUARD):
-                for inclusion in INCLUSIONS:
-                    rows.append(measure(name, grid, start, inclusion, margin, args.runs))
-                    if margin is None and inclusion == INCLUSIONS[0] and name != 'demo.yaml':
-                        upload(rows[-1], grid, link)
-    if not args.quick:
-        grid = synthetic()
-        start = tuple(grid.nearest_free((1.0, 1.0), 1.0))
-        for inclusion in INCLUSIONS:
-            rows.append(measure('synthetic 4000 x 4000', grid, start, inclusion, None, 1))
-    scan = depot_scan()
-    print(f'| map | inclusion | margin | vertices (inclusion + exclusions) | lower bound | '
-          f'free area given up | conversion | upload + verify | default budget '
-          f'({DEFAULT_MAX_VERTICES}) |')
-    print('|---|---|---|---|---|---|---|---|---|')
-    for row in rows:
-        up = f'{row["upload_total_s"]:.2f} s' if 'upload_total_s' in row else '-'
-        verdict = row['default_budget'].split(' more than')[0].split(' (inclusion')[0]
-        print(f'| {row["map"]} | {row["inclusion"]} | {row["margin_m"]:g} m | '
-              f'{row["vertices"]} ({row["inclusion_vertices"]} + {row["exclusions"]} '
-              f'polygons) | {row["lower_bound"]} | {row["area_given_up_m2"]:.2f} m2 '
-              f'({row["given_up_percent"]} %) | {row["conversion_s"]:.2f} s | {up} | '
-              f'{verdict} |')
-    print('\n| depot: inflation | margin | free_space vertices | lower bound | given up |')
-    print('|---|---|---|---|---|')
-    for row in scan:
-        print(f'| {row["inflation_m"]:g} m | {row["margin_m"]:g} m | {row["vertices"]} | '
-              f'{row["lower_bound"]} | {row["given_up_percent"]} % |')
+        for path, start in cases:
+            print(f'fencing {path.name} ...', file=sys.stderr, flush=True)
+            grid = mapfile.load_grid(path, inflation_radius=INFLATION)
+            ways = [(None, INCLUSIONS[0])]
+            if start is not None:
+                ways += [(None, INCLUSIONS[1]), (INFLATION - GUARD, INCLUSIONS[0]),
+                         (INFLATION - GUARD, INCLUSIONS[1])]
+            for margin, inclusion in ways:
+                row, fence = measure(path.name, grid, start, inclusion, margin, args.runs)
+                rows.append(row)
+                if margin is None and inclusion == INCLUSIONS[0]:
+                    upload(row, fence, link)
+                    figures.append(plot(path.name, grid, fence, figures_dir))
+        if not args.quick:
+            print('fencing the synthetic 4000 x 4000 grid ...', file=sys.stderr, flush=True)
+            grid = synthetic()
+            start = tuple(grid.nearest_free((1.0, 1.0), 1.0))
+            rows.append(measure('synthetic 4000 x 4000', grid, start, INCLUSIONS[0], None,
+                                1)[0])
+    scan = [] if args.quick else depot_scan()
+    print('\n'.join(_row_line(row) for row in rows))
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / 'fence.json'
     path.write_text(json.dumps({'inflation_m': INFLATION, 'guard_m': GUARD,
                                 'uploaded_to': uploaded_to, 'rows': rows,
                                 'depot_scan': scan}, indent=2) + '\n')
-    print(f'wrote {path}', file=sys.stderr)
+    report(rows, scan, figures, args.report)
+    print(f'wrote {path}, {args.report} and {len(figures)} PNGs', file=sys.stderr)
     return 0
 
 
