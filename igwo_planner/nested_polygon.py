@@ -71,8 +71,14 @@ SAMPLES = 16
 #: Segments per quarter circle of the inner candidate ring's arcs.
 _QUAD_SEGS = 4
 
+#: The deep ring's candidates are this many times farther apart than the edge ring's.
+DEEP_SPACING = 2
+
+#: Walks per problem from the vertices of the first round's best.
+AGAIN = 4
+
 #: Walks per problem, from start points spread evenly over the candidate ring.
-DEFAULT_STARTS = 8
+DEFAULT_STARTS = 6
 
 
 def vertex_lower_bound(inscribed_radius: float, reach: float) -> int:
@@ -131,7 +137,7 @@ def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spaci
     edge, edge_of = _ring_points(shapely.get_exterior_ring(_insets(outers, inners)), spacing)
     deep = shapely.buffer(outers, -depth, quad_segs=_QUAD_SEGS)
     parts, part_of = shapely.get_parts(deep, return_index=True)
-    inside, ring = _ring_points(shapely.get_exterior_ring(parts), spacing)
+    inside, ring = _ring_points(shapely.get_exterior_ring(parts), DEEP_SPACING * spacing)
     inside_of = part_of[ring]
     kept = shapely.covers(bands[inside_of], shapely.points(inside))
     # Along the ring: the edge ring's own arc length; a deep point takes its nearest edge
@@ -334,7 +340,7 @@ class _Band:
 
 
 def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, depth: float,
-                    starts: int | None = None) -> list[np.ndarray]:
+                    starts: int = DEFAULT_STARTS) -> list[np.ndarray]:
     """
     Return, per problem, the vertices ((k, 2), not closed) of a polygon between its bounds.
 
@@ -343,7 +349,7 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
     the polygon's boundary runs.  ``spacing`` is the largest gap between candidate vertices
     along the outer ring (smaller finds fewer vertices, slower), ``depth`` how far inside
     the outer boundary the second ring of candidates lies (about half the band's width).
-    ``starts`` walks per problem spread over the ring, then as many again from the
+    ``starts`` walks per problem spread over the ring, then :data:`AGAIN` from the
     vertices of the best one.  See the module docstring.
     """
     inners = np.asarray(inners, dtype=object)
@@ -354,12 +360,11 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
     shapely.prepare(bands)
     points, first, count = _candidates(inners, outers, bands, spacing, depth)
     band = _Band(bands, inners, points, first, count)
-    starts = starts or DEFAULT_STARTS
     per = np.minimum(starts, count)
     problem, rank = _ragged(per)
     found = band.best(inners, outers, problem, rank * count[problem] // per[problem])
     # Again from the best walk's vertices: a vertex of a good polygon is a good start.
-    again = [(p, ring[np.linspace(0, len(ring) - 1, min(starts, len(ring))).astype(int)])
+    again = [(p, ring[np.linspace(0, len(ring) - 1, min(AGAIN, len(ring))).astype(int)])
              for p, ring in enumerate(found) if ring is not None]
     if again:
         problem = np.concatenate([np.full(len(s), p) for p, s in again])
