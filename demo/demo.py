@@ -127,10 +127,10 @@ def summarize(received: PlanReceived, map_msg: Any, inflation_radius: float) -> 
 
 
 def fence_of(map_msg: Any, inflation_radius: float, start: tuple[float, float]) -> Fence:
-    """Return the geofence of the map at the planner's inflation (budget: what it needs)."""
+    """Return the geofence of the map at the planner's inflation, within the default budget."""
     grid = Grid.from_occupancy_grid(**convert.occupancy_grid_args(map_msg),
                                     inflation_radius=inflation_radius)
-    return build_fence(grid, max_vertices=10 ** 6, start=start)
+    return build_fence(grid, max_vertices=DEFAULT_MAX_VERTICES, start=start)
 
 
 def write_plan_file(path: np.ndarray, fence: Fence, out: Path) -> Path:
