@@ -314,7 +314,10 @@ def _parts(geometry: shapely.Geometry) -> list[shapely.Polygon]:
 
 def _filled(geometry: shapely.Geometry) -> shapely.Geometry:
     """Return ``geometry`` with its holes filled (a polygon fence holds what it encloses)."""
-    return shapely.union_all([shapely.Polygon(p.exterior) for p in _parts(geometry)])
+    parts = _parts(geometry)
+    if len(parts) == 1 and not parts[0].interiors:
+        return parts[0]
+    return shapely.union_all([shapely.Polygon(p.exterior) for p in parts])
 
 
 def _part_covering(geometry: shapely.Geometry, point: shapely.Point) -> shapely.Polygon:
@@ -518,7 +521,7 @@ def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
     for index, hole in enumerate(holes):  # per obstacle group, not per cell
         members = near[inside & (owner == index)]
         if members.size:
-            bands.add(shapely.union_all(members), hole)
+            bands.add(members[0] if members.size == 1 else shapely.union_all(members), hole)
     # Obstacles the allowed region encloses lie in no hole of U: an exclusion each, from
     # their guard outline to half the band beyond it (within m - guard of them).
     for ring in allowed.interiors:

@@ -74,6 +74,9 @@ _QUAD_SEGS = 4
 #: The deep ring's candidates are this many times farther apart than the edge ring's.
 DEEP_SPACING = 2
 
+#: Candidates per walk of the first round (at least one walk, at most ``starts``).
+CANDIDATES_PER_START = 15
+
 #: Walks per problem from the vertices of the first round's best.
 AGAIN = 4
 
@@ -349,8 +352,9 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
     the polygon's boundary runs.  ``spacing`` is the largest gap between candidate vertices
     along the outer ring (smaller finds fewer vertices, slower), ``depth`` how far inside
     the outer boundary the second ring of candidates lies (about half the band's width).
-    ``starts`` walks per problem spread over the ring, then :data:`AGAIN` from the
-    vertices of the best one.  See the module docstring.
+    Up to ``starts`` walks per problem spread over the ring (one per
+    :data:`CANDIDATES_PER_START` candidates), then :data:`AGAIN` from the vertices of the
+    best one where it has more than 3.  See the module docstring.
     """
     inners = np.asarray(inners, dtype=object)
     outers = np.asarray(outers, dtype=object)
@@ -360,12 +364,13 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
     shapely.prepare(bands)
     points, first, count = _candidates(inners, outers, bands, spacing, depth)
     band = _Band(bands, inners, points, first, count)
-    per = np.minimum(starts, count)
+    # Small rings (a post, a box) need few starts: one per CANDIDATES_PER_START candidates.
+    per = np.clip(count // CANDIDATES_PER_START, 1, starts)
     problem, rank = _ragged(per)
     found = band.best(inners, outers, problem, rank * count[problem] // per[problem])
     # Again from the best walk's vertices: a vertex of a good polygon is a good start.
     again = [(p, ring[np.linspace(0, len(ring) - 1, min(AGAIN, len(ring))).astype(int)])
-             for p, ring in enumerate(found) if ring is not None]
+             for p, ring in enumerate(found) if ring is not None and len(ring) > 3]
     if again:
         problem = np.concatenate([np.full(len(s), p) for p, s in again])
         second = band.best(inners, outers, problem, np.concatenate([s for _, s in again]))
