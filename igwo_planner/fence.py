@@ -483,11 +483,22 @@ class _Bands:
             self.choices.append((first - 1, list(range(first, len(self.inners)))))
 
     def chosen(self, polygons: list[np.ndarray]) -> list[np.ndarray]:
-        """Return the polygons with each choice made for the fewer vertices."""
+        """
+        Return the polygons with each choice made for the fewer vertices.
+
+        Apart, the pieces go largest first, and a piece that a polygon already kept holds
+        (a stray cell beside a box) needs none of its own.
+        """
         dropped = set()
         for together, apart in self.choices:
-            if sum(len(polygons[i]) for i in apart) < len(polygons[together]):
+            kept: list[int] = []
+            for piece in sorted(apart, key=lambda i: -self.inners[i].area):
+                if not any(shapely.Polygon(polygons[k]).covers(self.inners[piece])
+                           for k in kept):
+                    kept.append(piece)
+            if sum(len(polygons[i]) for i in kept) < len(polygons[together]):
                 dropped.add(together)
+                dropped.update(set(apart) - set(kept))
             else:
                 dropped.update(apart)
         return [p for i, p in enumerate(polygons) if i not in dropped]
