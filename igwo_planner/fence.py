@@ -534,11 +534,12 @@ def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
         if members.size:
             bands.add(members[0] if members.size == 1 else shapely.union_all(members), hole)
     # Obstacles the allowed region encloses lie in no hole of U: an exclusion each, from
-    # their guard outline to half the band beyond it (within m - guard of them).
+    # their guard outline to half the band beyond it (within m - guard of them; filled, as
+    # growing a hooked outline closes its mouth, which U, needing a wider gap, never enters).
     for ring in allowed.interiors:
         walled = shapely.Polygon(ring)
-        bands.add(walled, shapely.buffer(walled, 0.5 * (margin - 2.0 * guard),
-                                         quad_segs=_QUAD_SEGS))
+        bands.add(walled, _filled(shapely.buffer(walled, 0.5 * (margin - 2.0 * guard),
+                                                 quad_segs=_QUAD_SEGS)))
     return bands
 
 
