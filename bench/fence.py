@@ -136,10 +136,17 @@ def plot(name: str, grid: Grid, fence: Fence, out: Path) -> Path:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    xmin, xmax, ymin, ymax = grid.extent
+    # The fenced part of the map (a small arena in a large unknown map is most of them).
+    low = np.min([p.min(axis=0) for p in (fence.inclusion, *fence.exclusions)], axis=0)
+    high = np.max([p.max(axis=0) for p in (fence.inclusion, *fence.exclusions)], axis=0)
+    pad = 0.05 * (high - low).max()
+    (xmin, ymin), (xmax, ymax) = low - pad, high + pad
     fig, ax = plt.subplots(figsize=(9, 9 * (ymax - ymin) / (xmax - xmin) + 0.8))
-    ax.imshow(np.asarray(grid.occupied), origin='lower', extent=(xmin, xmax, ymin, ymax),
+    gxmin, gxmax, gymin, gymax = grid.extent
+    ax.imshow(np.asarray(grid.occupied), origin='lower', extent=(gxmin, gxmax, gymin, gymax),
               cmap='Greys', interpolation='nearest')
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
     for number, polygon in enumerate((fence.inclusion, *fence.exclusions)):
         ring = np.vstack([polygon, polygon[:1]])
         ax.plot(ring[:, 0], ring[:, 1], '.-', lw=1.0, ms=3,
