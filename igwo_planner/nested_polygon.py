@@ -34,7 +34,8 @@ covers it (an exact GEOS ``covers`` on a prepared polygon) and the chord keeps t
 region on the ring's side (an angle count round a point of I).  Visibility along the ring
 flickers (a dent of the outer boundary hides near candidates but not far ones), so the
 search probes far steps first (:meth:`_Band.farthest`).  The walk ends when it sees its
-start; then every vertex whose neighbours see each other is removed.  Walks from
+start; then every vertex whose neighbours see each other is removed, and two neighbours
+are replaced by one candidate between them where it sees both of theirs.  Walks from
 ``starts`` points spread over the ring run in lockstep, every walk of every problem in one
 vectorized ``covers`` call per search step, and as many again from the vertices of the
 best; the walk with the fewest vertices that passes the exact checks (a valid polygon,
@@ -76,6 +77,9 @@ DEEP_SPACING = 2
 
 #: Candidates per walk of the first round (at least one walk, at most ``starts``).
 CANDIDATES_PER_START = 15
+
+#: Candidates tried in place of two neighbouring vertices (see _Band.merge).
+MERGE_SAMPLES = 12
 
 #: Walks per problem from the vertices of the first round's best.
 AGAIN = 4
@@ -322,11 +326,64 @@ class _Band:
                     rings[w] = pieces[w]
         return rings
 
+    def merge(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray
+              ) -> list[np.ndarray]:
+        """
+        Replace two neighbouring vertices by one between them that sees both neighbours.
+
+        Until no pair merges.  Pairs at positions 3k + phase, phase 0, 1, 2 in turn, every
+        walk at once: the outer neighbours of a pair are never in another pair merged with
+        it.  Up to :data:`MERGE_SAMPLES` candidates from the first vertex to the second are
+        tried.
+        """
+        rings = list(rings)
+        merged = True
+        while merged:
+            merged = False
+            for phase in range(3):
+                lengths = np.array([len(r) if len(r) >= 5 and not bad else 0
+                                    for r, bad in zip(rings, failed, strict=True)])
+                if not lengths.any():
+                    return rings
+                walk, position = _ragged(lengths)
+                flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
+                size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
+                count = self.count[problem[walk]]
+                chosen = np.flatnonzero((position % 3 == phase) & (position + 2 < size))
+                at, base, ring_size = position[chosen], offset[chosen], count[chosen]
+                before = flat[base + (at - 1) % size[chosen]] - np.where(at == 0, ring_size, 0)
+                first, second = flat[base + at], flat[base + at + 1]
+                after = flat[base + (at + 2) % size[chosen]] + \
+                    np.where(at + 2 == size[chosen], ring_size, 0)
+                tries = np.minimum(second - first + 1, MERGE_SAMPLES)
+                row, rank = _ragged(tries)
+                middle = first[row] + rank * (second - first)[row] // np.maximum(
+                    tries[row] - 1, 1)
+                pair_problem = problem[walk[chosen]][row]
+                seen = self.visible(pair_problem, before[row], middle)
+                sel = np.flatnonzero(seen)
+                seen[sel] = self.visible(pair_problem[sel], middle[sel], after[row][sel])
+                if not seen.any():
+                    continue
+                pick = np.full(chosen.size, -1, dtype=np.int64)
+                pick[row[seen]] = middle[seen]
+                done = np.flatnonzero(pick >= 0)
+                merged = True
+                keep = np.ones(flat.size, dtype=bool)
+                flat = flat.copy()
+                flat[base[done] + at[done]] = pick[done]
+                keep[base[done] + at[done] + 1] = False
+                left = lengths - np.bincount(walk[chosen[done]], minlength=lengths.size)
+                pieces = np.split(flat[keep], np.cumsum(left)[:-1])
+                for w in np.flatnonzero(lengths):
+                    rings[w] = pieces[w]
+        return rings
+
     def best(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
              start: np.ndarray) -> list[np.ndarray | None]:
         """Return per problem the ring indices of its fewest-vertex walk that checks out."""
         rings, failed = self.walk(problem, start)
-        rings = self.prune(problem, rings, failed)
+        rings = self.merge(problem, self.prune(problem, rings, failed), failed)
         vertices = [self.points[self.first[p] + ring % self.count[p]]
                     for p, ring in zip(problem, rings, strict=True)]
         sizes = np.array([len(v) for v in vertices])
