@@ -34,8 +34,8 @@ covers it (an exact GEOS ``covers`` on a prepared polygon) and the chord keeps t
 region on the ring's side (an angle count round a point of I).  Visibility along the ring
 flickers (a dent of the outer boundary hides near candidates but not far ones), so the
 search probes far steps first (:meth:`_Band.farthest`).  The walk ends when it sees its
-start; then every vertex whose neighbours see each other is removed, and two neighbours
-are replaced by one candidate between them where it sees both of theirs.  Walks from
+start; then every vertex whose neighbours see each other is removed, and in the best walk
+two neighbours are replaced by one candidate between them where it sees both of theirs.  Walks from
 ``starts`` points spread over the ring run in lockstep, every walk of every problem in one
 vectorized ``covers`` call per search step, and as many again from the vertices of the
 best; the walk with the fewest vertices that passes the exact checks (a valid polygon,
@@ -379,23 +379,44 @@ class _Band:
                     rings[w] = pieces[w]
         return rings
 
-    def best(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
-             start: np.ndarray) -> list[np.ndarray | None]:
-        """Return per problem the ring indices of its fewest-vertex walk that checks out."""
-        rings, failed = self.walk(problem, start)
-        rings = self.merge(problem, self.prune(problem, rings, failed), failed)
-        vertices = [self.points[self.first[p] + ring % self.count[p]]
-                    for p, ring in zip(problem, rings, strict=True)]
-        sizes = np.array([len(v) for v in vertices])
-        shaped = [v if len(v) >= 3 else np.zeros((3, 2)) for v in vertices]
+    def checked(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
+                rings: list[np.ndarray], failed: np.ndarray) -> np.ndarray:
+        """Return whether each walk's polygon is valid, holds its inner, stays in its outer."""
+        sizes = np.array([len(r) for r in rings])
+        shaped = [self.points[self.first[p] + r % self.count[p]] if len(r) >= 3
+                  else np.zeros((3, 2)) for p, r in zip(problem, rings, strict=True)]
         polygons = shapely.polygons(shapely.linearrings(
             np.concatenate(shaped), indices=np.repeat(np.arange(len(shaped)),
                                                       [len(v) for v in shaped])))
-        ok = ~failed & (sizes >= 3) & shapely.is_valid(polygons) & \
+        return ~failed & (sizes >= 3) & shapely.is_valid(polygons) & \
             shapely.covers(polygons, inners[problem]) & shapely.covers(outers[problem], polygons)
-        out: list[np.ndarray | None] = [None] * len(self.count)
+
+    def best(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
+             start: np.ndarray) -> list[np.ndarray | None]:
+        """
+        Return per problem the ring indices of its fewest-vertex walk that checks out.
+
+        The best walk of each problem then has its neighbouring vertices merged (and is
+        checked again).
+        """
+        rings, failed = self.walk(problem, start)
+        rings = self.prune(problem, rings, failed)
+        ok = self.checked(inners, outers, problem, rings, failed)
+        sizes = np.array([len(r) for r in rings])
+        picked: dict[int, int] = {}
         for walk in np.flatnonzero(ok)[np.argsort(-sizes[ok], kind='stable')]:
-            out[problem[walk]] = rings[walk] % self.count[problem[walk]]  # fewest last
+            picked[int(problem[walk])] = int(walk)  # fewest last
+        out: list[np.ndarray | None] = [None] * len(self.count)
+        if not picked:
+            return out
+        chosen = np.array(sorted(picked))
+        walks = [rings[picked[p]] for p in chosen]
+        fine = np.zeros(chosen.size, dtype=bool)
+        merged = self.merge(chosen, walks, fine)
+        better = self.checked(inners, outers, chosen, merged, fine)
+        for index, p in enumerate(chosen):
+            ring = merged[index] if better[index] else walks[index]
+            out[p] = ring % self.count[p]
         return out
 
 
