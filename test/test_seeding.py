@@ -208,7 +208,7 @@ def test_costed_search_refuses_bad_values() -> None:
 def test_components_are_scipys_four_connected_labels(seed: int) -> None:
     blocked = _random_grid(seed, size=60, density=0.4).blocked
     expected, count = ndimage.label(~blocked, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
-    labels = seeding._components(blocked)
+    labels = seeding.free_components(blocked)
     assert labels.max() == count
     assert np.array_equal(labels, expected)
 
@@ -219,7 +219,7 @@ def test_components_take_a_wider_label_type_only_when_the_count_needs_it(spacing
     blocked = np.ones((40, 40), dtype=bool)
     blocked[::spacing, ::spacing] = False
     expected, count = ndimage.label(~blocked, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
-    labels = seeding._components(blocked)
+    labels = seeding.free_components(blocked)
     assert labels.dtype == (np.uint16 if count > 255 else np.uint8)
     assert np.array_equal(labels, expected)
     narrow = np.empty(blocked.shape, dtype=np.uint8)

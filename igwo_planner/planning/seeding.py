@@ -66,7 +66,7 @@ class CoarseGrid:
         self.factor = factor
         self.blocked = padded.reshape(rows, factor, cols, factor).any(axis=(1, 3))
         self.graph = SearchGraph(self.blocked)
-        self.labels = _components(self.blocked)
+        self.labels = free_components(self.blocked)
 
 
 class GridIndex:
@@ -74,7 +74,7 @@ class GridIndex:
 
     def __init__(self, grid: Grid) -> None:
         self.blocked = grid.blocked
-        self.labels = _components(self.blocked)
+        self.labels = free_components(self.blocked)
         self.factor = 1 if self.blocked.size <= FINE_SEARCH_MAX_CELLS else math.ceil(
             math.sqrt(self.blocked.size / COARSE_NODES))
         self._graphs: dict[tuple[int, int], SearchGraph] = {}
@@ -134,7 +134,7 @@ class GridIndex:
 grid_index: PerGrid[GridIndex] = PerGrid(GridIndex)
 
 
-def _components(blocked: np.ndarray) -> np.ndarray:
+def free_components(blocked: np.ndarray) -> np.ndarray:
     """
     Label the 4-connected components of the free cells (0 = blocked).
 
