@@ -84,6 +84,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/planning.py --out $(RESULTS)/bench
 	$(BIN)/python bench/node_latency.py --out $(RESULTS)/bench
 	$(BIN)/python bench/mission.py --out $(RESULTS)/bench
+	$(BIN)/python bench/replan.py --out $(RESULTS)/bench --report docs/results/replan.md
 	$(BIN)/python bench/properties.py --out $(RESULTS)/bench --report docs/results/reliability.md
 	$(BIN)/python bench/node_load.py --out $(RESULTS)/bench --report docs/results/reliability.md
 	$(BIN)/python bench/mission_faults.py --out $(RESULTS)/bench --report docs/results/reliability.md

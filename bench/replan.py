@@ -46,7 +46,8 @@ from typing import Any
 
 from igwo_planner.ros import convert
 from igwo_planner.testing.flying_vehicle import FlightOptions
-from igwo_planner.testing.mission_loop import demo_map, Loop, map_with_blocks, wait_until
+from igwo_planner.testing.mission_loop import (
+    demo_map, distance_along, Loop, map_with_blocks, path_length, point_along, wait_until)
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
@@ -57,23 +58,10 @@ TARGETS = {('replace', 0.0): 1.0, ('replace', 0.2): 3.0, ('pause', 0.0): 0.5,
            ('pause', 0.2): 0.5}
 
 
-def _arc(path: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
-
-
 def _ahead(path: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray | None:
     """Return the point ``distance`` along ``path`` beyond the vehicle, None past the end."""
-    arc = _arc(path)
-    starts, steps = path[:-1], np.diff(path, axis=0)
-    lengths = np.maximum(np.hypot(*steps.T), 1e-12)
-    along = np.clip(np.einsum('ij,ij->i', xy - starts, steps) / lengths ** 2, 0.0, 1.0)
-    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * steps - xy).T)))
-    target = arc[nearest] + along[nearest] * lengths[nearest] + distance
-    if target > arc[-1] - 1.5:
-        return None
-    i = int(np.searchsorted(arc, target)) - 1
-    t = (target - arc[i]) / (arc[i + 1] - arc[i])
-    return path[i] + t * (path[i + 1] - path[i])
+    target = distance_along(path, xy) + distance
+    return None if target > path_length(path) - 1.5 else point_along(path, target)
 
 
 def _fly(loop: Loop, goal: tuple[float, float], timeout: float) -> np.ndarray:

@@ -32,7 +32,7 @@ from typing import Any
 from igwo_planner.ros import convert
 from igwo_planner.testing.flying_vehicle import FlightOptions, Track
 from igwo_planner.testing.mission_loop import (
-    demo_map, Loop, map_with_blocks, values, wait_until)
+    demo_map, Loop, map_with_blocks, path_length, point_along, values, wait_until)
 import numpy as np
 import pytest
 
@@ -128,18 +128,8 @@ def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
     assert np.allclose(_vehicle_xy(loop), VALID[-1], atol=1.0)
 
 
-def _arc_point(path: np.ndarray, distance: float) -> np.ndarray:
-    """Return the point ``distance`` metres along ``path``."""
-    steps = np.hypot(*np.diff(path, axis=0).T)
-    ends = np.cumsum(steps)
-    i = min(int(np.searchsorted(ends, distance)), len(steps) - 1)
-    t = 1.0 - (ends[i] - distance) / steps[i]
-    return path[i] + np.clip(t, 0.0, 1.0) * (path[i + 1] - path[i])
-
-
 def _flown(loop: Loop) -> float:
-    xy = loop.vehicle.track().xy
-    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+    return path_length(loop.vehicle.track().xy)
 
 
 def _fly_to(loop: Loop, goal: tuple[float, float]) -> np.ndarray:
@@ -167,10 +157,10 @@ def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached
     loop = loop_factory(flight=flight, loss=loss, pty=pty)
     goal = (18.0, 3.0)
     path = _fly_to(loop, goal)
-    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    length = path_length(path)
     wait_until(lambda: _flown(loop) >= 0.35 * length, 60.0, '35 % of the flight')
     # A 1 m block on the route 4 m ahead of the vehicle (2 s at 2 m/s), on cell edges.
-    cx, cy = np.round(_arc_point(path, 0.35 * length + 4.0), 1)
+    cx, cy = np.round(point_along(path, 0.35 * length + 4.0), 1)
     block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
     loop.probe.map_pub.publish(map_with_blocks(demo_map(), [block]))
     loop.vehicle.log.wait('done', 90.0)

@@ -40,7 +40,8 @@ from igwo_planner.ros.bridge_node import PLAN_QOS
 from igwo_planner.ros.qos import MAP_QOS
 from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.flying_vehicle import FlightOptions
-from igwo_planner.testing.mission_loop import DEMO_ORIGIN, Loop, map_with_blocks
+from igwo_planner.testing.mission_loop import (
+    DEMO_ORIGIN, Loop, map_with_blocks, path_length, point_along)
 from igwo_planner.testing.missions import ORIGIN
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.probe import ProbeNode
@@ -211,13 +212,10 @@ def run_loop_demo(map_msg: Any, start: tuple[float, float], goal: tuple[float, f
         first = convert.path_to_array(probe.wait_for(
             lambda: probe.plans and probe.plans[0], timeout, 'the plan'))
         vehicle.log.wait('started', timeout)
-        steps = np.hypot(*np.diff(first, axis=0).T)
-        arc = np.concatenate([[0.0], np.cumsum(steps)])
-        probe.wait_for(lambda: _flown(vehicle.track().xy) >= 0.35 * arc[-1], timeout,
+        length = path_length(first)
+        probe.wait_for(lambda: path_length(vehicle.track().xy) >= 0.35 * length, timeout,
                        '35 % of the flight')
-        i = int(np.searchsorted(arc, 0.35 * arc[-1] + 4.0)) - 1
-        t = (0.35 * arc[-1] + 4.0 - arc[i]) / steps[i]
-        cx, cy = np.round(first[i] + t * (first[i + 1] - first[i]), 1)
+        cx, cy = np.round(point_along(first, 0.35 * length + 4.0), 1)
         block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
         probe.map_pub.publish(map_with_blocks(map_msg, [block]))
         vehicle.log.wait('done', 3 * timeout)
@@ -230,7 +228,3 @@ def run_loop_demo(map_msg: Any, start: tuple[float, float], goal: tuple[float, f
             'avoided': not track.enters(*block), 'missions': missions,
             'reached': bool(math.hypot(*(track.xy[-1] - np.asarray(goal))) < 0.5),
             'log': log}
-
-
-def _flown(xy: np.ndarray) -> float:
-    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0

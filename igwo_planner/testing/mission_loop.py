@@ -228,3 +228,26 @@ def wait_until(predicate: Callable[[], Any], timeout: float, what: str,
             raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
         threading.Event().wait(period)
     return value
+
+
+def path_length(xy: np.ndarray) -> float:
+    """Return the length of a polyline (k, 2), m (a flown track's, or a plan's)."""
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+
+
+def point_along(path: np.ndarray, distance: float) -> np.ndarray:
+    """Return the point ``distance`` metres along ``path`` from its start (clamped)."""
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    ends = np.cumsum(steps)
+    i = min(int(np.searchsorted(ends, distance)), len(steps) - 1)
+    t = np.clip(1.0 - (ends[i] - distance) / max(steps[i], 1e-12), 0.0, 1.0)
+    return path[i] + t * (path[i + 1] - path[i])
+
+
+def distance_along(path: np.ndarray, xy: np.ndarray) -> float:
+    """Return how far along ``path`` the point of it nearest to ``xy`` is, m."""
+    starts, steps = path[:-1], np.diff(path, axis=0)
+    lengths = np.maximum(np.hypot(*steps.T), 1e-12)
+    along = np.clip(np.einsum('ij,ij->i', xy - starts, steps) / lengths ** 2, 0.0, 1.0)
+    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * steps - xy).T)))
+    return float(np.sum(lengths[:nearest]) + along[nearest] * lengths[nearest])
