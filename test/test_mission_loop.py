@@ -30,15 +30,18 @@ import time
 from typing import Any
 
 from igwo_planner.ros import convert
-from igwo_planner.testing.flying_vehicle import FlightOptions, Track
+from igwo_planner.testing.flying_vehicle import FlightOptions, FlyingVehicle, Track
 from igwo_planner.testing.mission_loop import (
     demo_map, Loop, map_with_blocks, path_length, point_along, values, wait_until)
+from igwo_planner.testing.missions import ORIGIN
+from igwo_planner.testing.vehicle import MAV
 import numpy as np
 import pytest
 
 pytestmark = pytest.mark.ros
 
 START = (1.0, 1.0)
+ORIGIN_E7 = (round(ORIGIN.lat * 1e7), round(ORIGIN.lon * 1e7))  # the vehicle's origin
 VALID = np.array([[1.0, 1.0], [8.0, 2.0], [18.0, 3.0]])  # free on the demo map
 
 
@@ -99,6 +102,40 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
 
 
 @pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
+class GlitchingVehicle(FlyingVehicle):
+    """A vehicle whose telemetry lies: another system's positions, glitches, no-fix zeros."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.other = MAV.MAVLink(self.conn, srcSystem=2, srcComponent=1)
+        self.sent = 0
+
+    def send_position(self) -> None:
+        super().send_position()
+        self.sent += 1
+        lat, lon = int(ORIGIN_E7[0] + 9000), int(ORIGIN_E7[1])  # ~100 m north of the origin
+        if self.sent % 3 == 0:  # another vehicle on the same link
+            self.other.global_position_int_send(0, lat, lon, 0, 0, 0, 0, 0, 0)
+        elif self.sent % 3 == 1:  # a glitch of our own: 100 m away, then (0, 0)
+            position = (lat, lon) if self.sent % 2 else (0, 0)
+            self.conn.mav.global_position_int_send(0, *position, 0, 0, 0, 0, 0, 0)
+
+
+def test_telemetry_of_other_ids_glitches_and_no_fix_is_ignored_and_counted(
+        loop_factory: Any) -> None:
+    loop = loop_factory(vehicle_type=GlitchingVehicle)
+    probe = loop.probe
+    status = probe.status('vehicle', lambda v: all(int(v[k]) >= 3 for k in (
+        'positions_foreign', 'positions_jump', 'positions_out_of_range')), 20.0)
+    assert int(values(status)['positions_accepted']) > 0
+    assert probe.poses and all(abs(p.pose.position.x - START[0]) < 0.05
+                               and abs(p.pose.position.y - START[1]) < 0.05
+                               for p in probe.poses)
+    assert all(abs(t.transform.translation.y - START[1]) < 0.05 for _, t in probe.transforms)
+    assert 'from another system or component' in loop.bridge.log()
+    assert 'a jump no vehicle can make' in loop.bridge.log()
+
+
 def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
         loop_factory: Any, loss: float) -> None:
     loop = loop_factory(loss=loss)

@@ -168,6 +168,7 @@ class MissionBridgeNode(Node):
         self._asked: tuple[int, Any, Any] | None = None  # (version, goal future, result)
         self._watched: tuple | None = None           # the PositionFilter's settings
         self._stale_logged = True
+        self._foreign_logged = 0  # positions of other ids already told in the log
         name = self.get_fully_qualified_name()
         self._status = UploadStatus(name, lambda: str(self._values()['connection']))
         self._vehicle = VehicleStatus(name)
@@ -580,6 +581,15 @@ class MissionBridgeNode(Node):
         """Once per diagnostics period: keep telemetry coming, time out a replan, report."""
         values = self._values()
         self._session.keep_streaming(values['telemetry_rate'])
+        link = self._session.current_link
+        foreign = 0 if link is None else link.foreign['GLOBAL_POSITION_INT']
+        if foreign < self._foreign_logged:  # a reopened link counts afresh
+            self._foreign_logged = 0
+        if foreign > self._foreign_logged:
+            self.get_logger().warning(
+                f'{foreign - self._foreign_logged} vehicle positions from another system or '
+                f'component than {link.who()} ignored')
+            self._foreign_logged = foreign
         if self._session.current_link is None or self._session.filter is None:
             self._jobs.background('link', self._open_link)
         waited = time.monotonic() - self._replan_asked

@@ -134,7 +134,8 @@ class Loop:
     ``bridge_params`` are added to the held-out judge's set (connection, origin,
     ``autopilot: generic``, ``auto_upload``, ``altitude``, ``replan_on_map_change``);
     ``loss`` puts a LossyRelay with that loss each way between bridge and vehicle,
-    ``pty`` runs the link over a pty pair instead of UDP.
+    ``pty`` runs the link over a pty pair instead of UDP; ``vehicle_type`` is the vehicle
+    (a FlyingVehicle subclass that misbehaves, say).
     """
 
     env: dict[str, str]
@@ -145,6 +146,7 @@ class Loop:
     loss: float = 0.0
     pty: bool = False
     seed: int = 0
+    vehicle_type: type[FlyingVehicle] = FlyingVehicle
 
     def start(self) -> Loop:
         """Start vehicle, relay or pty, planner, bridge and probe; wait until all are up."""
@@ -160,11 +162,11 @@ class Loop:
         stack = self._stack
         if self.pty:
             cable = stack.enter_context(PtyCable())
-            self.vehicle = stack.enter_context(FlyingVehicle(
+            self.vehicle = stack.enter_context(self.vehicle_type(
                 self.flight, device=cable.vehicle_path, baud=115200))
             connection = cable.ground_path
         else:
-            self.vehicle = stack.enter_context(FlyingVehicle(self.flight))
+            self.vehicle = stack.enter_context(self.vehicle_type(self.flight))
             connection = self.vehicle.connection
             if self.loss > 0:
                 port = int(connection.rsplit(':', 1)[1])
