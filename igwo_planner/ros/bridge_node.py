@@ -165,6 +165,7 @@ class MissionBridgeNode(Node):
         self._held_plan: np.ndarray | None = None    # a plan that came during a replan
         self._replan_asked = 0.0
         self._wanted: int | None = None   # the map version a plan is to be asked on
+        self._recheck = False  # a mission just went up: check it on the newest map
         self._asked: tuple[int, Any, Any] | None = None  # (version, goal future, result)
         self._watched: tuple | None = None           # the PositionFilter's settings
         self._stale_logged = True
@@ -375,6 +376,12 @@ class MissionBridgeNode(Node):
 
     def _replan_step(self) -> None:
         """Send the wanted plan request, or move the one asked along (in the replan group)."""
+        if self._recheck:
+            # A map that came while the mission was going up was not checked against it.
+            self._recheck = False
+            values = self._values()
+            if values['replan_on_map_change']:
+                self._check_route(values)
         if self._wanted is not None:
             version, self._wanted = self._wanted, None
             progress = self._session.progress
@@ -537,6 +544,7 @@ class MissionBridgeNode(Node):
                 self._command(values, hold=False, cancel=cancel)
                 lines.append('mission continued')
             self._replanner.mission_started()
+            self._recheck = True
             return
         first = int(progress.seqs[0])
         MissionClient(link, cancel).set_current(first)
@@ -546,6 +554,7 @@ class MissionBridgeNode(Node):
             lines.append('mission continued')
         self._replanner.upload_result(True)
         self._replan_path = None
+        self._recheck = True
 
     def _command(self, values: dict[str, Any], hold: bool, cancel: Any) -> None:
         """Pause the vehicle (hold) or continue its mission; log and report the outcome."""
