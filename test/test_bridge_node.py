@@ -39,7 +39,7 @@ from igwo_planner.testing.autopilot import AutopilotProcess
 from igwo_planner.testing.missions import ORIGIN
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.probe import ProbeNode
-from igwo_planner.testing.vehicle import FenceVehicle, HOME
+from igwo_planner.testing.vehicle import FakeVehicle, FenceVehicle, HOME
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 import pytest
@@ -322,3 +322,29 @@ def test_fence_and_mission_in_one_upload_with_the_vehicle_s_home_as_origin(
             fence.vertex_count))
         assert '(home_position, HOME_POSITION by MAV_CMD_REQUEST_MESSAGE)' in values(status)[
             'origin']
+
+
+class SlowVehicle(FakeVehicle):
+    """A vehicle that takes 40 ms to ask for each item: an upload that can be overtaken."""
+
+    def request(self, seq: int) -> None:
+        time.sleep(0.04)
+        super().request(seq)
+
+
+def test_a_newer_plan_cancels_the_running_upload_and_is_the_one_on_the_vehicle(
+        probe: Probe, harness: Harness) -> None:
+    zigzag = np.column_stack([np.arange(60) * 1.0, (np.arange(60) % 2) * 2.0])  # 60 items
+    newer = np.array([[0.0, 0.0], [5.0, 5.0], [10.0, 0.0]])
+    with SlowVehicle() as vehicle:
+        bridge = harness.bridge(connection=vehicle.connection, auto_upload=True)
+        probe.wait_up(bridge)
+        probe.send_plan(zigzag)
+        probe.wait_for(lambda: vehicle.counts == 1, STARTUP_S, 'the first upload to start')
+        probe.send_plan(newer)
+        probe.diagnostic(lambda s: values(s)['uploads_ok'] == '1', 30.0)
+        assert np.allclose(items_to_path(vehicle.mission, ORIGIN), newer, atol=0.02)
+        acks = [m.type for m in vehicle.received if m.get_type() == 'MISSION_ACK']
+        assert 15 in acks  # MAV_MISSION_OPERATION_CANCELLED: the old transfer was ended
+        probe.diagnostic(lambda s: values(s)['uploads_failed'] == '1')
+        assert 'auto_upload: upload failed: superseded by a newer route' in bridge.log()

@@ -518,7 +518,9 @@ class MissionBridgeNode(Node):
                 self._start_watching(upload, result.items, origin, mission.autopilot, link,
                                      cancel, values, lines)
         except (MissionError, ValueError) as exc:
-            message = f'{"fence " if upload.kind == "fence" else ""}upload failed: {exc}' + (
+            why = 'superseded by a newer route' if cancel() and not self._jobs.stopping \
+                else exc
+            message = f'{"fence " if upload.kind == "fence" else ""}upload failed: {why}' + (
                 f' (origin {where})' if where else '')
             job.response = (False, message)
             self._status.upload_failed(message, time.monotonic() - started, where)
