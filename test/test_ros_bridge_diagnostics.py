@@ -18,7 +18,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from igwo_planner.mission.items import MissionItem
 from igwo_planner.mission.protocol import UploadResult
-from igwo_planner.ros.bridge_diagnostics import UploadStatus
+from igwo_planner.ros.bridge_diagnostics import UploadStatus, VehicleStatus
 
 
 def current(status: UploadStatus) -> tuple[DiagnosticStatus, dict[str, str]]:
@@ -34,7 +34,8 @@ def test_the_status_follows_plans_and_uploads_and_names_the_link() -> None:
     assert (msg.name, msg.hardware_id) == ('/uav1/mission_bridge: mission upload', link[0])
     assert list(values) == ['busy', 'plan_points', 'last_items', 'last_time_s', 'rtt_ms',
                             'last_refused', 'map_cells', 'origin', 'fence_vertices',
-                            'plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed']
+                            'plans_received', 'plans_refused', 'uploads_ok', 'uploads_failed',
+                            'paths_refused']
     status.plan_received(5)
     status.upload_started()
     assert current(status)[1]['busy'] == 'true'
@@ -58,6 +59,21 @@ def test_the_status_follows_plans_and_uploads_and_names_the_link() -> None:
     assert current(status)[0].hardware_id == 'tcp:127.0.0.1:5760'
     status.plan_received(3)
     assert current(status)[1]['last_refused'] == ''
+    status.path_refused('path refused: pose 3 (25.00, 1.00) is off the map; nothing sent')
+    msg, values = current(status)
+    assert msg.level == DiagnosticStatus.ERROR and 'off the map' in msg.message
+    assert (values['paths_refused'], values['uploads_failed']) == ('1', '1')
+
+
+def test_the_vehicle_status_is_what_the_node_composed() -> None:
+    status = VehicleStatus('/uav1/mission_bridge')
+    msg, values = current(status)
+    assert (msg.level, msg.message, values) == (DiagnosticStatus.OK, 'no telemetry yet', {})
+    status.update(DiagnosticStatus.WARN, 'telemetry stale: no valid position',
+                  {'positions_accepted': '12', 'x': ''})
+    msg, values = current(status)
+    assert msg.name == '/uav1/mission_bridge: vehicle' and msg.level == DiagnosticStatus.WARN
+    assert values == {'positions_accepted': '12', 'x': ''}
 
 
 def test_a_fence_upload_reports_its_vertices_and_the_origin_it_used() -> None:
