@@ -16,7 +16,7 @@
     origin_lon: .nan            # WGS84 degrees of the map origin (required)
     origin_alt: 0.0             # m, height of the map origin (geodesy, ArduPilot home item)
     altitude: 10.0              # m above home (MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-    acceptance_radius: 1.0      # m, NAV_WAYPOINT param2
+    acceptance_radius: 0.0      # m, NAV_WAYPOINT param2; 0: to each waypoint (PX4: its default)
     hold_time: 0.0              # s, NAV_WAYPOINT param1
     takeoff: false              # NAV_TAKEOFF at the first point first
     takeoff_altitude: 0.0       # m above home; 0 = altitude

@@ -189,7 +189,7 @@ def _fly_to(loop: Loop, goal: tuple[float, float]) -> np.ndarray:
     ids=['ardupilot-keep', 'px4-reset-pty', 'keep-20%-loss'])
 def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached(
         loop_factory: Any, current_on_upload: str, loss: float, pty: bool) -> None:
-    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0,
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0,
                            current_on_upload=current_on_upload)
     loop = loop_factory(flight=flight, loss=loss, pty=pty)
     goal = (18.0, 3.0)
@@ -212,7 +212,7 @@ def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached
 @pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 def test_a_walled_in_goal_pauses_the_vehicle_before_the_wall_and_it_resumes_when_it_opens(
         loop_factory: Any, loss: float) -> None:
-    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0)
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0)
     loop = loop_factory(flight=flight, loss=loss)
     goal = (18.0, 3.0)
     _fly_to(loop, goal)

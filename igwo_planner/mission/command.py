@@ -50,18 +50,21 @@ def result_name(code: int) -> str:
 
 
 def run_command(link: VehicleLink, command: int, *params: float,
-                cancel: Callable[[], bool] | None = None) -> int:
+                cancel: Callable[[], bool] | None = None, copies: int = 1) -> int:
     """
     Send COMMAND_LONG ``command`` until its COMMAND_ACK; return the (accepting) result.
 
-    Raises CommandRefusedError for a refusal, MissionTimeoutError without an answer.
+    ``copies`` > 1 sends the first attempt that many times at once: only for an idempotent
+    command whose delay matters (see :func:`pause`). Raises CommandRefusedError for a
+    refusal, MissionTimeoutError without an answer.
     """
     confirmation = 0
 
     def send() -> None:
         nonlocal confirmation
-        link.command_long(command, *params, confirmation=confirmation)
-        confirmation += 1
+        for _ in range(copies if confirmation == 0 else 1):
+            link.command_long(command, *params, confirmation=confirmation)
+            confirmation += 1
 
     def answer(msg: Any) -> int | None:
         if msg.get_type() != 'COMMAND_ACK' or msg.command != command:
@@ -77,8 +80,15 @@ def run_command(link: VehicleLink, command: int, *params: float,
 
 
 def pause(link: VehicleLink, hold: bool, cancel: Callable[[], bool] | None = None) -> int:
-    """Hold position (``hold``) or continue the mission: MAV_CMD_DO_PAUSE_CONTINUE."""
-    return run_command(link, MAV_CMD_DO_PAUSE_CONTINUE, 0.0 if hold else 1.0, cancel=cancel)
+    """
+    Hold position (``hold``) or continue the mission: MAV_CMD_DO_PAUSE_CONTINUE.
+
+    Sent twice at once: it is idempotent, and a vehicle heading for an obstacle should not
+    wait a resend timeout because one datagram was lost (at 20 % loss, 1 time in 5; both
+    copies, 1 in 25).
+    """
+    return run_command(link, MAV_CMD_DO_PAUSE_CONTINUE, 0.0 if hold else 1.0, cancel=cancel,
+                       copies=2)
 
 
 def request_interval(link: VehicleLink, message_id: int, rate_hz: float) -> None:

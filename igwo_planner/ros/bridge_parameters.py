@@ -50,7 +50,10 @@ PARAMETERS: dict[str, Spec] = {
     'origin_lon': Spec(math.nan, 'WGS84 longitude of the map origin, degrees (required)'),
     'origin_alt': Spec(0.0, 'height of the map origin, m (geodesy, ArduPilot home placeholder)'),
     'altitude': Spec(10.0, 'waypoint altitude relative to home, m', (-1000.0, 10000.0)),
-    'acceptance_radius': Spec(1.0, 'NAV_WAYPOINT acceptance radius, m', (0.0, 1000.0)),
+    'acceptance_radius': Spec(0.0, 'NAV_WAYPOINT acceptance radius, m; 0 flies to each '
+                              "waypoint (the planner's paths pass obstacle corners, so "
+                              'turning early cuts into them; PX4 takes 0 as its default)',
+                              (0.0, 1000.0)),
     'hold_time': Spec(0.0, 'NAV_WAYPOINT hold time, s', (0.0, 3600.0)),
     'takeoff': Spec(False, 'start the mission with NAV_TAKEOFF at the first point'),
     'takeoff_altitude': Spec(0.0, 'NAV_TAKEOFF altitude relative to home, m; 0 = altitude',
