@@ -101,7 +101,6 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     assert len(probe.transforms) == count  # no TF from an old pose
 
 
-@pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 class GlitchingVehicle(FlyingVehicle):
     """A vehicle whose telemetry lies: another system's positions, glitches, no-fix zeros."""
 
@@ -136,6 +135,7 @@ def test_telemetry_of_other_ids_glitches_and_no_fix_is_ignored_and_counted(
     assert 'a jump no vehicle can make' in loop.bridge.log()
 
 
+@pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
         loop_factory: Any, loss: float) -> None:
     loop = loop_factory(loss=loss)
@@ -159,8 +159,10 @@ def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
     # A map change off the route changes nothing on the vehicle.
     probe.map_pub.publish(map_with_blocks(demo_map(), [(2.0, 4.0, 15.0, 17.0)]))
     vehicle.log.wait('done', 30.0)
-    status = probe.status('vehicle', lambda v: v['items_reached'] == '3', 10.0)
-    assert values(status)['replans'] == '0' and values(status)['replan_state'] == 'idle'
+    # At 20 % loss a MISSION_ITEM_REACHED may be lost: the mission state says complete.
+    status = probe.status('vehicle', lambda v: v['replan_state'] == 'idle', 10.0)
+    assert values(status)['replans'] == '0' and values(status)['items_reached'] != '0'
+    assert loss or values(status)['items_reached'] == '3'
     assert len(vehicle.log.of('mission')) == 1
     assert np.allclose(_vehicle_xy(loop), VALID[-1], atol=1.0)
 

@@ -93,8 +93,8 @@ def test_the_remaining_route_starts_at_the_vehicle_and_the_current_item(
     assert np.allclose(route, [[9.0, 4.0], [10.0, 10.0], [20.0, 10.0]], atol=0.02)
     assert progress.distance_left([9.0, 4.0]) == pytest.approx(math.hypot(1, 6) + 10, abs=0.05)
     assert not progress.finished
-    progress.on_reached(first + 3)
-    assert progress.finished and progress.items_reached == 1
+    assert progress.on_complete() and progress.finished  # its last ITEM_REACHED was lost
+    assert not progress.on_reached(first + 3)
 
 
 # --------------------------------------------------------------------------- replan

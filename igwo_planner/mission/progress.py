@@ -81,6 +81,10 @@ class MissionProgress:
             self.items_reached += 1
         return True
 
+    def on_complete(self) -> bool:
+        """Take a MISSION_CURRENT saying the mission is complete (its ITEM_REACHED was lost)."""
+        return self.on_reached(self.last_seq)
+
     @property
     def finished(self) -> bool:
         """Whether the vehicle reached the mission's last waypoint."""

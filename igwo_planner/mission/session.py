@@ -20,9 +20,10 @@ VehicleLink` a :class:`VehicleSession` keeps. It is opened on first use and reop
 only when the link options change (or the connection failed). On it the session hears
 ``GLOBAL_POSITION_INT`` (checked by a :class:`~igwo_planner.mission.telemetry.
 PositionFilter`), ``MISSION_CURRENT`` and ``MISSION_ITEM_REACHED`` (the
-:class:`~igwo_planner.mission.progress.MissionProgress` of the mission it uploaded last),
-and tells the node through its callbacks, on the link's reader thread. While the vehicle
-is heard but sends no position, the position stream is asked for
+:class:`~igwo_planner.mission.progress.MissionProgress` of the mission it uploaded last;
+a MISSION_CURRENT whose ``mission_state`` says complete stands for a lost last
+MISSION_ITEM_REACHED), and tells the node through its callbacks, on the link's reader
+thread. While the vehicle is heard but sends no position, the position stream is asked for
 (``MAV_CMD_SET_MESSAGE_INTERVAL``) every ``REQUEST_PERIOD``: autopilots that stream it on
 their own need nothing, the others start.
 """
@@ -40,6 +41,8 @@ from igwo_planner.mission.link import LinkConfig, MissionError, VehicleLink
 from igwo_planner.mission.progress import MissionProgress
 from igwo_planner.mission.telemetry import Fix, PositionFilter
 
+#: MISSION_CURRENT.mission_state (MAVLink 2 extension) of a mission flown to its end.
+MISSION_STATE_COMPLETE = 5
 #: Seconds between requests for the position stream while none comes.
 REQUEST_PERIOD = 2.0
 
@@ -116,8 +119,12 @@ class VehicleSession:
         progress = self.progress
         if progress is None:
             return
-        if mtype == 'MISSION_CURRENT' and progress.on_current(int(msg.seq)):
-            self._on_progress('current', progress)
+        if mtype == 'MISSION_CURRENT':
+            if progress.on_current(int(msg.seq)):
+                self._on_progress('current', progress)
+            if getattr(msg, 'mission_state', 0) == MISSION_STATE_COMPLETE and (
+                    progress.on_complete()):
+                self._on_progress('reached', progress)
         elif mtype == 'MISSION_ITEM_REACHED' and progress.on_reached(int(msg.seq)):
             self._on_progress('reached', progress)
 

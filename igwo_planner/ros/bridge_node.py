@@ -81,7 +81,7 @@ from igwo_planner import collision
 from igwo_planner.fence import build_fence
 from igwo_planner.mission import command, path_guard
 from igwo_planner.mission.fence_items import fence_to_polygons
-from igwo_planner.mission.items import GeoOrigin
+from igwo_planner.mission.items import GeoOrigin, path_to_items
 from igwo_planner.mission.link import VehicleLink
 from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.progress import MissionProgress
@@ -89,7 +89,7 @@ from igwo_planner.mission.protocol import MissionClient, MissionError
 from igwo_planner.mission.replan import PAUSE, PLAN, Replanner, UPLOAD
 from igwo_planner.mission.session import VehicleSession
 from igwo_planner.mission.telemetry import describe, Fix, PositionFilter
-from igwo_planner.mission.upload import upload_fence, upload_path
+from igwo_planner.mission.upload import upload as upload_items, upload_fence
 from igwo_planner.ros import bridge_parameters, convert, entry, parameter_table
 from igwo_planner.ros.bridge_diagnostics import UploadStatus, VehicleStatus
 from igwo_planner.ros.bridge_parameters import PARAMETERS
@@ -512,11 +512,17 @@ class MissionBridgeNode(Node):
                     values, origin, link, self._plan if upload.kind == 'fence' else
                     upload.points, cancel))
             if upload.kind != 'fence':
-                result = upload_path(upload.points, mission, link, verify=values['verify'],
-                                     cancel=cancel)
+                items = path_to_items(upload.points, mission)
+                resume = upload.resume or self._replanner.paused
+                if upload.kind == 'plan':
+                    # Watched from the start of its upload: a map that blocks it while it is
+                    # read back (seconds on a lossy link) acts at once, not after.
+                    self._watch_mission(items, origin, mission.autopilot)
+                result = upload_items(items, link, autopilot=mission.autopilot,
+                                      verify=values['verify'], cancel=cancel)
                 lines.append(result.message)
-                self._start_watching(upload, result.items, origin, mission.autopilot, link,
-                                     cancel, values, lines)
+                self._flown(upload, items, origin, mission.autopilot, link, cancel, values,
+                            resume, lines)
         except (MissionError, ValueError) as exc:
             why = 'superseded by a newer route' if cancel() and not self._jobs.stopping \
                 else exc
@@ -528,6 +534,8 @@ class MissionBridgeNode(Node):
             if upload.kind == 'replan' and not cancel() and (
                     self._replanner.upload_result(False) == PAUSE):
                 self._command(values, hold=True, cancel=cancel)
+            elif upload.kind == 'plan' and not cancel():
+                self._replanner.mission_finished()  # what the vehicle flies is unknown
         else:
             message = '; '.join(lines) + f' (origin {where})'
             job.response = (True, message)
@@ -535,28 +543,33 @@ class MissionBridgeNode(Node):
             self.get_logger().info(f'{job.source}: {message}')
         self._publish_diagnostics()
 
-    def _start_watching(self, upload: Upload, items: list, origin: GeoOrigin, autopilot: str,
-                        link: VehicleLink, cancel: Any, values: dict[str, Any],
-                        lines: list[str]) -> None:
-        """Track the progress of the mission that went up; fly a replacement from its start."""
-        progress = MissionProgress.of_items(items, origin, autopilot)
-        self._session.progress = progress
-        if upload.kind != 'replan':
-            if self._replanner.paused:  # paused for want of a path: a new mission flies
-                self._command(values, hold=False, cancel=cancel)
-                lines.append('mission continued')
-            self._replanner.mission_started()
+    def _watch_mission(self, items: list, origin: GeoOrigin, autopilot: str) -> None:
+        """Watch the progress of a mission of ours on the newest map (see _replan_step)."""
+        self._session.progress = MissionProgress.of_items(items, origin, autopilot)
+        self._replanner.mission_started()
+        self._recheck = True
+
+    def _flown(self, upload: Upload, items: list, origin: GeoOrigin, autopilot: str,
+               link: VehicleLink, cancel: Any, values: dict[str, Any], resume: bool,
+               lines: list[str]) -> None:
+        """
+        Have the vehicle fly the mission that went up (a replacement from its start).
+
+        A vehicle the bridge paused for want of a path continues, unless a decision taken
+        during this upload paused it again.
+        """
+        if upload.kind == 'replan':
+            progress = MissionProgress.of_items(items, origin, autopilot)
+            self._session.progress = progress
+            first = int(progress.seqs[0])
+            MissionClient(link, cancel).set_current(first)
+            lines.append(f'current item set to {first}')
+            self._replanner.upload_result(True)
+            self._replan_path = None
             self._recheck = True
-            return
-        first = int(progress.seqs[0])
-        MissionClient(link, cancel).set_current(first)
-        lines.append(f'current item set to {first}')
-        if upload.resume:
+        if resume and not self._replanner.paused:
             self._command(values, hold=False, cancel=cancel)
             lines.append('mission continued')
-        self._replanner.upload_result(True)
-        self._replan_path = None
-        self._recheck = True
 
     def _command(self, values: dict[str, Any], hold: bool, cancel: Any) -> None:
         """Pause the vehicle (hold) or continue its mission; log and report the outcome."""
