@@ -39,6 +39,10 @@ def test_pause_goes_twice_at_once_and_the_vehicle_holds_then_continues() -> None
         vehicle.log.wait('started', 5.0)
         assert command.pause(link, hold=True) == MAV.MAV_RESULT_ACCEPTED
         vehicle.log.wait('paused', 5.0)
+        deadline = time.monotonic() + 5.0  # the copy may be read after the pause took
+        while len(_commands(vehicle, command.MAV_CMD_DO_PAUSE_CONTINUE)) < 2 and (
+                time.monotonic() < deadline):
+            time.sleep(0.01)
         sent = _commands(vehicle, command.MAV_CMD_DO_PAUSE_CONTINUE)
         assert [(m.param1, m.confirmation) for m in sent] == [(0.0, 0), (0.0, 1)]
         command.pause(link, hold=False)

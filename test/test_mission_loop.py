@@ -34,7 +34,6 @@ from igwo_planner.testing.flying_vehicle import FlightOptions, FlyingVehicle, Tr
 from igwo_planner.testing.mission_loop import (
     demo_map, Loop, map_with_blocks, path_length, point_along, values, wait_until)
 from igwo_planner.testing.missions import ORIGIN
-from igwo_planner.testing.vehicle import MAV
 import numpy as np
 import pytest
 
@@ -92,8 +91,10 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     status = probe.status('vehicle', lambda v: v['x'] != '', 5.0)
     assert values(status)['positions_accepted'] != '0'
     # The vehicle stops sending positions (and ignores requests for them): stale.
-    loop.vehicle._set_interval = lambda message_id, interval_us: 0
-    loop.vehicle.streams[33].rate = 0.0
+    def go_quiet(vehicle: FlyingVehicle) -> None:
+        vehicle._set_interval = lambda message_id, interval_us: 0
+        vehicle.streams[33].set_rate(0)
+    loop.vehicle.call_soon(go_quiet)
     stale = probe.status('vehicle', lambda v: v['x'] == '', 10.0, since=time.monotonic())
     assert 'telemetry stale' in stale.message
     count = len(probe.transforms)
@@ -104,17 +105,15 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
 class GlitchingVehicle(FlyingVehicle):
     """A vehicle whose telemetry lies: another system's positions, glitches, no-fix zeros."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.other = MAV.MAVLink(self.conn, srcSystem=2, srcComponent=1)
-        self.sent = 0
+    sent = 0
 
     def send_position(self) -> None:
         super().send_position()
         self.sent += 1
         lat, lon = int(ORIGIN_E7[0] + 9000), int(ORIGIN_E7[1])  # ~100 m north of the origin
         if self.sent % 3 == 0:  # another vehicle on the same link
-            self.other.global_position_int_send(0, lat, lon, 0, 0, 0, 0, 0, 0)
+            self.send_as(2, lambda: self.conn.mav.global_position_int_send(
+                0, lat, lon, 0, 0, 0, 0, 0, 0))
         elif self.sent % 3 == 1:  # a glitch of our own: 100 m away, then (0, 0)
             position = (lat, lon) if self.sent % 2 else (0, 0)
             self.conn.mav.global_position_int_send(0, *position, 0, 0, 0, 0, 0, 0)
@@ -159,8 +158,9 @@ def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
     # A map change off the route changes nothing on the vehicle.
     probe.map_pub.publish(map_with_blocks(demo_map(), [(2.0, 4.0, 15.0, 17.0)]))
     vehicle.log.wait('done', 30.0)
+    done = time.monotonic()
     # At 20 % loss a MISSION_ITEM_REACHED may be lost: the mission state says complete.
-    status = probe.status('vehicle', lambda v: v['replan_state'] == 'idle', 10.0)
+    status = probe.status('vehicle', lambda v: v['replan_state'] == 'idle', 10.0, since=done)
     assert values(status)['replans'] == '0' and values(status)['items_reached'] != '0'
     assert loss or values(status)['items_reached'] == '3'
     assert len(vehicle.log.of('mission')) == 1
