@@ -91,6 +91,7 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     status = probe.status('vehicle', lambda v: v['x'] != '', 5.0)
     assert values(status)['positions_accepted'] != '0'
     # The vehicle stops sending positions (and ignores requests for them): stale.
+
     def go_quiet(vehicle: FlyingVehicle) -> None:
         vehicle._set_interval = lambda message_id, interval_us: 0
         vehicle.streams[33].set_rate(0)
