@@ -68,12 +68,21 @@ def _fly(loop: Loop, goal: tuple[float, float], timeout: float) -> np.ndarray:
     """Send a goal with no start; return its plan once the vehicle flies it for 1 s."""
     probe, vehicle = loop.probe, loop.vehicle
     plans, missions = len(probe.plans), len(vehicle.log.of('mission'))
+    here = np.array([vehicle.x, vehicle.y])
+
+    def goal_plan() -> list | None:
+        # The goal's plan, not a late replacement of the last trial's (also on `plan`).
+        for msg in probe.plans[plans:]:
+            path = convert.path_to_array(msg)
+            if np.hypot(*(path[0] - here)) < 0.5 and np.hypot(*(path[-1] - goal)) < 0.5:
+                return path.tolist()
+        return None
     probe.send_goal(*goal)
-    wait_until(lambda: len(probe.plans) > plans, timeout, 'the plan')
+    path = np.array(wait_until(goal_plan, timeout, 'the plan'))
     wait_until(lambda: len(vehicle.log.of('mission')) > missions and (
         vehicle.state == 'flying'), timeout, 'the mission on the vehicle')
     time.sleep(1.0)
-    return convert.path_to_array(probe.plans[plans])
+    return path
 
 
 def _received_after(loop: Loop, kind: str, since: float, timeout: float) -> float:
