@@ -94,6 +94,10 @@ def test_the_remaining_route_starts_at_the_vehicle_and_the_current_item(
     assert progress.distance_left([9.0, 4.0]) == pytest.approx(math.hypot(1, 6) + 10, abs=0.05)
     assert not progress.finished
     assert progress.on_complete() and progress.finished  # its last ITEM_REACHED was lost
+    going_up = MissionProgress.of_items(items, ORIGIN, autopilot, live=False)
+    assert not going_up.on_complete() and not going_up.on_current(first + 1)  # the old one's
+    going_up.live = True
+    assert going_up.on_current(first + 1) and going_up.current == first + 1
     assert not progress.on_reached(first + 3)
 
 

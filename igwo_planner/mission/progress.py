@@ -38,7 +38,9 @@ class MissionProgress:
     One uploaded mission's waypoints (seqs and map-frame points) and the vehicle's progress.
 
     ``current`` is the seq the vehicle flies to (None until it says), ``reached`` the
-    highest seq it reported reached. Thread-safe for one writer (the link's reader).
+    highest seq it reported reached. Until ``live`` (the vehicle holds the mission: its
+    upload was verified) reports are ignored: they are about the mission before it.
+    Thread-safe for one writer (the link's reader).
     """
 
     seqs: np.ndarray
@@ -46,14 +48,15 @@ class MissionProgress:
     current: int | None = None
     reached: int | None = None
     items_reached: int = 0
+    live: bool = True
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
-    def of_items(cls, items: Sequence[MissionItem], origin: GeoOrigin,
-                 autopilot: str) -> MissionProgress:
+    def of_items(cls, items: Sequence[MissionItem], origin: GeoOrigin, autopilot: str,
+                 live: bool = True) -> MissionProgress:
         """Return the progress of a fresh mission of ``items`` (uploaded with ``origin``)."""
         seqs = np.array([item.seq for item in waypoint_items(items, autopilot)], dtype=int)
-        return cls(seqs, items_to_path(items, origin, autopilot))
+        return cls(seqs, items_to_path(items, origin, autopilot), live=live)
 
     @property
     def last_seq(self) -> int:
@@ -67,6 +70,8 @@ class MissionProgress:
 
     def on_current(self, seq: int) -> bool:
         """Take a MISSION_CURRENT; return whether it changed the current item."""
+        if not self.live:
+            return False
         with self._lock:
             changed = seq != self.current
             self.current = int(seq)
@@ -74,6 +79,8 @@ class MissionProgress:
 
     def on_reached(self, seq: int) -> bool:
         """Take a MISSION_ITEM_REACHED; return whether it is new."""
+        if not self.live:
+            return False
         with self._lock:
             if self.reached is not None and seq <= self.reached:
                 return False

@@ -544,8 +544,9 @@ class MissionBridgeNode(Node):
         self._publish_diagnostics()
 
     def _watch_mission(self, items: list, origin: GeoOrigin, autopilot: str) -> None:
-        """Watch the progress of a mission of ours on the newest map (see _replan_step)."""
-        self._session.progress = MissionProgress.of_items(items, origin, autopilot)
+        """Watch a mission of ours on the newest map (see _replan_step) as it goes up."""
+        self._session.progress = MissionProgress.of_items(items, origin, autopilot,
+                                                          live=False)
         self._replanner.mission_started()
         self._recheck = True
 
@@ -558,7 +559,9 @@ class MissionBridgeNode(Node):
         A vehicle the bridge paused for want of a path continues, unless a decision taken
         during this upload paused it again.
         """
-        if upload.kind == 'replan':
+        if upload.kind != 'replan':
+            self._session.progress.live = True  # the vehicle holds it: its reports count
+        else:
             progress = MissionProgress.of_items(items, origin, autopilot)
             self._session.progress = progress
             first = int(progress.seqs[0])
