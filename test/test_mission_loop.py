@@ -104,18 +104,19 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
 
 
 class GlitchingVehicle(FlyingVehicle):
-    """A vehicle whose telemetry lies: another system's positions, glitches, no-fix zeros."""
+    """A vehicle whose telemetry lies: another system's positions, 1 km glitches, (0, 0)."""
 
     sent = 0
 
     def send_position(self) -> None:
         super().send_position()
         self.sent += 1
-        lat, lon = int(ORIGIN_E7[0] + 9000), int(ORIGIN_E7[1])  # ~100 m north of the origin
+        # 1 km north of the origin: a jump even after a stall of the bridge of seconds.
+        lat, lon = int(ORIGIN_E7[0] + 90000), int(ORIGIN_E7[1])
         if self.sent % 3 == 0:  # another vehicle on the same link
             self.send_as(2, lambda: self.conn.mav.global_position_int_send(
                 0, lat, lon, 0, 0, 0, 0, 0, 0))
-        elif self.sent % 3 == 1:  # a glitch of our own: 100 m away, then (0, 0)
+        elif self.sent % 3 == 1:  # a glitch of our own: 1 km away, then (0, 0)
             position = (lat, lon) if self.sent % 2 else (0, 0)
             self.conn.mav.global_position_int_send(0, *position, 0, 0, 0, 0, 0, 0)
 
