@@ -46,7 +46,8 @@ from typing import Any
 
 from igwo_planner.ros import convert
 from igwo_planner.testing.flying_vehicle import FlightOptions
-from igwo_planner.testing.mission_loop import demo_map, Loop, map_with_blocks, wait_until
+from igwo_planner.testing.mission_loop import (
+    demo_map, distance_along, Loop, map_with_blocks, path_length, point_along, wait_until)
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
@@ -57,35 +58,31 @@ TARGETS = {('replace', 0.0): 1.0, ('replace', 0.2): 3.0, ('pause', 0.0): 0.5,
            ('pause', 0.2): 0.5}
 
 
-def _arc(path: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
-
-
 def _ahead(path: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray | None:
     """Return the point ``distance`` along ``path`` beyond the vehicle, None past the end."""
-    arc = _arc(path)
-    starts, steps = path[:-1], np.diff(path, axis=0)
-    lengths = np.maximum(np.hypot(*steps.T), 1e-12)
-    along = np.clip(np.einsum('ij,ij->i', xy - starts, steps) / lengths ** 2, 0.0, 1.0)
-    nearest = int(np.argmin(np.hypot(*(starts + along[:, None] * steps - xy).T)))
-    target = arc[nearest] + along[nearest] * lengths[nearest] + distance
-    if target > arc[-1] - 1.5:
-        return None
-    i = int(np.searchsorted(arc, target)) - 1
-    t = (target - arc[i]) / (arc[i + 1] - arc[i])
-    return path[i] + t * (path[i + 1] - path[i])
+    target = distance_along(path, xy) + distance
+    return None if target > path_length(path) - 1.5 else point_along(path, target)
 
 
 def _fly(loop: Loop, goal: tuple[float, float], timeout: float) -> np.ndarray:
     """Send a goal with no start; return its plan once the vehicle flies it for 1 s."""
     probe, vehicle = loop.probe, loop.vehicle
     plans, missions = len(probe.plans), len(vehicle.log.of('mission'))
+    here = np.array([vehicle.x, vehicle.y])
+
+    def goal_plan() -> list | None:
+        # The goal's plan, not a late replacement of the last trial's (also on `plan`).
+        for msg in probe.plans[plans:]:
+            path = convert.path_to_array(msg)
+            if np.hypot(*(path[0] - here)) < 0.5 and np.hypot(*(path[-1] - goal)) < 0.5:
+                return path.tolist()
+        return None
     probe.send_goal(*goal)
-    wait_until(lambda: len(probe.plans) > plans, timeout, 'the plan')
+    path = np.array(wait_until(goal_plan, timeout, 'the plan'))
     wait_until(lambda: len(vehicle.log.of('mission')) > missions and (
         vehicle.state == 'flying'), timeout, 'the mission on the vehicle')
     time.sleep(1.0)
-    return convert.path_to_array(probe.plans[plans])
+    return path
 
 
 def _received_after(loop: Loop, kind: str, since: float, timeout: float) -> float:

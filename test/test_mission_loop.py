@@ -30,15 +30,17 @@ import time
 from typing import Any
 
 from igwo_planner.ros import convert
-from igwo_planner.testing.flying_vehicle import FlightOptions, Track
+from igwo_planner.testing.flying_vehicle import FlightOptions, FlyingVehicle, Track
 from igwo_planner.testing.mission_loop import (
-    demo_map, Loop, map_with_blocks, values, wait_until)
+    demo_map, Loop, map_with_blocks, path_length, point_along, values, wait_until)
+from igwo_planner.testing.missions import ORIGIN
 import numpy as np
 import pytest
 
 pytestmark = pytest.mark.ros
 
 START = (1.0, 1.0)
+ORIGIN_E7 = (round(ORIGIN.lat * 1e7), round(ORIGIN.lon * 1e7))  # the vehicle's origin
 VALID = np.array([[1.0, 1.0], [8.0, 2.0], [18.0, 3.0]])  # free on the demo map
 
 
@@ -89,13 +91,49 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     status = probe.status('vehicle', lambda v: v['x'] != '', 5.0)
     assert values(status)['positions_accepted'] != '0'
     # The vehicle stops sending positions (and ignores requests for them): stale.
-    loop.vehicle._set_interval = lambda message_id, interval_us: 0
-    loop.vehicle.streams[33].rate = 0.0
+
+    def go_quiet(vehicle: FlyingVehicle) -> None:
+        vehicle._set_interval = lambda message_id, interval_us: 0
+        vehicle.streams[33].set_rate(0)
+    loop.vehicle.call_soon(go_quiet)
     stale = probe.status('vehicle', lambda v: v['x'] == '', 10.0, since=time.monotonic())
     assert 'telemetry stale' in stale.message
     count = len(probe.transforms)
     time.sleep(0.5)
     assert len(probe.transforms) == count  # no TF from an old pose
+
+
+class GlitchingVehicle(FlyingVehicle):
+    """A vehicle whose telemetry lies: another system's positions, 1 km glitches, (0, 0)."""
+
+    sent = 0
+
+    def send_position(self) -> None:
+        super().send_position()
+        self.sent += 1
+        # 1 km north of the origin: a jump even after a stall of the bridge of seconds.
+        lat, lon = int(ORIGIN_E7[0] + 90000), int(ORIGIN_E7[1])
+        if self.sent % 3 == 0:  # another vehicle on the same link
+            self.send_as(2, lambda: self.conn.mav.global_position_int_send(
+                0, lat, lon, 0, 0, 0, 0, 0, 0))
+        elif self.sent % 3 == 1:  # a glitch of our own: 1 km away, then (0, 0)
+            position = (lat, lon) if self.sent % 2 else (0, 0)
+            self.conn.mav.global_position_int_send(0, *position, 0, 0, 0, 0, 0, 0)
+
+
+def test_telemetry_of_other_ids_glitches_and_no_fix_is_ignored_and_counted(
+        loop_factory: Any) -> None:
+    loop = loop_factory(vehicle_type=GlitchingVehicle)
+    probe = loop.probe
+    status = probe.status('vehicle', lambda v: all(int(v[k]) >= 3 for k in (
+        'positions_foreign', 'positions_jump', 'positions_out_of_range')), 20.0)
+    assert int(values(status)['positions_accepted']) > 0
+    assert probe.poses and all(abs(p.pose.position.x - START[0]) < 0.05
+                               and abs(p.pose.position.y - START[1]) < 0.05
+                               for p in probe.poses)
+    assert all(abs(t.transform.translation.y - START[1]) < 0.05 for _, t in probe.transforms)
+    assert 'from another system or component' in loop.bridge.log()
+    assert 'a jump no vehicle can make' in loop.bridge.log()
 
 
 @pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
@@ -122,24 +160,17 @@ def test_a_colliding_plan_is_refused_and_a_valid_one_is_flown_to_its_end(
     # A map change off the route changes nothing on the vehicle.
     probe.map_pub.publish(map_with_blocks(demo_map(), [(2.0, 4.0, 15.0, 17.0)]))
     vehicle.log.wait('done', 30.0)
-    status = probe.status('vehicle', lambda v: v['items_reached'] == '3', 10.0)
-    assert values(status)['replans'] == '0' and values(status)['replan_state'] == 'idle'
+    done = time.monotonic()
+    # At 20 % loss a MISSION_ITEM_REACHED may be lost: the mission state says complete.
+    status = probe.status('vehicle', lambda v: v['replan_state'] == 'idle', 10.0, since=done)
+    assert values(status)['replans'] == '0' and values(status)['items_reached'] != '0'
+    assert loss or values(status)['items_reached'] == '3'
     assert len(vehicle.log.of('mission')) == 1
     assert np.allclose(_vehicle_xy(loop), VALID[-1], atol=1.0)
 
 
-def _arc_point(path: np.ndarray, distance: float) -> np.ndarray:
-    """Return the point ``distance`` metres along ``path``."""
-    steps = np.hypot(*np.diff(path, axis=0).T)
-    ends = np.cumsum(steps)
-    i = min(int(np.searchsorted(ends, distance)), len(steps) - 1)
-    t = 1.0 - (ends[i] - distance) / steps[i]
-    return path[i] + np.clip(t, 0.0, 1.0) * (path[i + 1] - path[i])
-
-
 def _flown(loop: Loop) -> float:
-    xy = loop.vehicle.track().xy
-    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+    return path_length(loop.vehicle.track().xy)
 
 
 def _fly_to(loop: Loop, goal: tuple[float, float]) -> np.ndarray:
@@ -162,15 +193,15 @@ def _fly_to(loop: Loop, goal: tuple[float, float]) -> np.ndarray:
     ids=['ardupilot-keep', 'px4-reset-pty', 'keep-20%-loss'])
 def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached(
         loop_factory: Any, current_on_upload: str, loss: float, pty: bool) -> None:
-    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0,
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0,
                            current_on_upload=current_on_upload)
     loop = loop_factory(flight=flight, loss=loss, pty=pty)
     goal = (18.0, 3.0)
     path = _fly_to(loop, goal)
-    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    length = path_length(path)
     wait_until(lambda: _flown(loop) >= 0.35 * length, 60.0, '35 % of the flight')
     # A 1 m block on the route 4 m ahead of the vehicle (2 s at 2 m/s), on cell edges.
-    cx, cy = np.round(_arc_point(path, 0.35 * length + 4.0), 1)
+    cx, cy = np.round(point_along(path, 0.35 * length + 4.0), 1)
     block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
     loop.probe.map_pub.publish(map_with_blocks(demo_map(), [block]))
     loop.vehicle.log.wait('done', 90.0)
@@ -185,7 +216,7 @@ def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached
 @pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 def test_a_walled_in_goal_pauses_the_vehicle_before_the_wall_and_it_resumes_when_it_opens(
         loop_factory: Any, loss: float) -> None:
-    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0, acceptance_radius=0.0)
+    flight = FlightOptions(start=START, speed=2.0, position_rate=10.0)
     loop = loop_factory(flight=flight, loss=loss)
     goal = (18.0, 3.0)
     _fly_to(loop, goal)

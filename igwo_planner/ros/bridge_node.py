@@ -81,7 +81,7 @@ from igwo_planner import collision
 from igwo_planner.fence import build_fence
 from igwo_planner.mission import command, path_guard
 from igwo_planner.mission.fence_items import fence_to_polygons
-from igwo_planner.mission.items import GeoOrigin
+from igwo_planner.mission.items import GeoOrigin, path_to_items
 from igwo_planner.mission.link import VehicleLink
 from igwo_planner.mission.origin import fetch_origin
 from igwo_planner.mission.progress import MissionProgress
@@ -89,7 +89,7 @@ from igwo_planner.mission.protocol import MissionClient, MissionError
 from igwo_planner.mission.replan import PAUSE, PLAN, Replanner, UPLOAD
 from igwo_planner.mission.session import VehicleSession
 from igwo_planner.mission.telemetry import describe, Fix, PositionFilter
-from igwo_planner.mission.upload import upload_fence, upload_path
+from igwo_planner.mission.upload import upload as upload_items, upload_fence
 from igwo_planner.ros import bridge_parameters, convert, entry, parameter_table
 from igwo_planner.ros.bridge_diagnostics import UploadStatus, VehicleStatus
 from igwo_planner.ros.bridge_parameters import PARAMETERS
@@ -165,9 +165,11 @@ class MissionBridgeNode(Node):
         self._held_plan: np.ndarray | None = None    # a plan that came during a replan
         self._replan_asked = 0.0
         self._wanted: int | None = None   # the map version a plan is to be asked on
+        self._recheck = False  # a mission just went up: check it on the newest map
         self._asked: tuple[int, Any, Any] | None = None  # (version, goal future, result)
         self._watched: tuple | None = None           # the PositionFilter's settings
         self._stale_logged = True
+        self._foreign_logged = 0  # positions of other ids already told in the log
         name = self.get_fully_qualified_name()
         self._status = UploadStatus(name, lambda: str(self._values()['connection']))
         self._vehicle = VehicleStatus(name)
@@ -374,6 +376,12 @@ class MissionBridgeNode(Node):
 
     def _replan_step(self) -> None:
         """Send the wanted plan request, or move the one asked along (in the replan group)."""
+        if self._recheck:
+            # A map that came while the mission was going up was not checked against it.
+            self._recheck = False
+            values = self._values()
+            if values['replan_on_map_change']:
+                self._check_route(values)
         if self._wanted is not None:
             version, self._wanted = self._wanted, None
             progress = self._session.progress
@@ -504,13 +512,21 @@ class MissionBridgeNode(Node):
                     values, origin, link, self._plan if upload.kind == 'fence' else
                     upload.points, cancel))
             if upload.kind != 'fence':
-                result = upload_path(upload.points, mission, link, verify=values['verify'],
-                                     cancel=cancel)
+                items = path_to_items(upload.points, mission)
+                resume = upload.resume or self._replanner.paused
+                if upload.kind == 'plan':
+                    # Watched from the start of its upload: a map that blocks it while it is
+                    # read back (seconds on a lossy link) acts at once, not after.
+                    self._watch_mission(items, origin, mission.autopilot)
+                result = upload_items(items, link, autopilot=mission.autopilot,
+                                      verify=values['verify'], cancel=cancel)
                 lines.append(result.message)
-                self._start_watching(upload, result.items, origin, mission.autopilot, link,
-                                     cancel, values, lines)
+                self._flown(upload, items, origin, mission.autopilot, link, cancel, values,
+                            resume, lines)
         except (MissionError, ValueError) as exc:
-            message = f'{"fence " if upload.kind == "fence" else ""}upload failed: {exc}' + (
+            why = 'superseded by a newer route' if cancel() and not self._jobs.stopping \
+                else exc
+            message = f'{"fence " if upload.kind == "fence" else ""}upload failed: {why}' + (
                 f' (origin {where})' if where else '')
             job.response = (False, message)
             self._status.upload_failed(message, time.monotonic() - started, where)
@@ -518,6 +534,8 @@ class MissionBridgeNode(Node):
             if upload.kind == 'replan' and not cancel() and (
                     self._replanner.upload_result(False) == PAUSE):
                 self._command(values, hold=True, cancel=cancel)
+            elif upload.kind == 'plan' and not cancel():
+                self._replanner.mission_finished()  # what the vehicle flies is unknown
         else:
             message = '; '.join(lines) + f' (origin {where})'
             job.response = (True, message)
@@ -525,26 +543,36 @@ class MissionBridgeNode(Node):
             self.get_logger().info(f'{job.source}: {message}')
         self._publish_diagnostics()
 
-    def _start_watching(self, upload: Upload, items: list, origin: GeoOrigin, autopilot: str,
-                        link: VehicleLink, cancel: Any, values: dict[str, Any],
-                        lines: list[str]) -> None:
-        """Track the progress of the mission that went up; fly a replacement from its start."""
-        progress = MissionProgress.of_items(items, origin, autopilot)
-        self._session.progress = progress
+    def _watch_mission(self, items: list, origin: GeoOrigin, autopilot: str) -> None:
+        """Watch a mission of ours on the newest map (see _replan_step) as it goes up."""
+        self._session.progress = MissionProgress.of_items(items, origin, autopilot,
+                                                          live=False)
+        self._replanner.mission_started()
+        self._recheck = True
+
+    def _flown(self, upload: Upload, items: list, origin: GeoOrigin, autopilot: str,
+               link: VehicleLink, cancel: Any, values: dict[str, Any], resume: bool,
+               lines: list[str]) -> None:
+        """
+        Have the vehicle fly the mission that went up (a replacement from its start).
+
+        A vehicle the bridge paused for want of a path continues, unless a decision taken
+        during this upload paused it again.
+        """
         if upload.kind != 'replan':
-            if self._replanner.paused:  # paused for want of a path: a new mission flies
-                self._command(values, hold=False, cancel=cancel)
-                lines.append('mission continued')
-            self._replanner.mission_started()
-            return
-        first = int(progress.seqs[0])
-        MissionClient(link, cancel).set_current(first)
-        lines.append(f'current item set to {first}')
-        if upload.resume:
+            self._session.progress.live = True  # the vehicle holds it: its reports count
+        else:
+            progress = MissionProgress.of_items(items, origin, autopilot)
+            self._session.progress = progress
+            first = int(progress.seqs[0])
+            MissionClient(link, cancel).set_current(first)
+            lines.append(f'current item set to {first}')
+            self._replanner.upload_result(True)
+            self._replan_path = None
+            self._recheck = True
+        if resume and not self._replanner.paused:
             self._command(values, hold=False, cancel=cancel)
             lines.append('mission continued')
-        self._replanner.upload_result(True)
-        self._replan_path = None
 
     def _command(self, values: dict[str, Any], hold: bool, cancel: Any) -> None:
         """Pause the vehicle (hold) or continue its mission; log and report the outcome."""
@@ -580,6 +608,15 @@ class MissionBridgeNode(Node):
         """Once per diagnostics period: keep telemetry coming, time out a replan, report."""
         values = self._values()
         self._session.keep_streaming(values['telemetry_rate'])
+        link = self._session.current_link
+        foreign = 0 if link is None else link.foreign['GLOBAL_POSITION_INT']
+        if foreign < self._foreign_logged:  # a reopened link counts afresh
+            self._foreign_logged = 0
+        if foreign > self._foreign_logged:
+            self.get_logger().warning(
+                f'{foreign - self._foreign_logged} vehicle positions from another system or '
+                f'component than {link.who()} ignored')
+            self._foreign_logged = foreign
         if self._session.current_link is None or self._session.filter is None:
             self._jobs.background('link', self._open_link)
         waited = time.monotonic() - self._replan_asked
