@@ -50,6 +50,13 @@ def _rfc6298(samples: list[float]) -> float:
     return srtt + 4.0 * rttvar
 
 
+def _resend_due(timer: ResendTimer, now: float) -> None:
+    """Let the timer act on a quiet wait at `now`; it must resend exactly then."""
+    sent: list[float] = []
+    assert not timer.quiet(now, lambda: sent.append(now))
+    assert sent == [now]
+
+
 def _timer(link: VehicleLink, now: float, **options: int) -> ResendTimer:
     timer = ResendTimer(link, BASE, GIVE_UP, **options)
     timer.progress(now)
@@ -88,7 +95,7 @@ def test_second_resend_waits_the_same_then_the_interval_doubles_up_to_the_spec()
     while timer.next_at < GIVE_UP and len(times) < 10:
         now = timer.next_at
         times.append(now)
-        timer.fired(now)
+        _resend_due(timer, now)
     gaps = [b - a for a, b in itertools.pairwise(times)]
     expected = [max(0.02, first) * factor for factor in (1, 1, 2, 4, 8)]   # floor: 20 ms
     assert gaps[:5] == pytest.approx(expected)
@@ -100,7 +107,7 @@ def test_fixed_timeouts_resend_exactly_at_the_timeout() -> None:
     timer = _timer(_link([0.001] * 5, adaptive_timeouts=False), now=10.0)
     for k in range(1, 4):
         assert timer.next_at == pytest.approx(10.0 + k * BASE)
-        timer.fired(timer.next_at)
+        _resend_due(timer, timer.next_at)
 
 
 def test_give_up_counts_from_the_last_progress() -> None:
@@ -114,9 +121,9 @@ def test_give_up_counts_from_the_last_progress() -> None:
 
 def test_no_resend_is_scheduled_past_the_deadline_or_the_resend_limit() -> None:
     timer = _timer(_link(), now=0.0, max_resends=2)
-    timer.fired(timer.next_at)
-    timer.fired(timer.next_at)
+    _resend_due(timer, timer.next_at)
+    _resend_due(timer, timer.next_at)
     assert timer.resends == 2 and timer.next_at == pytest.approx(GIVE_UP)
     late = _timer(_link(), now=0.0)
-    late.fired(GIVE_UP - 0.1)
+    _resend_due(late, GIVE_UP - 0.1)
     assert late.next_at == pytest.approx(GIVE_UP)   # min(now + interval, deadline)
