@@ -94,6 +94,11 @@ def test_the_remaining_route_starts_at_the_vehicle_and_the_current_item(
     assert progress.distance_left([9.0, 4.0]) == pytest.approx(math.hypot(1, 6) + 10, abs=0.05)
     assert not progress.finished
     assert progress.on_complete() and progress.finished  # its last ITEM_REACHED was lost
+    dense = np.array([[0.0, 0.0], [5.0, 0.0], [10.0, 0.0], [10.0, 10.0], [20.0, 10.0]])
+    exact = MissionProgress.of_items(items, ORIGIN, autopilot, path=dense)
+    exact.live = True
+    exact.on_current(first + 1)  # the waypoint (10, 0): the rest of the dense path from it
+    assert np.array_equal(exact.remaining_route([6.0, 0.0])[1:], dense[2:])
     going_up = MissionProgress.of_items(items, ORIGIN, autopilot, live=False)
     assert not going_up.on_complete() and not going_up.on_current(first + 1)  # the old one's
     going_up.live = True

@@ -45,6 +45,8 @@ class MissionProgress:
 
     seqs: np.ndarray
     points: np.ndarray
+    route: np.ndarray | None = None        # the planned path (exact), if the mission has one
+    route_index: np.ndarray | None = None  # each waypoint's index in ``route``
     current: int | None = None
     reached: int | None = None
     items_reached: int = 0
@@ -53,10 +55,25 @@ class MissionProgress:
 
     @classmethod
     def of_items(cls, items: Sequence[MissionItem], origin: GeoOrigin, autopilot: str,
-                 live: bool = True) -> MissionProgress:
-        """Return the progress of a fresh mission of ``items`` (uploaded with ``origin``)."""
+                 live: bool = True, path: np.ndarray | None = None) -> MissionProgress:
+        """
+        Return the progress of a fresh mission of ``items`` (uploaded with ``origin``).
+
+        ``path`` is the planned path the items were made of: the remaining route is then
+        checked on it, exactly as the planner made it, not on the waypoints as the
+        mission's degrees x 1e7 round them (a path that passes an inflated band at
+        distance 0 would be 'blocked' by a millimetre of rounding).
+        """
         seqs = np.array([item.seq for item in waypoint_items(items, autopilot)], dtype=int)
-        return cls(seqs, items_to_path(items, origin, autopilot), live=live)
+        points = items_to_path(items, origin, autopilot)
+        if path is None:
+            return cls(seqs, points, live=live)
+        route = np.asarray(path, dtype=float).reshape(-1, 2)
+        index, start = [], 0
+        for point in points:  # each waypoint is a point of the path, in order
+            start += int(np.argmin(np.hypot(*(route[start:] - point).T)))
+            index.append(start)
+        return cls(seqs, points, route, np.array(index), live=live)
 
     @property
     def last_seq(self) -> int:
@@ -65,8 +82,8 @@ class MissionProgress:
 
     @property
     def goal(self) -> np.ndarray:
-        """Return the map-frame (x, y) of the mission's last waypoint."""
-        return self.points[-1]
+        """Return the map-frame (x, y) of the mission's last waypoint (the path's end)."""
+        return self.points[-1] if self.route is None else self.route[-1]
 
     def on_current(self, seq: int) -> bool:
         """Take a MISSION_CURRENT; return whether it changed the current item."""
@@ -109,9 +126,10 @@ class MissionProgress:
         return min(start, len(self.seqs) - 1)
 
     def remaining_route(self, vehicle_xy: np.ndarray) -> np.ndarray:
-        """Return (k, 2): the vehicle, the current waypoint and every later one."""
-        return np.vstack([np.asarray(vehicle_xy, dtype=float).reshape(1, 2),
-                          self.points[self.next_index():]])
+        """Return (k, 2): the vehicle, the current waypoint and what follows to the end."""
+        rest = self.points[self.next_index():] if self.route is None else (
+            self.route[self.route_index[self.next_index()]:])
+        return np.vstack([np.asarray(vehicle_xy, dtype=float).reshape(1, 2), rest])
 
     def distance_left(self, vehicle_xy: np.ndarray) -> float:
         """Return the length of the remaining route, m."""

@@ -517,7 +517,7 @@ class MissionBridgeNode(Node):
                 if upload.kind == 'plan':
                     # Watched from the start of its upload: a map that blocks it while it is
                     # read back (seconds on a lossy link) acts at once, not after.
-                    self._watch_mission(items, origin, mission.autopilot)
+                    self._watch_mission(items, origin, mission.autopilot, upload.points)
                 result = upload_items(items, link, autopilot=mission.autopilot,
                                       verify=values['verify'], cancel=cancel)
                 lines.append(result.message)
@@ -543,10 +543,11 @@ class MissionBridgeNode(Node):
             self.get_logger().info(f'{job.source}: {message}')
         self._publish_diagnostics()
 
-    def _watch_mission(self, items: list, origin: GeoOrigin, autopilot: str) -> None:
+    def _watch_mission(self, items: list, origin: GeoOrigin, autopilot: str,
+                       path: np.ndarray) -> None:
         """Watch a mission of ours on the newest map (see _replan_step) as it goes up."""
         self._session.progress = MissionProgress.of_items(items, origin, autopilot,
-                                                          live=False)
+                                                          live=False, path=path)
         self._replanner.mission_started()
         self._recheck = True
 
@@ -562,7 +563,7 @@ class MissionBridgeNode(Node):
         if upload.kind != 'replan':
             self._session.progress.live = True  # the vehicle holds it: its reports count
         else:
-            progress = MissionProgress.of_items(items, origin, autopilot)
+            progress = MissionProgress.of_items(items, origin, autopilot, path=upload.points)
             self._session.progress = progress
             first = int(progress.seqs[0])
             MissionClient(link, cancel).set_current(first)
