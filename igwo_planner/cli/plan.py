@@ -270,7 +270,6 @@ def run(args: argparse.Namespace) -> int:
     """Plan and report; return the exit code. Raises BadInputError for input errors."""
     if args.plot is not None:
         _check_plot(args.plot)
-    data, grid = _load_grid(args)
     seed = args.seed if args.seed is not None else secrets.randbelow(2**31)
     try:
         config = PlanConfig(algorithm=args.algorithm, agents=args.agents,
@@ -283,6 +282,7 @@ def run(args: argparse.Namespace) -> int:
                             seed_tighten=args.seed_tighten)
     except ValueError as exc:   # e.g. fewer agents than the algorithm needs
         raise BadInputError(str(exc)) from None
+    data, grid = _load_grid(args)  # after every check that needs no map
     start, goal = np.array(args.start), np.array(args.goal)
     result = plan(grid, start, goal, config)
     reason = str(getattr(result.reason, 'value', result.reason))
