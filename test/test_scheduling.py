@@ -337,18 +337,28 @@ def test_several_waiting_callers_are_answered_in_arrival_order(worker: Worker) -
         assert answer == [f'path to {goal}']
 
 
-def test_a_withdrawn_request_is_answered_at_once_without_running(worker: Worker) -> None:
-    worker.scheduler.submit('A', 'goal_pose')
-    worker.next_started()
-    withdrawn = Job(goal='W', source='compute_path_to_pose', service=True)
-    answer: list[Any] = []
-    thread = threading.Thread(target=lambda: answer.append(worker.scheduler.call(withdrawn)))
-    thread.start()
-    wait_until(lambda: worker.scheduler._services, 'the request to queue')
-    withdrawn.cancel.set()  # a client's cancel, or a newer goal of the same action
-    thread.join(WAIT_S)
-    assert answer == [None]
-    assert all(end[0] != 'W' for end in worker.ended), 'a withdrawn request ran'
+def test_a_withdrawn_request_is_answered_at_once_without_running() -> None:
+    # Without preemption the running goal holds the worker, so the request stays queued
+    # until it is withdrawn (with preemption the worker could take it first).
+    worker = Worker(preempt=False)
+    try:
+        worker.scheduler.submit('A', 'goal_pose')
+        worker.next_started()
+        withdrawn = Job(goal='W', source='compute_path_to_pose', service=True)
+        answer: list[Any] = []
+        thread = threading.Thread(
+            target=lambda: answer.append(worker.scheduler.call(withdrawn)))
+        thread.start()
+        wait_until(lambda: worker.scheduler._services, 'the request to queue')
+        withdrawn.cancel.set()  # a client's cancel, or a newer goal of the same action
+        thread.join(WAIT_S)
+        assert answer == [None]
+        worker.release('A')
+        wait_until(lambda: worker.ended, 'the goal to end')
+        worker.assert_idle()
+        assert worker.ended == [('A', 'goal_pose', False)], 'a withdrawn request ran'
+    finally:
+        worker.scheduler.stop()
 
 
 def test_a_running_request_is_withdrawn_through_its_cancel(worker: Worker) -> None:

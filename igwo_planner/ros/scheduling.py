@@ -224,6 +224,11 @@ class Scheduler:
         while not job.done.wait(0.1):
             if self._stopping:
                 break
+            if job.cancel.is_set():
+                with self._cond:
+                    if job in self._services:  # withdrawn before it ran: answer it now,
+                        self._services.remove(job)  # not when the worker gets to it
+                        job.done.set()
         return job.response
 
     # ---------------------------------------------------------------- results
