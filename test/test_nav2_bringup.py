@@ -268,6 +268,9 @@ def test_the_managed_planner_rejects_goals_until_active_and_keeps_a_bond(
     assert lifecycle(probe, 'planner_server', Transition.TRANSITION_CONFIGURE) == \
         State.PRIMARY_STATE_INACTIVE
     nav2.send(to_pose(GOAL), accepted=False)
+    # The latched map may reach the planner after its activation: plan only once it has.
+    probe.wait_for(lambda: 'map received' in process.log(), STARTUP_S,
+                   'the latched map to reach the planner')
     bonds: list[Bond] = []
     try:
         for ending in ('deactivate', 'kill'):
