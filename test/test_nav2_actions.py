@@ -374,6 +374,9 @@ def test_a_managed_planner_plans_only_while_active(
     assert lifecycle(probe, Transition.TRANSITION_CONFIGURE) == State.PRIMARY_STATE_INACTIVE
     refuses()
     assert lifecycle(probe, Transition.TRANSITION_ACTIVATE) == State.PRIMARY_STATE_ACTIVE
+    # The latched map may reach the planner after its activation: plan only once it has.
+    probe.wait_for(lambda: 'map received' in process.log(), STARTUP_S,
+                   'the latched map to reach the planner')
     status, result = nav2.plan(to_pose(GOAL))
     assert (status, result.error_code) == (GoalStatus.STATUS_SUCCEEDED, TO_POSE.NONE)
     assert len(probe.make_plan(pose(*START), pose(*GOAL))) >= 2
