@@ -299,14 +299,10 @@ class _Band:
         while removed:
             removed = False
             for parity in (0, 1):
-                lengths = np.array([len(r) if len(r) >= 4 and not bad else 0
-                                    for r, bad in zip(rings, failed, strict=True)])
-                if not lengths.any():
+                walks = self._flat_walks(problem, rings, failed, 4)
+                if walks is None:
                     return rings
-                walk, position = _ragged(lengths)
-                flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
-                size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
-                count = self.count[problem[walk]]
+                lengths, walk, position, flat, size, offset, count = walks
                 chosen = np.flatnonzero((position % 2 == parity) &
                                         ~((size % 2 == 1) & (position == size - 1)))
                 at, length = position[chosen], size[chosen]
@@ -326,6 +322,24 @@ class _Band:
                     rings[w] = pieces[w]
         return rings
 
+    def _flat_walks(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray,
+                    min_vertices: int) -> tuple[np.ndarray, ...] | None:
+        """
+        Return the rings of at least `min_vertices` (not failed) as one flat vertex array.
+
+        (lengths per ring, 0 where left out; each vertex's ring and position; the flat
+        vertices; each vertex's ring size, ring offset and its problem's candidate count),
+        or None when no ring qualifies: what :meth:`prune` and :meth:`merge` walk at once.
+        """
+        lengths = np.array([len(r) if len(r) >= min_vertices and not bad else 0
+                            for r, bad in zip(rings, failed, strict=True)])
+        if not lengths.any():
+            return None
+        walk, position = _ragged(lengths)
+        flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
+        size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
+        return lengths, walk, position, flat, size, offset, self.count[problem[walk]]
+
     def merge(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray
               ) -> list[np.ndarray]:
         """
@@ -341,14 +355,10 @@ class _Band:
         while merged:
             merged = False
             for phase in range(3):
-                lengths = np.array([len(r) if len(r) >= 5 and not bad else 0
-                                    for r, bad in zip(rings, failed, strict=True)])
-                if not lengths.any():
+                walks = self._flat_walks(problem, rings, failed, 5)
+                if walks is None:
                     return rings
-                walk, position = _ragged(lengths)
-                flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
-                size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
-                count = self.count[problem[walk]]
+                lengths, walk, position, flat, size, offset, count = walks
                 chosen = np.flatnonzero((position % 3 == phase) & (position + 2 < size))
                 at, base, ring_size = position[chosen], offset[chosen], count[chosen]
                 before = flat[base + (at - 1) % size[chosen]] - np.where(at == 0, ring_size, 0)
