@@ -18,9 +18,14 @@ The console-script entry shared by the nodes: init, spin, clean exit.
 
 ``rclpy.init`` installs rclpy's SIGINT and SIGTERM handlers, which shut the context down;
 ``spin`` then ends with ExternalShutdownException (or KeyboardInterrupt), and both are a
-clean exit with code 0 after the node was destroyed. A node whose constructor refuses its
-parameters (ValueError, or rclpy's ParameterException for a wrong type) is a fatal log line
-and exit code 2, with no traceback: a start-up error of the configuration, not a crash.
+clean exit with code 0 after the node was destroyed. The handler shuts the context down
+from another thread, so it can land between the executor's ``context.ok()`` check and its
+wait-set creation; rcl then refuses the wait set with RCLError ("the given context is not
+valid", a known rclpy race: ros2/rclpy#402, ros2/ros2cli#854). :func:`spin_until_shutdown`
+treats that error as the same shutdown when the context is no longer ok. A node whose
+constructor refuses its parameters (ValueError, or rclpy's ParameterException for a wrong
+type) is a fatal log line and exit code 2, with no traceback: a start-up error of the
+configuration, not a crash.
 """
 
 from __future__ import annotations
@@ -31,8 +36,10 @@ from pathlib import Path
 import sys
 
 import rclpy
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 
@@ -53,6 +60,22 @@ def installed_executable(name: str) -> str:
     return str(path)
 
 
+def spin_until_shutdown(executor: Executor, context: Context) -> None:
+    """
+    Spin `executor` until `context` is shut down, and return quietly when it is.
+
+    The RCLError of a wait set created on a context shut down a moment earlier is that
+    shutdown, not a failure; the same error on a context that is still ok is re-raised.
+    """
+    try:
+        executor.spin()
+    except ExternalShutdownException:
+        pass
+    except rclpy_implementation.RCLError:
+        if context.ok():
+            raise
+
+
 def run(make_node: Callable[[], Node], name: str, num_threads: int,
         args: list[str] | None = None) -> None:
     """
@@ -71,8 +94,8 @@ def run(make_node: Callable[[], Node], name: str, num_threads: int,
             rclpy.logging.get_logger(name).fatal(str(exc))
             raise SystemExit(2) from None
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(executor, executor.context)
+    except KeyboardInterrupt:
         pass
     finally:
         if node is not None:

@@ -22,16 +22,15 @@ subclass of :class:`ProbeNode`, adding their publishers and subscriptions.
 from __future__ import annotations
 
 from collections.abc import Callable
-import contextlib
 import threading
 import time
 from typing import Any
 
+from igwo_planner.ros.entry import spin_until_shutdown
 from igwo_planner.ros.qos import PATH_QOS
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import (
-    ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor)
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 
@@ -60,8 +59,7 @@ class ProbeNode:
         self._thread.start()
 
     def _spin(self) -> None:
-        with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
+        spin_until_shutdown(self.executor, self.context)
 
     def collect(self, msg_type: Any, topic: str, qos: Any = PATH_QOS) -> list[Any]:
         """Subscribe and return the list that received messages are appended to."""
