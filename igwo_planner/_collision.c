@@ -58,6 +58,7 @@ static inline double length_of(double du, double dv) {return sqrt(du * du + dv *
 #define INNER_BANDS 8
 #define MAX_THREADS 4
 #define PARALLEL_MIN_CELLS 1e6
+#define PARALLEL_MIN_SEGMENTS 256
 
 typedef struct {
   const int16_t * table;
@@ -103,10 +104,13 @@ static inline int64_t band_count(
 
 // Blocked cells one segment touches (cell units, inside the map): the band walk, and for
 // segments of CHUNK_BANDS bands or more the exact skipping of chunks whose bounding box
-// holds no blocked cell.  With ``any`` set it returns as soon as the count is positive (a
-// yes/no collision test: string pulling, the final re-check), a count no longer exact.
+// holds no blocked cell.  The walk returns as soon as the count exceeds ``budget`` (0: a
+// yes/no collision test, as string pulling and the final re-check ask; NO_BUDGET: the
+// exact count), with a count that is then only known to exceed it.
+#define NO_BUDGET INT64_MAX
+
 static inline int64_t segment(
-  const Tables * t, double u0, double v0, double u1, double v1, int any)
+  const Tables * t, double u0, double v0, double u1, double v1, int64_t budget)
 {
   const double du = u1 - u0, dv = v1 - v0;
   const int row_mode = fabs(dv) <= fabs(du);
@@ -138,7 +142,7 @@ static inline int64_t segment(
       const double lo = flat ? low : min_of(prev, value);
       const double hi = flat ? high : max_of(prev, value);
       total += band_count(t, line * t->stride + offset, lo, hi, shift_lo, shift_hi);
-      if (any && total) {
+      if (total > budget) {
         return total;
       }
       prev = value;
@@ -186,7 +190,7 @@ static inline int64_t segment(
         prev = value;
         line = following;
       }
-      if (any && total) {
+      if (total > budget) {
         return total;
       }
     }
@@ -233,15 +237,16 @@ typedef struct {
 // Run ``worker`` over a batch of ``count`` items (a struct of ``size`` bytes starting with a
 // Share), split over up to MAX_THREADS threads (the CPUs online) when the map is large
 // enough for an item to cost more than a thread's start (PARALLEL_MIN_CELLS: a 4000 x 4000
-// map's paths cost ~10 us each, the paper map's ~1 us).  Every item is computed alone, so
-// the split changes no result; a thread that cannot be started leaves its share to this
-// one.
+// map's paths cost ~10 us each, the paper map's ~1 us) and the batch has at least
+// ``min_count`` items (a thread's start and join cost about as much as a few dozen
+// segments, the typical batch of string pulling).  Every item is computed alone, so the
+// split changes no result; a thread that cannot be started leaves its share to this one.
 static void run_shared(void * (*worker)(void *), void * batch, size_t size,
-  Py_ssize_t count, const Tables * t)
+  Py_ssize_t count, Py_ssize_t min_count, const Tables * t)
 {
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   Py_ssize_t threads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : cpus;
-  if (t->width * t->height < PARALLEL_MIN_CELLS || count < 2 * threads) {
+  if (t->width * t->height < PARALLEL_MIN_CELLS || count < 2 * threads || count < min_count) {
     threads = 1;
   }
   unsigned char * parts = threads > 1 ? malloc(size * (size_t)threads) : NULL;
@@ -297,22 +302,26 @@ typedef struct {
   int any;
 } SegmentBatch;
 
-// Each segment as collision.segment_obstacle_counts does it in numpy: end points to cell
-// units, clipped onto the map, the walk, and one extra contact for an end point outside the
-// closed world extent (Grid.contains).
+// One world segment as collision.segment_obstacle_counts does it in numpy: end points to
+// cell units, clipped onto the map, the walk, and one extra contact for an end point outside
+// the closed world extent (Grid.contains).  ``f`` is the frame of world_segment_counts.
+static inline int64_t world_segment(
+  const Tables * t, const double * f, const double * p0, const double * p1, int64_t budget)
+{
+  const double x0 = p0[0], y0 = p0[1], x1 = p1[0], y1 = p1[1];
+  const int outside = !(x0 >= f[3] && x0 <= f[4] && y0 >= f[5] && y0 <= f[6] &&
+    x1 >= f[3] && x1 <= f[4] && y1 >= f[5] && y1 <= f[6]);
+  return segment(t, to_cell(x0, f[0], f[2], t->width), to_cell(y0, f[1], f[2], t->height),
+    to_cell(x1, f[0], f[2], t->width), to_cell(y1, f[1], f[2], t->height), budget) +
+    outside;
+}
+
 static void * segments_worker(void * arg)
 {
   const SegmentBatch * b = (const SegmentBatch *)arg;
-  const double * f = b->frame;
-  const double width = b->t->width, height = b->t->height;
   for (Py_ssize_t s = b->share.first; s < b->share.count; s += b->share.step) {
-    const double x0 = b->p0[2 * s], y0 = b->p0[2 * s + 1];
-    const double x1 = b->p1[2 * s], y1 = b->p1[2 * s + 1];
-    const int outside = !(x0 >= f[3] && x0 <= f[4] && y0 >= f[5] && y0 <= f[6] &&
-      x1 >= f[3] && x1 <= f[4] && y1 >= f[5] && y1 <= f[6]);
-    b->counts[s] = segment(b->t, to_cell(x0, f[0], f[2], width),
-      to_cell(y0, f[1], f[2], height), to_cell(x1, f[0], f[2], width),
-      to_cell(y1, f[1], f[2], height), b->any) + outside;
+    b->counts[s] = world_segment(b->t, b->frame, b->p0 + 2 * s, b->p1 + 2 * s,
+      b->any ? 0 : NO_BUDGET);
   }
   return NULL;
 }
@@ -325,6 +334,7 @@ typedef struct {
   const double * goal;
   double * lengths;
   int64_t * counts;
+  const int64_t * limits;  // NULL, or per path: no more walking once the count exceeds it
   Py_ssize_t dim;
 } PathBatch;
 
@@ -352,7 +362,11 @@ static void * paths_worker(void * arg)
         qv = b->goal[1];
       }
       length += length_of(qu - pu, qv - pv);
-      total += segment(b->t, pu, pv, qu, qv, 0);
+      if (!b->limits) {
+        total += segment(b->t, pu, pv, qu, qv, NO_BUDGET);
+      } else if (total <= b->limits[i]) {
+        total += segment(b->t, pu, pv, qu, qv, b->limits[i] - total);
+      }
       pu = qu;
       pv = qv;
     }
@@ -420,7 +434,7 @@ static PyObject * world_segment_counts(PyObject * self, PyObject * args)
   SegmentBatch batch = {{0, 1, n}, &t, (const double *)frame.buf, (const double *)p0.buf,
     (const double *)p1.buf, (int64_t *)out.buf, any};
   Py_BEGIN_ALLOW_THREADS
-  run_shared(segments_worker, &batch, sizeof batch, n, &t);
+  run_shared(segments_worker, &batch, sizeof batch, n, PARALLEL_MIN_SEGMENTS, &t);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
 release_out:
@@ -444,20 +458,25 @@ PyDoc_STRVAR(path_counts_doc,
   "For each row of ``interior`` ((n, 2k) cell units, x y x y ...), the path start ->\n"
   "interior points -> goal: its length (cells) into ``lengths`` and its nO into ``out``\n"
   "(an interior point off the map, or NaN, is clipped onto it and adds one contact).\n"
-  "``limits`` is (width, height); start and goal must lie inside (ValueError otherwise).");
+  "``limits`` is (width, height); start and goal must lie inside (ValueError otherwise).\n"
+  "With ``count_limits`` (int64, n, >= 0), the walk of row i stops once its count exceeds\n"
+  "``count_limits[i]``: ``out[i]`` is then a count above the limit, not nO (the length\n"
+  "stays exact).");
 
 static PyObject * path_counts(PyObject * self, PyObject * args)
 {
   (void)self;
   PyObject *table_obj, *blocks_obj, *interior_obj, *start_obj, *goal_obj, *limits_obj;
-  PyObject *lengths_obj, *out_obj;
+  PyObject *lengths_obj, *out_obj, *count_limits_obj = Py_None;
   double stride, col_offset;
-  if (!PyArg_ParseTuple(args, "OOddOOOOOO", &table_obj, &blocks_obj, &stride, &col_offset,
-    &interior_obj, &start_obj, &goal_obj, &limits_obj, &lengths_obj, &out_obj))
+  if (!PyArg_ParseTuple(args, "OOddOOOOOO|O", &table_obj, &blocks_obj, &stride, &col_offset,
+    &interior_obj, &start_obj, &goal_obj, &limits_obj, &lengths_obj, &out_obj,
+    &count_limits_obj))
   {
     return NULL;
   }
-  Py_buffer table, blocks, interior, start, goal, limits, lengths, out;
+  Py_buffer table, blocks, interior, start, goal, limits, lengths, out, count_limits;
+  const int limited = count_limits_obj != Py_None;
   PyObject * result = NULL;
   if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
     return NULL;
@@ -483,17 +502,27 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
     goto release_lengths;
   }
+  if (limited && !get_buffer(count_limits_obj, &count_limits, "count_limits", "ql", 8, 1, 0)) {
+    goto release_out;
+  }
   Tables t;
   const Py_ssize_t n = interior.shape[0], dim = interior.shape[1];
   if (dim % 2 || start.shape[0] != 2 || goal.shape[0] != 2 || limits.shape[0] != 2 ||
-    lengths.shape[0] != n || out.shape[0] != n)
+    lengths.shape[0] != n || out.shape[0] != n || (limited && count_limits.shape[0] != n))
   {
-    PyErr_SetString(PyExc_ValueError,
-      "interior must be (n, 2k), start, goal and limits (2,), lengths and out (n,)");
-    goto release_out;
+    PyErr_SetString(PyExc_ValueError, "interior must be (n, 2k), start, goal and limits "
+      "(2,), lengths, out and count_limits (n,)");
+    goto release_count_limits;
+  }
+  const int64_t * caps = limited ? (const int64_t *)count_limits.buf : NULL;
+  for (Py_ssize_t i = 0; caps && i < n; ++i) {
+    if (caps[i] < 0) {
+      PyErr_SetString(PyExc_ValueError, "count_limits must be >= 0");
+      goto release_count_limits;
+    }
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_out;
+    goto release_count_limits;
   }
   const double * q = (const double *)interior.buf;
   const double * s = (const double *)start.buf;
@@ -504,13 +533,18 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   t.height = height;
   if (!inside(s[0], s[1], width, height) || !inside(g[0], g[1], width, height)) {
     PyErr_SetString(PyExc_ValueError, "start or goal outside the map (or not finite)");
-    goto release_out;
+    goto release_count_limits;
   }
-  PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, dim};
+  PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, caps,
+    dim};
   Py_BEGIN_ALLOW_THREADS
-  run_shared(paths_worker, &batch, sizeof batch, n, &t);
+  run_shared(paths_worker, &batch, sizeof batch, n, 0, &t);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
+release_count_limits:
+  if (limited) {
+    PyBuffer_Release(&count_limits);
+  }
 release_out:
   PyBuffer_Release(&out);
 release_lengths:
@@ -530,7 +564,181 @@ release_table:
   return result;
 }
 
+PyDoc_STRVAR(first_free_detours_doc,
+  "first_free_detours(table, blocks, stride, col_offset, width, height, frame, a, b, via,"
+  " order, out)\n\n"
+  "For each row i of ``order`` ((k, c) int64, candidate numbers 0..c-1 in the order to try"
+  "\n"
+  "them), write into ``out[i]`` (int64, k) the first candidate j whose detour a[i] ->\n"
+  "via[i * c + j] <- b[i] ((k, 2), (k * c, 2) float64, world metres) is collision-free\n"
+  "(the segments a -> via and b -> via as segment_obstacle_counts sees them), or -1.  A walk stops\n"
+  "at its first blocked cell and the candidates after the first free one are not walked:\n"
+  "the answer of testing all of them and taking the first free in that order.");
+
+static PyObject * first_free_detours(PyObject * self, PyObject * args)
+{
+  (void)self;
+  PyObject *table_obj, *blocks_obj, *frame_obj, *a_obj, *b_obj, *via_obj, *order_obj;
+  PyObject *out_obj;
+  double stride, col_offset, width, height;
+  if (!PyArg_ParseTuple(args, "OOddddOOOOOO", &table_obj, &blocks_obj, &stride, &col_offset,
+    &width, &height, &frame_obj, &a_obj, &b_obj, &via_obj, &order_obj, &out_obj))
+  {
+    return NULL;
+  }
+  Py_buffer table, blocks, frame, a, b, via, order, out;
+  PyObject * result = NULL;
+  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+    return NULL;
+  }
+  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
+    goto release_table;
+  }
+  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
+    goto release_blocks;
+  }
+  if (!get_buffer(a_obj, &a, "a", "d", 8, 2, 0)) {
+    goto release_frame;
+  }
+  if (!get_buffer(b_obj, &b, "b", "d", 8, 2, 0)) {
+    goto release_a;
+  }
+  if (!get_buffer(via_obj, &via, "via", "d", 8, 2, 0)) {
+    goto release_b;
+  }
+  if (!get_buffer(order_obj, &order, "order", "ql", 8, 2, 0)) {
+    goto release_via;
+  }
+  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
+    goto release_order;
+  }
+  Tables t;
+  const Py_ssize_t k = order.shape[0], c = order.shape[1];
+  if (frame.shape[0] != 7 || a.shape[0] != k || a.shape[1] != 2 || b.shape[0] != k ||
+    b.shape[1] != 2 || via.shape[0] != k * c || via.shape[1] != 2 || out.shape[0] != k)
+  {
+    PyErr_SetString(PyExc_ValueError,
+      "frame must be (7,), a and b (k, 2), via (k * c, 2), order (k, c), out (k,)");
+    goto release_out;
+  }
+  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
+    goto release_out;
+  }
+  t.width = width;
+  t.height = height;
+  const int64_t * rank = (const int64_t *)order.buf;
+  for (Py_ssize_t i = 0; i < k * c; ++i) {
+    if (rank[i] < 0 || rank[i] >= c) {
+      PyErr_SetString(PyExc_ValueError, "order holds a candidate number outside 0..c-1");
+      goto release_out;
+    }
+  }
+  const double * f = (const double *)frame.buf;
+  const double * pa = (const double *)a.buf;
+  const double * pb = (const double *)b.buf;
+  const double * pv = (const double *)via.buf;
+  int64_t * found = (int64_t *)out.buf;
+  Py_BEGIN_ALLOW_THREADS
+  for (Py_ssize_t i = 0; i < k; ++i) {
+    found[i] = -1;
+    for (Py_ssize_t j = 0; j < c; ++j) {
+      const double * v = pv + 2 * (i * c + rank[i * c + j]);
+      if (!world_segment(&t, f, pa + 2 * i, v, 0) && !world_segment(&t, f, pb + 2 * i, v, 0)) {
+        found[i] = rank[i * c + j];
+        break;
+      }
+    }
+  }
+  Py_END_ALLOW_THREADS
+  result = Py_NewRef(Py_None);
+release_out:
+  PyBuffer_Release(&out);
+release_order:
+  PyBuffer_Release(&order);
+release_via:
+  PyBuffer_Release(&via);
+release_b:
+  PyBuffer_Release(&b);
+release_a:
+  PyBuffer_Release(&a);
+release_frame:
+  PyBuffer_Release(&frame);
+release_blocks:
+  PyBuffer_Release(&blocks);
+release_table:
+  PyBuffer_Release(&table);
+  return result;
+}
+
+PyDoc_STRVAR(last_free_doc,
+  "last_free(table, blocks, stride, col_offset, width, height, frame, origin, targets)\n\n"
+  "Return the largest s for which the segment origin -> targets[s] ((2,), (S, 2) float64,\n"
+  "world metres) is collision-free (as segment_obstacle_counts sees it), or -1.  Targets\n"
+  "are walked from the last one down and the walk stops at the first free one.");
+
+static PyObject * last_free(PyObject * self, PyObject * args)
+{
+  (void)self;
+  PyObject *table_obj, *blocks_obj, *frame_obj, *origin_obj, *targets_obj;
+  double stride, col_offset, width, height;
+  if (!PyArg_ParseTuple(args, "OOddddOOO", &table_obj, &blocks_obj, &stride, &col_offset,
+    &width, &height, &frame_obj, &origin_obj, &targets_obj))
+  {
+    return NULL;
+  }
+  Py_buffer table, blocks, frame, origin, targets;
+  PyObject * result = NULL;
+  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+    return NULL;
+  }
+  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
+    goto release_table;
+  }
+  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
+    goto release_blocks;
+  }
+  if (!get_buffer(origin_obj, &origin, "origin", "d", 8, 1, 0)) {
+    goto release_frame;
+  }
+  if (!get_buffer(targets_obj, &targets, "targets", "d", 8, 2, 0)) {
+    goto release_origin;
+  }
+  Tables t;
+  if (frame.shape[0] != 7 || origin.shape[0] != 2 || targets.shape[1] != 2) {
+    PyErr_SetString(PyExc_ValueError, "frame must be (7,), origin (2,), targets (S, 2)");
+    goto release_targets;
+  }
+  if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
+    goto release_targets;
+  }
+  t.width = width;
+  t.height = height;
+  const double * f = (const double *)frame.buf;
+  const double * p = (const double *)origin.buf;
+  const double * q = (const double *)targets.buf;
+  Py_ssize_t last = targets.shape[0] - 1;
+  Py_BEGIN_ALLOW_THREADS
+  while (last >= 0 && world_segment(&t, f, p, q + 2 * last, 0)) {
+    --last;
+  }
+  Py_END_ALLOW_THREADS
+  result = PyLong_FromSsize_t(last);
+release_targets:
+  PyBuffer_Release(&targets);
+release_origin:
+  PyBuffer_Release(&origin);
+release_frame:
+  PyBuffer_Release(&frame);
+release_blocks:
+  PyBuffer_Release(&blocks);
+release_table:
+  PyBuffer_Release(&table);
+  return result;
+}
+
 static PyMethodDef methods[] = {
+  {"first_free_detours", first_free_detours, METH_VARARGS, first_free_detours_doc},
+  {"last_free", last_free, METH_VARARGS, last_free_doc},
   {"path_counts", path_counts, METH_VARARGS, path_counts_doc},
   {"world_segment_counts", world_segment_counts, METH_VARARGS, world_segment_counts_doc},
   {NULL, NULL, 0, NULL},

@@ -316,14 +316,19 @@ def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
 
 
 def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
-                     goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                     goal: np.ndarray, count_limits: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """
     Return (length in cells, nO) of the paths start -> interior points -> goal.
 
     The objective's batch: ``interior`` is (n, 2 k) cell-unit coordinates (x, y, x, y, ...)
     of each path's k interior points; ``start`` and ``goal`` (2,) are inside the map.  A
     path with an interior point off the map (or NaN) counts one extra contact, computed
-    with that point clipped onto the map.
+    with that point clipped onto the map.  With ``count_limits`` ((n,) int >= 0) a path
+    whose nO exceeds its limit may come back with any count above the limit instead (the
+    compiled walk stops there; the numpy form counts on): what a caller needs that only
+    ranks such paths below a known value (:meth:`igwo_planner.objective.PathObjective.
+    __call__`).  Lengths are exact either way.
     """
     tables = _tables(grid)
     limits = np.array([grid.width, grid.height], dtype=float)
@@ -331,12 +336,14 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
     if _compiled(tables):
         lengths = np.empty(n)
         counts = np.empty(n, dtype=np.int64)
+        caps = None if count_limits is None else np.ascontiguousarray(count_limits,
+                                                                      dtype=np.int64)
         _collision.path_counts(tables.flat, tables.blocks, float(tables.stride),
                                float(tables.col_offset),
                                np.ascontiguousarray(interior, dtype=float),
                                np.ascontiguousarray(start, dtype=float),
                                np.ascontiguousarray(goal, dtype=float), limits, lengths,
-                               counts)
+                               counts, caps)
         return lengths, counts
     m = dim // 2 + 2
     pts = np.empty((4, n, m - 1))
@@ -365,6 +372,58 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
 def segments_collide(grid: Grid, p0: Any, p1: Any) -> np.ndarray:
     """Return whether each segment touches a blocked cell or leaves the map (bool (...))."""
     return segment_obstacle_counts(grid, p0, p1, any_hit=True) > 0
+
+
+def first_free_detours(grid: Grid, a: np.ndarray, b: np.ndarray, via: np.ndarray,
+                       order: np.ndarray) -> np.ndarray:
+    """
+    Return, per vertex i, the first candidate of ``order[i]`` whose detour is collision-free.
+
+    The detour is ``a[i] -> via[i, j]`` and ``b[i] -> via[i, j]`` (world metres; ``a``, ``b``
+    (k, 2), ``via`` (k, c, 2), ``order`` (k, c) candidate numbers); -1 where none is free.
+    What :func:`segments_collide` on all k c pairs and a pick of the first free in that
+    order give, but the compiled form stops at the first free candidate: a caller trying
+    candidates best first (the seed's elastic band) walks the segments of one free
+    candidate per vertex instead of all of them.
+    """
+    k, c = order.shape
+    flat = np.ascontiguousarray(via, dtype=float).reshape(k * c, 2)
+    order = np.ascontiguousarray(order, dtype=np.int64)
+    tables = _tables(grid)
+    if _compiled(tables):
+        out = np.empty(k, dtype=np.int64)
+        _collision.first_free_detours(
+            tables.flat, tables.blocks, float(tables.stride), float(tables.col_offset),
+            float(tables.width), float(tables.height), tables.frame,
+            np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float), flat,
+            order, out)
+        return out
+    bad = segments_collide(grid, np.vstack([np.repeat(a, c, axis=0), np.repeat(b, c, axis=0)]),
+                           np.vstack([flat, flat]))
+    bad = (bad[:k * c] | bad[k * c:]).reshape(k, c)
+    free = ~np.take_along_axis(bad, order, axis=1)
+    first = np.take_along_axis(order, np.argmax(free, axis=1)[:, None], axis=1)[:, 0]
+    return np.where(free.any(axis=1), first, -1)
+
+
+def last_free(grid: Grid, origin: np.ndarray, targets: np.ndarray) -> int:
+    """
+    Return the largest s whose segment ``origin -> targets[s]`` is collision-free, or -1.
+
+    (world metres, ``targets`` (S, 2)).  The farthest-visible question of string pulling:
+    the compiled form walks the targets from the last one down and stops at the first free
+    one, instead of walking every target's segment.
+    """
+    origin = np.ascontiguousarray(origin, dtype=float).reshape(2)
+    targets = np.ascontiguousarray(targets, dtype=float).reshape(-1, 2)
+    tables = _tables(grid)
+    if _compiled(tables):
+        return _collision.last_free(tables.flat, tables.blocks, float(tables.stride),
+                                    float(tables.col_offset), float(tables.width),
+                                    float(tables.height), tables.frame, origin, targets)
+    free = np.flatnonzero(~segments_collide(grid, np.broadcast_to(origin, targets.shape),
+                                            targets))
+    return int(free[-1]) if free.size else -1
 
 
 def points_collide(grid: Grid, xy: Any) -> np.ndarray:

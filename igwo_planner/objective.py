@@ -185,13 +185,30 @@ class PathObjective:
         return arr[1:-1].reshape(-1) - self.origin
 
     # ------------------------------------------------------------ evaluation
-    def evaluate(self, x: Any) -> PathEvaluation:
-        """Return the length, J and nO of each agent's path."""
-        arr = np.asarray(x, dtype=float).reshape(-1, self.dim)
-        interior = arr + self._origin_local
+    def _interior_cells(self, x: Any) -> np.ndarray:
+        """Return the agents' interior points in cell units from the map corner, (n, d)."""
+        interior = np.asarray(x, dtype=float).reshape(-1, self.dim) + self._origin_local
         interior /= self.grid.resolution
+        return interior
+
+    def _lengths(self, x: np.ndarray) -> np.ndarray:
+        """Return the agents' path lengths in metres (off-map points clipped, as counted)."""
+        cells = np.clip(self._interior_cells(x).reshape(x.shape[0], -1, 2), 0.0, self._limits)
+        points = np.concatenate([np.broadcast_to(self._start_cells, (x.shape[0], 1, 2)), cells,
+                                 np.broadcast_to(self._goal_cells, (x.shape[0], 1, 2))], axis=1)
+        step = np.diff(points, axis=1)
+        return np.hypot(step[..., 0], step[..., 1]).sum(axis=1) * self.grid.resolution
+
+    def evaluate(self, x: Any, count_limits: np.ndarray | None = None) -> PathEvaluation:
+        """
+        Return the length, J and nO of each agent's path.
+
+        With ``count_limits`` an nO above its row's limit may be any count above it (see
+        :func:`igwo_planner.collision.cell_path_counts`).
+        """
+        interior = self._interior_cells(x)
         length, n_obstacles = cell_path_counts(self.grid, interior, self._start_cells,
-                                               self._goal_cells)
+                                               self._goal_cells, count_limits)
         length *= self.grid.resolution
         cost = length
         if self.cost.active:  # only collision-free paths need J (colliding ones rank by L)
@@ -201,9 +218,44 @@ class PathObjective:
                                               self._goal_cells)
         return PathEvaluation(length, cost, n_obstacles)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Objective values, (n, d) -> (n,)."""
-        return self._score(self, self.evaluate(x))
+    #: ``self(x, above=...)`` is understood (the optimizers' :class:`~igwo_planner.optim.
+    #: base.Problem` passes it on).
+    prunes = True
+
+    def __call__(self, x: np.ndarray, above: np.ndarray | None = None) -> np.ndarray:
+        """
+        Objective values, (n, d) -> (n,).
+
+        ``above`` ((n,)): the caller only needs row i's value when it is at most
+        ``above[i]``; otherwise any value above ``above[i]`` will do (an optimizer's trial
+        point that can neither beat the agent it challenges nor join the leaders).  With
+        the default objective a colliding path's value ``C + L + P res nO`` grows with nO,
+        so its walk stops once its length and the blocked cells counted so far put it above
+        ``above[i]`` (on a large map most trial paths cross walls, and counting all their
+        blocked cells was most of a long query's time); a value so obtained is checked to
+        exceed ``above[i]`` and recomputed exactly if rounding says otherwise, and every
+        other value is the exact one, so the optimizer takes the same steps as without
+        ``above``.
+        """
+        if above is None or self._score is not _default_score:
+            return self._score(self, self.evaluate(x))
+        arr = np.asarray(x, dtype=float).reshape(-1, self.dim)
+        above = np.asarray(above, dtype=float)
+        step = self.penalty * self.grid.resolution
+        # C + L + step * n > above once n > (above - C - L) / step; with above < C any
+        # blocked cell puts a path above it
+        slack = above - self.infeasible_offset
+        with np.errstate(divide='ignore', invalid='ignore'):
+            room = np.where(slack < 0.0, -1.0, (slack - self._lengths(arr)) / step
+                            if step > 0 else np.inf)
+        limits = np.floor(np.clip(np.nan_to_num(room, nan=np.inf), 0.0, 2.0 ** 62)).astype(
+            np.int64)
+        evaluation = self.evaluate(arr, limits)
+        values = _default_score(self, evaluation)
+        redo = np.flatnonzero((evaluation.n_obstacles > limits) & ~(values > above))
+        if redo.size:
+            values[redo] = _default_score(self, self.evaluate(arr[redo]))
+        return values
 
 
 def paper_objective(length: Any, n_obstacles: Any, penalty: float = 10.0) -> np.ndarray:

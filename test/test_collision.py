@@ -377,3 +377,65 @@ def test_almost_parallel_segments_cross_lines_in_the_right_place() -> None:
     cells = blocked.copy()
     cells[0, 300] = True
     assert segments_collide(Grid.from_mask(cells, 1.0), [0.2, 5e-324], [999.5, 0.0])
+
+
+@pytest.mark.parametrize('large', [False, True])
+def test_first_free_detours_and_last_free_match_the_full_batch(large: bool) -> None:
+    # The early-stopping searches give what testing every segment and picking from the
+    # results gives, compiled or numpy, on a small map and on one above the thread
+    # threshold (chunked walks).
+    rng = np.random.default_rng(11)
+    width, height = (1500, 900) if large else (40, 30)
+    blocked = rng.random((height, width)) < (0.0005 if large else 0.08)
+    blocked[rng.integers(0, height, 12), :] |= rng.random((12, width)) < 0.7
+    grid = Grid.from_mask(blocked, 0.5)
+    size = np.array([width, height]) * 0.5
+    k, c = 60, 9
+    a, b = rng.random((k, 2)) * size, rng.random((k, 2)) * size
+    via = a[:, None] + rng.normal(0.0, 2.0, (k, c, 2))  # some off the map
+    order = np.argsort(rng.random((k, c)), axis=1)
+    flat = via.reshape(-1, 2)
+    bad = segments_collide(grid, np.repeat(a, c, axis=0), flat) | segments_collide(
+        grid, np.repeat(b, c, axis=0), flat)
+    free_in_order = ~np.take_along_axis(bad.reshape(k, c), order, axis=1)
+    expected = [int(order[i, np.argmax(row)]) if row.any() else -1
+                for i, row in enumerate(free_in_order)]
+    assert -1 in expected and any(e >= 0 for e in expected)  # both outcomes exercised
+    free_cells = np.argwhere(~grid.blocked)[:, ::-1]
+    origin = grid.cell_to_world(free_cells[rng.integers(len(free_cells))])
+    targets = np.clip(origin + rng.normal(0.0, 1.0, (40, 2)) * size / 6, 0.0, size)
+    visible = np.flatnonzero(~segments_collide(grid, np.broadcast_to(origin, targets.shape),
+                                               targets))
+    assert 0 < visible.size < 40
+    for backend in BACKENDS:
+        with _backend(backend):
+            assert collision.first_free_detours(grid, a, b, via, order).tolist() == expected
+            assert collision.last_free(grid, origin, targets) == visible[-1]
+            assert collision.last_free(grid, origin, targets[:0]) == -1
+
+
+def test_count_limits_stop_only_counts_above_them() -> None:
+    # A path whose nO is at most its limit gets its exact nO; one above gets a count above
+    # the limit (the compiled walk stops there); lengths are exact either way.
+    rng = np.random.default_rng(12)
+    width, height = 1200, 1000
+    blocked = rng.random((height, width)) < 0.01
+    blocked[rng.integers(0, height, 30), :] = True
+    grid = Grid.from_mask(blocked, 1.0)
+    interior = rng.random((60, 10)) * np.tile([width, height], 5)
+    start, goal = np.array([3.5, 4.0]), np.array([width - 2.0, height - 7.25])
+    exact = collision.cell_path_counts(grid, interior, start, goal)[1]
+    limits = rng.integers(0, 2 * exact.max() + 1, exact.size)
+    limits[:5] = 0
+    for backend in BACKENDS:
+        with _backend(backend):
+            length = collision.cell_path_counts(grid, interior, start, goal)[0]
+            got_length, got = collision.cell_path_counts(grid, interior, start, goal, limits)
+        assert np.array_equal(got_length, length)
+        within = exact <= limits
+        assert np.array_equal(got[within], exact[within])
+        assert np.all(got[~within] > limits[~within]) and np.all(got <= exact)
+        if backend == 'compiled':
+            assert (got < exact).any()  # the compiled walk did stop early somewhere
+    with pytest.raises(ValueError, match='count_limits'):
+        collision.cell_path_counts(grid, interior, start, goal, -np.ones(60, dtype=np.int64))

@@ -179,3 +179,34 @@ def test_unknown_cells_are_priced_by_unknown_cost_in_the_plan() -> None:
     assert around.feasible and around.length > 20.0
     assert around.cost == pytest.approx(PathCost(grid, 4.0, 90.0).polyline(around.path))
     assert around.cost < 0.7 * PathCost(grid, 4.0, 90.0).polyline(through.path)
+
+
+def test_a_pull_tolerance_trades_a_bounded_share_of_j_for_fewer_vertices() -> None:
+    # seed_pull_tolerance t: a shortcut may cost up to 1 + t times the stretch it replaces,
+    # so the pulled J is within 1 + t of the polyline's, from fewer or as many vertices; a
+    # large t accepts the chord through the costly square.  At w = 0 nothing changes.
+    grid = _costly_square()
+    cost = PathCost(grid, 4.0)
+    corners = np.array([(2.5, 10.0), (2.5, 17.5), (17.5, 17.5), (17.5, 10.0)])
+    polyline = np.vstack([np.linspace(a, b, 16, endpoint=False)
+                          for a, b in itertools.pairwise(corners)] + [corners[-1:]])
+    strict = seeding.string_pull(grid, polyline, cost=cost)
+    assert np.array_equal(seeding.string_pull(grid, polyline, cost=cost, tolerance=0.0), strict)
+    counts = []
+    for tolerance in (0.0, 1e-3, 0.05, 0.3, 10.0):
+        pulled = seeding.string_pull(grid, polyline, cost=cost, tolerance=tolerance)
+        assert cost.polyline(pulled) <= (1.0 + tolerance) * cost.polyline(polyline) + 1e-9
+        assert not path_collides(grid, pulled)
+        assert all((polyline == p).all(axis=1).any() for p in pulled)  # its own vertices
+        counts.append(pulled.shape[0])
+    assert counts == sorted(counts, reverse=True) and counts[-1] == 2 < counts[0]
+    tight = seeding.tighten(grid, strict, 20, cost, pull_tolerance=0.05)
+    assert cost.polyline(tight) <= 1.05 ** 6 * cost.polyline(strict) and not path_collides(
+        grid, tight)
+    blind = _costly_square()
+    for tolerance in (0.0, 0.3):
+        assert np.array_equal(plan(blind, (2.5, 10.0), (17.5, 10.5), PlanConfig(
+            seed=1, seed_pull_tolerance=tolerance)).path, plan(blind, (2.5, 10.0), (
+                17.5, 10.5), PlanConfig(seed=1)).path)
+    with pytest.raises(ValueError, match='seed_pull_tolerance'):
+        PlanConfig(seed_pull_tolerance=-1e-3)

@@ -198,3 +198,27 @@ def test_agents_on_their_bounds_decode_inside_the_map() -> None:
             assert grid.contains(path).all(), (origin, path.tolist())
             counts = objective.evaluate(agent[None]).n_obstacles
             assert counts[0] == path_obstacle_counts(grid, path)
+
+
+def test_values_above_what_is_needed_may_be_bounds_the_rest_are_exact() -> None:
+    # objective(x, above): a value at most above[i] is the exact one; a larger one may be
+    # any value above above[i] (the walk of a colliding path stops once nO puts it there).
+    rng = np.random.default_rng(3)
+    occupied = rng.random((60, 60)) < 0.01
+    occupied[:3, :3] = occupied[-3:, -3:] = False
+    grid = Grid.from_mask(occupied, 0.5)
+    objective = make_objective(grid, (0.25, 0.25), (29.75, 29.75), 12)
+    x = rng.random((200, objective.dim)) * 30.0 - objective.origin
+    x[::4] = rng.normal(0.0, 0.5, x[::4].shape) - objective.origin + np.tile(
+        np.linspace(0.25, 29.75, 12)[1:-1, None], (1, 2)).reshape(-1)  # near the diagonal
+    exact = objective(x)
+    assert (exact < objective.infeasible_offset).any()  # some feasible, most colliding
+    above = np.concatenate([np.full(50, 0.0), rng.choice(exact, 100),
+                            exact[150:] + rng.normal(0.0, 1.0, 50)])
+    got = objective(x, above=above)
+    needed = exact <= above
+    assert np.array_equal(got[needed], exact[needed])
+    assert np.all(got[~needed] > above[~needed]) and np.all(got <= exact)
+    assert (got < exact).any()  # some walks did stop early
+    paper = make_objective(grid, (0.25, 0.25), (29.75, 29.75), 12, 'paper')
+    assert np.array_equal(paper(x, above=above), paper(x))  # eq. (11) is always exact

@@ -237,9 +237,9 @@ def test_final_check_catches_an_objective_that_lies(monkeypatch: pytest.MonkeyPa
     # the exact re-check refuses it.
     original = objective_module.PathObjective.evaluate
 
-    def blind(self: objective_module.PathObjective,
-              x: np.ndarray) -> objective_module.PathEvaluation:
-        seen = original(self, x)
+    def blind(self: objective_module.PathObjective, x: np.ndarray,
+              count_limits: np.ndarray | None = None) -> objective_module.PathEvaluation:
+        seen = original(self, x, count_limits)
         return objective_module.PathEvaluation(seen.length, seen.cost,
                                                np.zeros_like(seen.n_obstacles))
 
@@ -403,3 +403,37 @@ def test_coarse_search_on_large_maps(monkeypatch: pytest.MonkeyPatch, door: tupl
     assert result.length <= result.initial_length + 1e-9  # the seed, or better
     via = (door[0] + door[1] / 2) * 0.1, 6.1
     assert result.length < 1.2 * (math.dist(start, via) + math.dist(via, goal))
+
+
+def test_trial_values_cut_short_change_no_plan(monkeypatch: pytest.MonkeyPatch) -> None:
+    # IGWO asks for the values of its greedy trials only up to what could change a step
+    # (objective(x, above=...)); the plans, histories and evaluation counts are those of
+    # exact values throughout.
+    from igwo_planner.mapfile import load_grid
+
+    grid = load_grid(MAPS / 'depot.yaml', inflation_radius=0.2)
+    labels = seeding.grid_index(grid).labels
+    region = np.argwhere(labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1)
+    rng = np.random.default_rng(5)
+    picks = [region[rng.integers(len(region), size=2)] for _ in range(4)]
+    queries = [(grid.cell_to_world(a[::-1]), grid.cell_to_world(b[::-1])) for a, b in picks]
+    cut = []
+    original = objective_module.PathObjective.evaluate
+
+    def counting(self: objective_module.PathObjective, x: np.ndarray,
+                 count_limits: np.ndarray | None = None) -> objective_module.PathEvaluation:
+        seen = original(self, x, count_limits)
+        if count_limits is not None:
+            cut.append(int(np.sum(seen.n_obstacles > count_limits)))
+        return seen
+
+    monkeypatch.setattr(objective_module.PathObjective, 'evaluate', counting)
+    runs = []
+    for prunes in (True, False):
+        monkeypatch.setattr(objective_module.PathObjective, 'prunes', prunes)
+        runs.append([plan(grid, s, g, PlanConfig(seed=k)) for k, (s, g) in enumerate(queries)])
+    assert sum(cut) > 0
+    for pruned, exact in zip(*runs, strict=True):
+        assert np.array_equal(pruned.path, exact.path)
+        assert np.array_equal(pruned.history, exact.history)
+        assert pruned.evaluations == exact.evaluations and pruned.cost == exact.cost

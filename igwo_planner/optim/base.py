@@ -131,10 +131,18 @@ class Problem:
             x[:k] = np.minimum(np.maximum(self._initial, self.low), self.high)
         return x
 
-    def evaluate(self, x: np.ndarray) -> np.ndarray:
-        """Evaluate the rows of ``x``, count them and update the best-so-far."""
+    def evaluate(self, x: np.ndarray, above: np.ndarray | None = None) -> np.ndarray:
+        """
+        Evaluate the rows of ``x``, count them and update the best-so-far.
+
+        ``above`` (n,): the algorithm only needs row i's value when it is at most
+        ``above[i]`` (no more than the best-so-far's, nor than any value it compares it
+        with); an objective whose ``prunes`` attribute is true is given it and may then
+        return any larger value for such a row, at less cost.  The others ignore it.
+        """
         n = x.shape[0]
-        f = np.asarray(self.func(x), dtype=float)
+        f = np.asarray(self.func(x, above=above) if above is not None and getattr(
+            self.func, 'prunes', False) else self.func(x), dtype=float)
         if f.shape != (n,):
             if f.size != n:
                 raise ValueError(f'objective returned shape {f.shape} for {n} rows; '

@@ -138,7 +138,7 @@ def run(problem: Problem, config: IGWOConfig) -> None:
             trial = problem.bound(cooperative_predation(x, leaders, t1, total, rng),
                                   config.boundary)
             if evaluate_acp:
-                ft = problem.evaluate(trial)
+                ft = problem.evaluate(trial, _needed_below(config.acp_selection, f, scores))
                 x, f = _select(config.acp_selection, x, f, trial, ft)
                 if per_phase:
                     leaders, scores = update_leaders(leaders, scores, trial, ft)
@@ -156,7 +156,7 @@ def run(problem: Problem, config: IGWOConfig) -> None:
             trial = problem.bound(
                 lens_opposite(x, problem.low, problem.high, config.k(t1, total)),
                 config.boundary)
-            ft = problem.evaluate(trial)
+            ft = problem.evaluate(trial, _needed_below(config.lobl_selection, f, scores))
             x, f = _select(config.lobl_selection, x, f, trial, ft)
             if per_phase:
                 leaders, scores = update_leaders(leaders, scores, trial, ft)
@@ -168,6 +168,22 @@ def run(problem: Problem, config: IGWOConfig) -> None:
                                              np.concatenate([vals for _, vals in seen]))
         if problem.end_iteration():
             break
+
+
+def _needed_below(mode: str, f: np.ndarray, scores: np.ndarray) -> np.ndarray | None:
+    """
+    Return, per trial row, the value above which its exact value changes nothing, or None.
+
+    Under greedy selection a trial point is kept only if strictly better than its agent's
+    ``f``, and it joins the leaders only if strictly better than the third leader's score
+    (the archive merges with a stable sort, older leaders first), which is no lower than
+    the best-so-far: above both, the point is dropped whatever its value (see
+    :meth:`igwo_planner.optim.base.Problem.evaluate`).  Replacing selection keeps every
+    trial, so it needs every value.
+    """
+    if mode != 'greedy':
+        return None
+    return np.maximum(f, scores[2] if scores.size >= 3 else np.inf)
 
 
 def _select(mode: str, x: np.ndarray, f: np.ndarray, trial: np.ndarray,

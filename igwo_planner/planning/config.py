@@ -146,6 +146,15 @@ class PlanConfig:
         (0: never).
     options
         Extra keyword options for the algorithm (e.g. ``{'acp': False}``).
+    seed_pull_tolerance
+        With an active cost, the seed's string pulling (and tightening's) accepts a
+        shortcut whose J is at most ``1 + seed_pull_tolerance`` times that of the stretch
+        it replaces (0: only shortcuts that do not raise J).  Why: along a cost slope each
+        vertex of the grid path saves a trace of J, so J-only pulling kept them all (126
+        waypoints instead of 30 on a 155 m path of a 2000 x 2000 warehouse), and IGWO's
+        time grows with the waypoints.  Default 1e-3: there 48 waypoints, 0.3 x the time
+        and a lower final J; quality on bench/cost.py's maps in docs/results/cost.md.  A
+        w = 0 plan does not use it (its pulls test collisions only).
     """
 
     algorithm: str = 'igwo'
@@ -173,6 +182,7 @@ class PlanConfig:
     stall_relative: float = 3e-4
     search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
+    seed_pull_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
         """Reject settings that cannot work (programming errors, raised at construction)."""
@@ -196,13 +206,14 @@ class PlanConfig:
                     or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
-                     'goal_tolerance', 'stall_tolerance', 'stall_relative'):
+                     'goal_tolerance', 'stall_tolerance', 'stall_relative',
+                     'seed_pull_tolerance'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                     or math.isnan(value):
                 raise ValueError(f'{name} must be a number, got {value!r}')
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance',
-                     'stall_tolerance', 'stall_relative'):
+                     'stall_tolerance', 'stall_relative', 'seed_pull_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(

@@ -366,9 +366,11 @@ def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np
     for neighbours in config.seed_neighbours:
         polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
                                          neighbours, config.seed_refine, cost)
-        vertices = seeding.string_pull(grid, polyline, cost=cost)
+        vertices = seeding.string_pull(grid, polyline, cost=cost,
+                                       tolerance=config.seed_pull_tolerance)
         if config.seed_tighten > 0:
-            vertices = seeding.tighten(grid, vertices, config.seed_tighten, cost)
+            vertices = seeding.tighten(grid, vertices, config.seed_tighten, cost,
+                                       config.seed_pull_tolerance)
         value = cost.polyline(vertices)
         if best is None or value < best_cost:
             best, best_cost = vertices, value

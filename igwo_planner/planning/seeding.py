@@ -39,7 +39,7 @@ from __future__ import annotations
 from collections.abc import Callable
 import math
 
-from igwo_planner.collision import segments_collide
+from igwo_planner.collision import first_free_detours, last_free
 from igwo_planner.grid import Grid
 from igwo_planner.path_cost import PathCost
 from igwo_planner.per_grid import PerGrid
@@ -360,7 +360,7 @@ def _split_search(graph: SearchGraph, grid: Grid, start: np.ndarray, goal: np.nd
 
 
 def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None,
-                cost: PathCost | None = None) -> np.ndarray:
+                cost: PathCost | None = None, tolerance: float = 0.0) -> np.ndarray:
     """
     Shortcut a feasible polyline greedily (string pulling with the exact test).
 
@@ -368,11 +368,14 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None,
     ``reach`` vertices on, when given).  Candidates are tested in one batch per vertex
     (offsets growing by about 1.5x, then every index between the farthest visible candidate
     and the next one), so the loop runs once per *output* vertex.  With an active ``cost``
-    a shortcut must also cost no more J than the stretch of polyline it replaces: on a cost
-    field the straight chord can cross what the grid search went round.
+    a shortcut must also cost no more J than the stretch of polyline it replaces, times
+    ``1 + tolerance`` (``PlanConfig.seed_pull_tolerance``): on a cost field the straight
+    chord can cross what the grid search went round, and without the tolerance every
+    vertex of a stretch along a cost slope stays, each saving a trace of J.  The
+    tolerance raises the pulled polyline's J by at most that fraction of its own.
     """
     count = points.shape[0]
-    acceptable = _acceptable_shortcuts(grid, points, cost)
+    farthest = _farthest_shortcut(grid, points, cost, tolerance)
     keep = [0]
     i = 0
     growth = np.unique(np.round(1.5 ** np.arange(60)).astype(np.int64))
@@ -382,41 +385,40 @@ def string_pull(grid: Grid, points: np.ndarray, reach: int | None = None,
         last = count - 1 if reach is None else min(count - 1, i + reach)
         cand = i + growth
         cand = np.unique(np.append(cand[cand < last], last))
-        visible = acceptable(i, cand)
-        best_pos = int(np.flatnonzero(visible).max()) if visible.any() else -1
+        best_pos = farthest(i, cand)
         best = int(cand[best_pos]) if best_pos >= 0 else i + 1
         upper = int(cand[best_pos + 1]) if 0 <= best_pos < cand.size - 1 else best + 1
         if upper - best > 1:
             between = np.arange(best + 1, upper)
             if between.size > 512:
                 between = between[np.linspace(0, between.size - 1, 512).astype(np.int64)]
-            seen = acceptable(i, between)
-            if seen.any():
-                best = int(between[np.flatnonzero(seen).max()])
+            seen = farthest(i, between)
+            if seen >= 0:
+                best = int(between[seen])
         keep.append(best)
         i = best
     return points[np.array(keep)]
 
 
-def _acceptable_shortcuts(grid: Grid, points: np.ndarray,
-                          cost: PathCost | None) -> Callable[[int, np.ndarray], np.ndarray]:
+def _farthest_shortcut(grid: Grid, points: np.ndarray, cost: PathCost | None,
+                       tolerance: float) -> Callable[[int, np.ndarray], int]:
     """
-    Return the test of :func:`string_pull`: may vertex i jump straight to each of ``later``.
+    Return the test of :func:`string_pull`: the last of ``later`` vertex i may jump to.
 
-    Collision-free, and with an active cost no dearer than the polyline between them
-    (prefix sums of its segments' J).
+    Its position in ``later`` (ascending indices), -1 for none.  A jump must be
+    collision-free, and with an active cost no dearer than ``1 + tolerance`` times the
+    polyline between them (prefix sums of its segments' J): the chords' J is computed
+    first, so that only the cheap enough ones are walked for collisions, farthest first.
     """
-    def free(i: int, later: np.ndarray) -> np.ndarray:
-        return ~segments_collide(grid, np.broadcast_to(points[i], (later.size, 2)),
-                                 points[later])
-
     if cost is None or not cost.active:
-        return free
+        return lambda i, later: last_free(grid, points[i], points[later])
     along = np.concatenate([[0.0], np.cumsum(cost.segments(points[:-1], points[1:]))])
 
-    def free_and_cheaper(i: int, later: np.ndarray) -> np.ndarray:
+    def free_and_cheaper(i: int, later: np.ndarray) -> int:
         chord = cost.segments(np.broadcast_to(points[i], (later.size, 2)), points[later])
-        return free(i, later) & (chord <= along[later] - along[i])
+        cheap = np.flatnonzero(chord <= (along[later] - along[i]) * (1.0 + tolerance))
+        pos = last_free(grid, points[i], points[later[cheap]])
+        return int(cheap[pos]) if pos >= 0 else -1
 
     return free_and_cheaper
 
@@ -439,8 +441,8 @@ TIGHTEN_REACH = 16
 TIGHTEN_ROUNDS = 6
 
 
-def tighten(grid: Grid, points: np.ndarray, passes: int,
-            cost: PathCost | None = None) -> np.ndarray:
+def tighten(grid: Grid, points: np.ndarray, passes: int, cost: PathCost | None = None,
+            pull_tolerance: float = 0.0) -> np.ndarray:
     """
     Pull a feasible polyline taut within its homotopy class (an elastic band), keep it feasible.
 
@@ -451,8 +453,9 @@ def tighten(grid: Grid, points: np.ndarray, passes: int,
     vertex never has to cover two corners), runs :func:`_band` and drops the vertices left
     redundant with :func:`string_pull`; the rounds stop once the value gains less than a
     hundredth of a cell or :data:`TIGHTEN_RELATIVE` of itself.  The value is J with an
-    active ``cost`` (a move is kept only if it lowers J), the length otherwise; it never
-    grows and every segment stays collision-free.
+    active ``cost`` (a move is kept only if it lowers J), the length otherwise; every
+    segment stays collision-free, and the value never grows but for what the string
+    pulls' ``pull_tolerance`` (see :func:`string_pull`; active cost only) gives back.
     """
     cost = PathCost(grid) if cost is None else cost
     pts = points
@@ -461,7 +464,8 @@ def tighten(grid: Grid, points: np.ndarray, passes: int,
         mids = 0.5 * (pts[:-1] + pts[1:])
         split = np.empty((2 * pts.shape[0] - 1, 2))
         split[0::2], split[1::2] = pts, mids
-        pts = string_pull(grid, _band(grid, split, passes, cost), TIGHTEN_REACH, cost)
+        pts = string_pull(grid, _band(grid, split, passes, cost), TIGHTEN_REACH, cost,
+                          pull_tolerance)
         before, value = value, cost.polyline(pts)
         if before - value < max(TIGHTEN_SETTLED * grid.resolution, TIGHTEN_RELATIVE * value):
             break
@@ -498,17 +502,19 @@ def _band(grid: Grid, pts: np.ndarray, passes: int, cost: PathCost) -> np.ndarra
             per = cand.shape[1]
             flat = cand.reshape(-1, 2)
             ends_a, ends_b = np.repeat(a, per, axis=0), np.repeat(b, per, axis=0)
-            bad = segments_collide(grid, np.vstack([ends_a, ends_b]), np.vstack([flat, flat]))
-            bad = (bad[:flat.shape[0]] | bad[flat.shape[0]:]).reshape(idx.size, per)
             value = (cost.segments(ends_a, flat) + cost.segments(flat, ends_b)).reshape(
                 idx.size, per)
-            value[bad] = np.inf
-            pick = np.argmin(value, axis=1)
-            best = value[np.arange(idx.size), pick]
-            now = cost.segments(a, v) + cost.segments(v, b)
+            # the cheapest free candidate (the first of equals): the first free one in a
+            # stable ascending order of J, the rest not walked
+            pick = first_free_detours(grid, a, b, cand, np.argsort(value, axis=1,
+                                                                   kind='stable'))
+            found = np.flatnonzero(pick >= 0)
+            best = value[found, pick[found]]
+            now = (cost.segments(a, v) + cost.segments(v, b))[found]
             better = best < now
-            pts[idx[better]] = cand[np.flatnonzero(better), pick[better]]
-            if better.any():
+            moved = found[better]
+            pts[idx[moved]] = cand[moved, pick[moved]]
+            if moved.size:
                 gained = max(gained, float(np.max(now[better] - best[better])))
         if gained < settled:
             break
