@@ -334,39 +334,64 @@ typedef struct {
   const double * goal;
   double * lengths;
   int64_t * counts;
-  const int64_t * limits;  // NULL, or per path: no more walking once the count exceeds it
+  const double * limits;  // NULL, or per path: no more walking once the count exceeds
+  double limit_per_cell;   // limits[i] - limit_per_cell * the path's length (cells)
   Py_ssize_t dim;
 } PathBatch;
+
+// The count limit of a path: floor(base - per_cell * length) within [0, COUNT_LIMIT_MAX],
+// in the same double arithmetic as collision.count_limits (its Python twin).
+#define COUNT_LIMIT_MAX 4611686018427387904.0
+
+static inline int64_t count_limit(double base, double per_cell, double length)
+{
+  const double cap = base - per_cell * length;
+  return cap <= 0.0 ? 0 : cap >= COUNT_LIMIT_MAX ? (int64_t)COUNT_LIMIT_MAX :
+         (int64_t)floor_of(cap);
+}
+
+// The point j of path i (cell units) as the walk takes it: interior points clipped onto
+// the map (NaN -> 0), ``*outside`` set for one that was off it; j == points: the goal.
+static inline void path_point(const PathBatch * b, Py_ssize_t i, Py_ssize_t j,
+  Py_ssize_t points, double * u, double * v, int * outside)
+{
+  if (j == points) {
+    *u = b->goal[0];
+    *v = b->goal[1];
+    return;
+  }
+  const double width = b->t->width, height = b->t->height;
+  double qu = b->interior[i * b->dim + 2 * j], qv = b->interior[i * b->dim + 2 * j + 1];
+  if (!inside(qu, qv, width, height)) {
+    *outside = 1;
+    qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), width);
+    qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), height);
+  }
+  *u = qu;
+  *v = qv;
+}
 
 static void * paths_worker(void * arg)
 {
   const PathBatch * b = (const PathBatch *)arg;
   const Py_ssize_t points = b->dim / 2;
-  const double width = b->t->width, height = b->t->height;
   for (Py_ssize_t i = b->share.first; i < b->share.count; i += b->share.step) {
-    double pu = b->start[0], pv = b->start[1], length = 0.0;
-    int64_t total = 0;
+    double pu = b->start[0], pv = b->start[1], length = 0.0, qu, qv;
     int outside = 0;
-    for (Py_ssize_t j = 0; j <= points; ++j) {
-      double qu, qv;
-      if (j < points) {
-        qu = b->interior[i * b->dim + 2 * j];
-        qv = b->interior[i * b->dim + 2 * j + 1];
-        if (!inside(qu, qv, width, height)) {
-          outside = 1;
-          qu = isnan(qu) ? 0.0 : min_of(max_of(qu, 0.0), width);
-          qv = isnan(qv) ? 0.0 : min_of(max_of(qv, 0.0), height);
-        }
-      } else {
-        qu = b->goal[0];
-        qv = b->goal[1];
-      }
+    for (Py_ssize_t j = 0; j <= points; ++j) {  // the length first: the limit needs it
+      path_point(b, i, j, points, &qu, &qv, &outside);
       length += length_of(qu - pu, qv - pv);
-      if (!b->limits) {
-        total += segment(b->t, pu, pv, qu, qv, NO_BUDGET);
-      } else if (total <= b->limits[i]) {
-        total += segment(b->t, pu, pv, qu, qv, b->limits[i] - total);
-      }
+      pu = qu;
+      pv = qv;
+    }
+    const int64_t limit = b->limits ?
+      count_limit(b->limits[i], b->limit_per_cell, length) : NO_BUDGET;
+    int64_t total = 0;
+    pu = b->start[0];
+    pv = b->start[1];
+    for (Py_ssize_t j = 0; j <= points && total <= limit; ++j) {
+      path_point(b, i, j, points, &qu, &qv, &outside);
+      total += segment(b->t, pu, pv, qu, qv, limit - total);
       pu = qu;
       pv = qv;
     }
@@ -459,19 +484,19 @@ PyDoc_STRVAR(path_counts_doc,
   "interior points -> goal: its length (cells) into ``lengths`` and its nO into ``out``\n"
   "(an interior point off the map, or NaN, is clipped onto it and adds one contact).\n"
   "``limits`` is (width, height); start and goal must lie inside (ValueError otherwise).\n"
-  "With ``count_limits`` (int64, n, >= 0), the walk of row i stops once its count exceeds\n"
-  "``count_limits[i]``: ``out[i]`` is then a count above the limit, not nO (the length\n"
-  "stays exact).");
+  "With ``count_limits`` (float64, n, not NaN) and ``limit_per_cell``, the walk of row i\n"
+  "stops once its count exceeds floor(count_limits[i] - limit_per_cell * its length), at\n"
+  "least 0: ``out[i]`` is then a count above that limit, not nO (the length stays exact).");
 
 static PyObject * path_counts(PyObject * self, PyObject * args)
 {
   (void)self;
   PyObject *table_obj, *blocks_obj, *interior_obj, *start_obj, *goal_obj, *limits_obj;
   PyObject *lengths_obj, *out_obj, *count_limits_obj = Py_None;
-  double stride, col_offset;
-  if (!PyArg_ParseTuple(args, "OOddOOOOOO|O", &table_obj, &blocks_obj, &stride, &col_offset,
+  double stride, col_offset, limit_per_cell = 0.0;
+  if (!PyArg_ParseTuple(args, "OOddOOOOOO|Od", &table_obj, &blocks_obj, &stride, &col_offset,
     &interior_obj, &start_obj, &goal_obj, &limits_obj, &lengths_obj, &out_obj,
-    &count_limits_obj))
+    &count_limits_obj, &limit_per_cell))
   {
     return NULL;
   }
@@ -502,7 +527,7 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
     goto release_lengths;
   }
-  if (limited && !get_buffer(count_limits_obj, &count_limits, "count_limits", "ql", 8, 1, 0)) {
+  if (limited && !get_buffer(count_limits_obj, &count_limits, "count_limits", "d", 8, 1, 0)) {
     goto release_out;
   }
   Tables t;
@@ -514,12 +539,16 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
       "(2,), lengths, out and count_limits (n,)");
     goto release_count_limits;
   }
-  const int64_t * caps = limited ? (const int64_t *)count_limits.buf : NULL;
+  const double * caps = limited ? (const double *)count_limits.buf : NULL;
   for (Py_ssize_t i = 0; caps && i < n; ++i) {
-    if (caps[i] < 0) {
-      PyErr_SetString(PyExc_ValueError, "count_limits must be >= 0");
+    if (isnan(caps[i])) {
+      PyErr_SetString(PyExc_ValueError, "count_limits must not be NaN");
       goto release_count_limits;
     }
+  }
+  if (isnan(limit_per_cell)) {
+    PyErr_SetString(PyExc_ValueError, "limit_per_cell must not be NaN");
+    goto release_count_limits;
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
     goto release_count_limits;
@@ -536,7 +565,7 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
     goto release_count_limits;
   }
   PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, caps,
-    dim};
+    limit_per_cell, dim};
   Py_BEGIN_ALLOW_THREADS
   run_shared(paths_worker, &batch, sizeof batch, n, 0, &t);
   Py_END_ALLOW_THREADS

@@ -315,20 +315,38 @@ def _band_counts_numpy(tables: _Tables, pts: np.ndarray,
     return np.add.reduceat(counts, starts, dtype=np.int64)
 
 
+#: The largest count limit (:func:`count_limits`); _collision.c's COUNT_LIMIT_MAX.
+COUNT_LIMIT_MAX = 2.0 ** 62
+
+
+def count_limits(base: np.ndarray, per_cell: float, length: np.ndarray) -> np.ndarray:
+    """
+    Return the count limits ``floor(base - per_cell * length)``, within [0, 2^62], int64.
+
+    What :func:`cell_path_counts` derives from its ``count_limits`` and ``limit_per_cell``
+    for paths of these lengths (cells), in the same double arithmetic as the compiled walk
+    (``count_limit`` in _collision.c), so that a caller can tell which counts may have
+    been cut short.
+    """
+    cap = np.asarray(base, dtype=float) - per_cell * np.asarray(length, dtype=float)
+    return np.floor(np.clip(cap, 0.0, COUNT_LIMIT_MAX)).astype(np.int64)
+
+
 def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
-                     goal: np.ndarray, count_limits: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     goal: np.ndarray, count_limits: np.ndarray | None = None,
+                     limit_per_cell: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """
     Return (length in cells, nO) of the paths start -> interior points -> goal.
 
     The objective's batch: ``interior`` is (n, 2 k) cell-unit coordinates (x, y, x, y, ...)
     of each path's k interior points; ``start`` and ``goal`` (2,) are inside the map.  A
     path with an interior point off the map (or NaN) counts one extra contact, computed
-    with that point clipped onto the map.  With ``count_limits`` ((n,) int >= 0) a path
-    whose nO exceeds its limit may come back with any count above the limit instead (the
-    compiled walk stops there; the numpy form counts on): what a caller needs that only
-    ranks such paths below a known value (:meth:`igwo_planner.objective.PathObjective.
-    __call__`).  Lengths are exact either way.
+    with that point clipped onto the map.  With ``count_limits`` ((n,) float, not NaN) a
+    path whose nO exceeds its limit, :func:`count_limits` of it, ``limit_per_cell`` and
+    the path's length, may come back with any count above the limit instead (the compiled
+    walk stops there; the numpy form counts on): what a caller needs that only ranks such
+    paths below a known value, a value that grows with the length and the count
+    (:meth:`igwo_planner.objective.PathObjective.__call__`).  Lengths are exact either way.
     """
     tables = _tables(grid)
     limits = np.array([grid.width, grid.height], dtype=float)
@@ -337,13 +355,13 @@ def cell_path_counts(grid: Grid, interior: np.ndarray, start: np.ndarray,
         lengths = np.empty(n)
         counts = np.empty(n, dtype=np.int64)
         caps = None if count_limits is None else np.ascontiguousarray(count_limits,
-                                                                      dtype=np.int64)
+                                                                      dtype=float)
         _collision.path_counts(tables.flat, tables.blocks, float(tables.stride),
                                float(tables.col_offset),
                                np.ascontiguousarray(interior, dtype=float),
                                np.ascontiguousarray(start, dtype=float),
                                np.ascontiguousarray(goal, dtype=float), limits, lengths,
-                               counts, caps)
+                               counts, caps, float(limit_per_cell))
         return lengths, counts
     m = dim // 2 + 2
     pts = np.empty((4, n, m - 1))

@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import math
 from typing import Any
 
-from igwo_planner.collision import cell_path_counts
+from igwo_planner.collision import cell_path_counts, count_limits as collision_count_limits
 from igwo_planner.grid import Grid
 from igwo_planner.path_cost import PathCost
 import numpy as np
@@ -78,12 +78,14 @@ class PathEvaluation:
     ``length`` in metres, ``cost`` the J of :mod:`igwo_planner.path_cost` of each
     collision-free path (the length of a colliding one, which no scorer ranks by J: the
     integral is skipped for it; the same array as ``length`` when the objective's cost is
-    inactive, e.g. w = 0), ``n_obstacles`` nO.
+    inactive, e.g. w = 0), ``n_obstacles`` nO.  ``cut`` (evaluated with count limits
+    only): the rows whose nO is above their limit, so possibly a lower bound of nO.
     """
 
     length: np.ndarray
     cost: np.ndarray
     n_obstacles: np.ndarray
+    cut: np.ndarray | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -191,15 +193,8 @@ class PathObjective:
         interior /= self.grid.resolution
         return interior
 
-    def _lengths(self, x: np.ndarray) -> np.ndarray:
-        """Return the agents' path lengths in metres (off-map points clipped, as counted)."""
-        cells = np.clip(self._interior_cells(x).reshape(x.shape[0], -1, 2), 0.0, self._limits)
-        points = np.concatenate([np.broadcast_to(self._start_cells, (x.shape[0], 1, 2)), cells,
-                                 np.broadcast_to(self._goal_cells, (x.shape[0], 1, 2))], axis=1)
-        step = np.diff(points, axis=1)
-        return np.hypot(step[..., 0], step[..., 1]).sum(axis=1) * self.grid.resolution
-
-    def evaluate(self, x: Any, count_limits: np.ndarray | None = None) -> PathEvaluation:
+    def evaluate(self, x: Any, count_limits: np.ndarray | None = None,
+                 limit_per_cell: float = 0.0) -> PathEvaluation:
         """
         Return the length, J and nO of each agent's path.
 
@@ -208,7 +203,9 @@ class PathObjective:
         """
         interior = self._interior_cells(x)
         length, n_obstacles = cell_path_counts(self.grid, interior, self._start_cells,
-                                               self._goal_cells, count_limits)
+                                               self._goal_cells, count_limits, limit_per_cell)
+        cut = None if count_limits is None else n_obstacles > collision_count_limits(
+            count_limits, limit_per_cell, length)
         length *= self.grid.resolution
         cost = length
         if self.cost.active:  # only collision-free paths need J (colliding ones rank by L)
@@ -216,7 +213,7 @@ class PathObjective:
             cost = length.copy()
             cost[feasible] += self.cost.extra(interior[feasible], self._start_cells,
                                               self._goal_cells)
-        return PathEvaluation(length, cost, n_obstacles)
+        return PathEvaluation(length, cost, n_obstacles, cut)
 
     #: ``self(x, above=...)`` is understood (the optimizers' :class:`~igwo_planner.optim.
     #: base.Problem` passes it on).
@@ -245,14 +242,16 @@ class PathObjective:
         # C + L + step * n > above once n > (above - C - L) / step; with above < C any
         # blocked cell puts a path above it
         slack = above - self.infeasible_offset
-        with np.errstate(divide='ignore', invalid='ignore'):
-            room = np.where(slack < 0.0, -1.0, (slack - self._lengths(arr)) / step
-                            if step > 0 else np.inf)
-        limits = np.floor(np.clip(np.nan_to_num(room, nan=np.inf), 0.0, 2.0 ** 62)).astype(
-            np.int64)
-        evaluation = self.evaluate(arr, limits)
+        if step > 0:  # (slack - L) / step with L = res * (length in cells)
+            base = np.where(slack < 0.0, -1.0, slack / step)
+            per_cell = self.grid.resolution / step
+        else:
+            base, per_cell = np.where(slack < 0.0, -1.0, np.inf), 0.0
+        evaluation = self.evaluate(arr, np.nan_to_num(base, nan=np.inf), per_cell)
         values = _default_score(self, evaluation)
-        redo = np.flatnonzero((evaluation.n_obstacles > limits) & ~(values > above))
+        if evaluation.cut is None:
+            return values
+        redo = np.flatnonzero(evaluation.cut & ~(values > above))
         if redo.size:
             values[redo] = _default_score(self, self.evaluate(arr[redo]))
         return values

@@ -425,17 +425,21 @@ def test_count_limits_stop_only_counts_above_them() -> None:
     interior = rng.random((60, 10)) * np.tile([width, height], 5)
     start, goal = np.array([3.5, 4.0]), np.array([width - 2.0, height - 7.25])
     exact = collision.cell_path_counts(grid, interior, start, goal)[1]
-    limits = rng.integers(0, 2 * exact.max() + 1, exact.size)
-    limits[:5] = 0
+    base = rng.uniform(-5.0, 2.0 * exact.max(), exact.size) + 1e-3 * 4000.0
+    base[:5] = -1.0
     for backend in BACKENDS:
         with _backend(backend):
             length = collision.cell_path_counts(grid, interior, start, goal)[0]
-            got_length, got = collision.cell_path_counts(grid, interior, start, goal, limits)
+            got_length, got = collision.cell_path_counts(grid, interior, start, goal, base,
+                                                         1e-3)
         assert np.array_equal(got_length, length)
+        limits = collision.count_limits(base, 1e-3, length)
+        assert limits.min() == 0 and np.array_equal(
+            limits, np.maximum(np.floor(base - 1e-3 * length), 0))
         within = exact <= limits
         assert np.array_equal(got[within], exact[within])
         assert np.all(got[~within] > limits[~within]) and np.all(got <= exact)
         if backend == 'compiled':
             assert (got < exact).any()  # the compiled walk did stop early somewhere
     with pytest.raises(ValueError, match='count_limits'):
-        collision.cell_path_counts(grid, interior, start, goal, -np.ones(60, dtype=np.int64))
+        collision.cell_path_counts(grid, interior, start, goal, np.full(60, np.nan))

@@ -238,8 +238,8 @@ def test_final_check_catches_an_objective_that_lies(monkeypatch: pytest.MonkeyPa
     original = objective_module.PathObjective.evaluate
 
     def blind(self: objective_module.PathObjective, x: np.ndarray,
-              count_limits: np.ndarray | None = None) -> objective_module.PathEvaluation:
-        seen = original(self, x, count_limits)
+              *limits: np.ndarray | float) -> objective_module.PathEvaluation:
+        seen = original(self, x, *limits)
         return objective_module.PathEvaluation(seen.length, seen.cost,
                                                np.zeros_like(seen.n_obstacles))
 
@@ -421,10 +421,10 @@ def test_trial_values_cut_short_change_no_plan(monkeypatch: pytest.MonkeyPatch) 
     original = objective_module.PathObjective.evaluate
 
     def counting(self: objective_module.PathObjective, x: np.ndarray,
-                 count_limits: np.ndarray | None = None) -> objective_module.PathEvaluation:
-        seen = original(self, x, count_limits)
-        if count_limits is not None:
-            cut.append(int(np.sum(seen.n_obstacles > count_limits)))
+                 *limits: np.ndarray | float) -> objective_module.PathEvaluation:
+        seen = original(self, x, *limits)
+        if seen.cut is not None:
+            cut.append(int(np.sum(seen.cut)))
         return seen
 
     monkeypatch.setattr(objective_module.PathObjective, 'evaluate', counting)
