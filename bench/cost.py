@@ -33,7 +33,16 @@ no worse than the 8-connected baseline, the share collision-free; and the planni
 w > 0 against w = 0 on the same queries.  A figure of one query at w = 0, 1, 4 goes to
 docs/results/cost_figures/ (the README's).
 
-    python bench/cost.py [--queries N] [--quick] [--out docs/results]
+Section ``large``: the speed figure on large maps, bench/memory.py's generated warehouse
+(0.03 m cells, inflation 0.2 m, a grey cost decaying over 0.6 m from the walls, values up
+to 56) at ``--large-sizes`` n x n cells, ``--large-queries`` seeded random queries in one
+free region (bench/planning.py's sampler) planned at w = 0 and w = 4: CPU time
+(``time.process_time``, the planner's threads included; the least of ``--large-repeats``
+runs, each query's w = 0 and w = 4 plans interleaved in one process) and wall time, their
+ratio over the queries, waypoints, iterations and J.  ``--sections large`` runs it alone
+(and keeps the other figures of an existing cost.json).
+
+    python bench/cost.py [--queries N] [--quick] [--sections maps large] [--out docs/results]
 """
 
 from __future__ import annotations
@@ -44,6 +53,8 @@ import math
 import os
 from pathlib import Path
 import sys
+import tempfile
+import time
 from typing import Any
 
 from igwo_planner import mapfile
@@ -300,6 +311,9 @@ def ratio_figure(rows: list[dict[str, Any]], out: Path) -> None:
 
 def markdown(result: dict[str, Any]) -> str:
     """Return docs/results/cost.md."""
+    if 'summary' not in result:  # the large section alone
+        return '\n'.join(['# Cost-aware planning: large maps', *large_markdown(
+            result['large']), ''])
     lines = ['# Cost-aware planning on Nav2-style inflation costmaps', '',
              f'`{result["command"]}`; machine load (1-min average) {result["load"]:.1f} on '
              f'{os.cpu_count()} cores.', '',
@@ -316,8 +330,90 @@ def markdown(result: dict[str, Any]) -> str:
                      f'| {100 * s["collision_free"]:.0f} % | {s["time_ratio"]:.2f} | '
                      f'{s["median_time_s"]:.3f} |')
     lines += ['', '![ratio distribution and time per query](cost_figures/ratios.png)', '',
-              '![one query at w = 0, 1, 4](cost_figures/query.png)', '']
-    return '\n'.join(lines)
+              '![one query at w = 0, 1, 4](cost_figures/query.png)']
+    if 'large' in result:
+        lines += large_markdown(result['large'])
+    return '\n'.join([*lines, ''])
+
+
+#: The weight of the ``large`` section's cost-aware plans.
+LARGE_WEIGHT = 4.0
+
+
+def bench_large(sizes: list[int], queries: int, repeats: int) -> dict[str, Any]:
+    """Plan seeded queries at w = 0 and LARGE_WEIGHT on each warehouse size (see module)."""
+    from memory import INFLATION, write_map  # bench/memory.py's map, made the same way
+    from planning import _pairs
+
+    out: dict[str, Any] = {'weight': LARGE_WEIGHT, 'repeats': repeats, 'sizes': {}}
+    load = [os.getloadavg()[0]]
+    for size in sizes:
+        with tempfile.TemporaryDirectory(prefix='igwo_cost_') as name:
+            yaml = write_map(size, Path(name))[0]
+            grid = mapfile.load_grid(yaml, inflation_radius=INFLATION)
+        prepare(grid)
+        starts, goals = _pairs(grid, seeding.grid_index(grid).labels, queries,
+                               np.random.default_rng(size))
+        rows = []
+        for k in tqdm(range(queries), desc=f'large {size}', file=sys.stderr, leave=False):
+            row: dict[str, Any] = {'query': k, 'start': starts[k].tolist(),
+                                   'goal': goals[k].tolist()}
+            for weight in (0.0, LARGE_WEIGHT):
+                cpu, wall = math.inf, math.inf
+                for _ in range(repeats):
+                    started = time.process_time()
+                    result = plan(grid, starts[k], goals[k],
+                                  PlanConfig(seed=k, cost_weight=weight, max_planning_time=0))
+                    cpu = min(cpu, time.process_time() - started)
+                    wall = min(wall, result.time_s)
+                key = 'w0' if weight == 0 else 'w'
+                row.update({f'cpu_{key}_s': cpu, f'time_{key}_s': wall,
+                            f'waypoints_{key}': result.waypoints,
+                            f'iterations_{key}': result.iterations,
+                            f'cost_{key}': result.cost, f'length_{key}': result.length,
+                            f'feasible_{key}': bool(result.feasible)})
+                if weight == 0:
+                    row['j_of_w0_path'] = PathCost(grid, LARGE_WEIGHT).polyline(result.path)
+            rows.append(row)
+            load.append(os.getloadavg()[0])
+        ratios = [r['cpu_w_s'] / r['cpu_w0_s'] for r in rows]
+        out['sizes'][str(size)] = {
+            'queries': queries, 'rows': rows,
+            'cpu_ratio': sum(r['cpu_w_s'] for r in rows) / sum(r['cpu_w0_s'] for r in rows),
+            'wall_ratio': sum(r['time_w_s'] for r in rows) / sum(r['time_w0_s'] for r in rows),
+            'cpu_ratio_per_query': {'median': _percentile(ratios, 50), 'max': max(ratios)},
+            'j_over_j_of_w0_path': _percentile([r['cost_w'] / r['j_of_w0_path']
+                                                for r in rows], 50),
+            'all_feasible': all(r['feasible_w0'] and r['feasible_w'] for r in rows)}
+    out['load'] = {'min': min(load), 'max': max(load)}
+    return out
+
+
+def large_markdown(large: dict[str, Any]) -> list[str]:
+    """Return the markdown lines of the ``large`` section."""
+    lines = ['', f'## Large maps: time at w = {large["weight"]:g} against w = 0', '',
+             "bench/memory.py's warehouse at 0.03 m (inflation 0.2 m, grey cost near the "
+             'walls), seeded random queries, each planned at w = 0 and w = '
+             f'{large["weight"]:g} in one process (least of {large["repeats"]} runs); CPU '
+             "time counts the planner's threads.  1-min load average "
+             f'{large["load"]["min"]:.1f}-{large["load"]["max"]:.1f} on {os.cpu_count()} '
+             'cores.  Target: time(w > 0) <= 2 x time(w = 0).', '',
+             '| cells | queries | CPU w / w=0 (sum) | per query: median, max | wall w / w=0 '
+             '| median CPU w=0 / w (s) | median waypoints w=0 / w | median iterations '
+             'w=0 / w | J / J of the w = 0 path (median) |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for size, s in large['sizes'].items():
+        def median(key: str, rows: list[dict[str, Any]] = s['rows']) -> float:
+            return _percentile([r[key] for r in rows], 50)
+
+        per = s['cpu_ratio_per_query']
+        lines.append(
+            f'| {size}^2 | {s["queries"]} | {s["cpu_ratio"]:.2f} | {per["median"]:.2f}, '
+            f'{per["max"]:.2f} | {s["wall_ratio"]:.2f} | {median("cpu_w0_s"):.3f} / '
+            f'{median("cpu_w_s"):.3f} | {median("waypoints_w0"):.0f} / '
+            f'{median("waypoints_w"):.0f} | {median("iterations_w0"):.0f} / '
+            f'{median("iterations_w"):.0f} | {s["j_over_j_of_w0_path"]:.4f} |')
+    return [*lines, '', f'(`{large["command"]}`)']
 
 
 def main() -> int:
@@ -326,31 +422,52 @@ def main() -> int:
     parser.add_argument('--queries', type=int, default=12,
                         help='queries per map (default 12; each planned at w = 0, 1, 4)')
     parser.add_argument('--quick', action='store_true',
-                        help='3 queries per map: a smoke run, not a result')
+                        help='3 queries per map (2 per large size): a smoke run, not a result')
+    parser.add_argument('--sections', nargs='+', default=['maps', 'large'],
+                        choices=['maps', 'large'],
+                        help="'maps': quality and time on the costmaps; 'large': the time "
+                             'on large warehouses (default both); a section not run keeps '
+                             'its figures from an existing cost.json')
+    parser.add_argument('--large-sizes', type=int, nargs='+', default=[2000, 4000],
+                        help='map sides n (cells) of the large section (default 2000 4000)')
+    parser.add_argument('--large-queries', type=int, default=6,
+                        help='queries per large map (default 6)')
+    parser.add_argument('--large-repeats', type=int, default=2,
+                        help='runs of each large plan, the least time kept (default 2)')
     parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'results',
                         help='where cost.md, cost_figures/ and bench/cost.json go')
     args = parser.parse_args()
     count = 3 if args.quick else args.queries
-    grids = cost_maps()
-    rows: list[dict[str, Any]] = []
-    for k, (name, grid) in enumerate(grids.items()):
-        rows += bench_map(name, grid, count, seed=k)['rows']
-    groups = {'all': rows, 'nav2': [r for r in rows if r['map'] in ('depot', 'tb3_sandbox')],
-              'paper': [r for r in rows if r['map'].startswith('map')]}
-    result = {'command': 'python bench/cost.py ' + ' '.join(sys.argv[1:]),
-              'load': os.getloadavg()[0], 'targets': TARGETS,
-              'summary': {f'{g}@{w:g}': summary([r for r in group if r['weight'] == w])
-                          for g, group in groups.items() for w in WEIGHTS},
-              'rows': rows}
-    result['summary']['all@1,4'] = summary(rows)
+    path = args.out / 'bench' / 'cost.json'
+    result = json.loads(path.read_text()) if path.exists() else {}
+    result['targets'] = TARGETS
+    if 'maps' in args.sections:
+        grids = cost_maps()
+        rows: list[dict[str, Any]] = []
+        for k, (name, grid) in enumerate(grids.items()):
+            rows += bench_map(name, grid, count, seed=k)['rows']
+        groups = {'all': rows,
+                  'nav2': [r for r in rows if r['map'] in ('depot', 'tb3_sandbox')],
+                  'paper': [r for r in rows if r['map'].startswith('map')]}
+        result.update({
+            'command': 'python bench/cost.py ' + ' '.join(sys.argv[1:]),
+            'load': os.getloadavg()[0],
+            'summary': {f'{g}@{w:g}': summary([r for r in group if r['weight'] == w])
+                        for g, group in groups.items() for w in WEIGHTS},
+            'rows': rows})
+        result['summary']['all@1,4'] = summary(rows)
+        (args.out / 'cost_figures').mkdir(parents=True, exist_ok=True)
+        ratio_figure(rows, args.out / 'cost_figures' / 'ratios.png')
+        depot = grids['depot']
+        start, goal = sample_queries(depot, 1, seed=0)[0]
+        figure(depot, start, goal, args.out / 'cost_figures' / 'query.png',
+               'depot with Nav2 inflation costs: the same query at w = 0, 1, 4')
+    if 'large' in args.sections:
+        result['large'] = bench_large(args.large_sizes, 2 if args.quick else
+                                      args.large_queries, args.large_repeats)
+        result['large']['command'] = 'python bench/cost.py ' + ' '.join(sys.argv[1:])
     (args.out / 'bench').mkdir(parents=True, exist_ok=True)
-    (args.out / 'cost_figures').mkdir(parents=True, exist_ok=True)
-    (args.out / 'bench' / 'cost.json').write_text(json.dumps(result, indent=1) + '\n')
-    ratio_figure(rows, args.out / 'cost_figures' / 'ratios.png')
-    depot = grids['depot']
-    start, goal = sample_queries(depot, 1, seed=0)[0]
-    figure(depot, start, goal, args.out / 'cost_figures' / 'query.png',
-           'depot with Nav2 inflation costs: the same query at w = 0, 1, 4')
+    path.write_text(json.dumps(result, indent=1) + '\n')
     (args.out / 'cost.md').write_text(markdown(result))
     print(markdown(result))
     return 0

@@ -126,10 +126,12 @@ class PlanConfig:
         keeps shaving hundred-thousandths of J off it for hundreds of iterations (depot and
         tb3_sandbox with Nav2 inflation costs: within 1e-4 of the final J after 0-130
         iterations, within 1e-5 only after 35-180), which tripled the plan time for
-        nothing a path shows.  Default 3e-4: on bench/cost.py's maps (36 queries, w = 1
-        and 4) 1.72 x the w = 0 time against 1.97 x with 1e-4, J within 3e-6 (median) and
-        8e-4 (worst) of it.  0 keeps the absolute tolerance alone.  w = 0 plans do not use
-        it.
+        nothing a path shows.  Default 1e-3: on bench/cost.py's large warehouses (4000 x
+        4000 at 0.03 m, w = 4) 1.74 x the w = 0 CPU time against 2.28 x with 3e-4 (137
+        iterations instead of 74 on one query), and on its costmaps (144 queries, w = 1
+        and 4) the same ratio to the Dijkstras (median 0.9745, p90 0.9965, worst 0.9992),
+        J within 9e-6 (median), 3e-4 (p90) and 1e-2 (worst) of 3e-4's.  0 keeps the
+        absolute tolerance alone.  w = 0 plans do not use it.
     search_region
         Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
         the bounding box, clipped to the map and grown by two cells, of the ellipse with
@@ -179,7 +181,7 @@ class PlanConfig:
     seed_refine: int = 4
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
-    stall_relative: float = 3e-4
+    stall_relative: float = 1e-3
     search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
     seed_pull_tolerance: float = 1e-3
