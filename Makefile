@@ -42,6 +42,7 @@ $(WHEELS): requirements.txt requirements-dev.txt constraints.txt
 # One interface package: $* is its name; its definitions and build files are its sources.
 .SECONDEXPANSION:
 $(INTERFACE_STAMPS): $(VENV)/.stamp-%: $(WHEELS) \
+		interfaces/wheel_include_dirs.cmake \
 		$$(wildcard interfaces/$$*/CMakeLists.txt interfaces/$$*/package.xml interfaces/$$*/*/*)
 	@missing=$$(for tool in cmake cc c++; do command -v $$tool > /dev/null || printf ' %s' $$tool; \
 		done; $(BIN)/python -c "import os, sysconfig; os.path.isfile(os.path.join(\
