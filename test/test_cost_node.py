@@ -12,7 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The planner node plans by J on a costmap: cost_weight set at runtime, J in diagnostics."""
+"""
+The planner node plans by J on a costmap: cost_weight set at runtime, J reported.
+
+J goes into /diagnostics, the log line, and beside every plan_progress Path on
+plan_progress_cost under the Path's own header.
+"""
 
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert
 from igwo_planner.ros.planner_node import DIAGNOSTICS_QOS, MAP_QOS
 from igwo_planner.testing.messages import pose
-from nav_msgs.msg import OccupancyGrid
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
@@ -63,6 +68,29 @@ def found_after(diagnostics: list[DiagnosticArray], plan: int) -> dict[str, str]
     return {}
 
 
+def stamp_of(msg: PathMsg | DiagnosticArray) -> tuple[int, int]:
+    return msg.header.stamp.sec, msg.header.stamp.nanosec
+
+
+def assert_progress_carries_j(client: Probe, progress: list[PathMsg],
+                              progress_cost: list[DiagnosticArray], cost: PathCost) -> None:
+    """Each plan_progress_cost message matches a progress Path by header and holds its J."""
+    def matched() -> list[tuple[PathMsg, dict[str, str]]]:
+        paths = {stamp_of(m): m for m in list(progress)}
+        return [(paths[stamp_of(a)], {v.key: v.value for v in a.status[0].values})
+                for a in list(progress_cost) if stamp_of(a) in paths]
+    pairs = client.wait_for(matched, 5.0, 'a plan_progress Path and its J')
+    aware = [(convert.path_to_array(path), values) for path, values in pairs
+             if float(values['cost']) > float(values['length']) + 1e-3]
+    assert aware, 'no progress of the cost-aware plan (J above the length)'
+    for path, values in aware:
+        assert float(values['cost']) == pytest.approx(cost.polyline(path), abs=2e-3)
+        assert float(values['length']) == pytest.approx(path_length(path), abs=2e-3)
+        assert int(values['waypoints']) == len(path)
+    assert all(a.status[0].name == '/igwo_planner: plan_progress' for a in progress_cost)
+    assert all(a.header.frame_id == 'map' for a in progress_cost)
+
+
 def test_cost_weight_set_at_runtime_plans_by_j_and_reports_it(
         probe: Probe, planners: Planners) -> None:  # noqa: F811 (the imported fixtures)
     msg = costmap()
@@ -70,7 +98,9 @@ def test_cost_weight_set_at_runtime_plans_by_j_and_reports_it(
     map_pub = probe.publisher(OccupancyGrid, 'map', MAP_QOS)
     map_pub.publish(msg)
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
-    process = planners.start(params={'occupied_threshold': 99})
+    progress = probe.collect(PathMsg, 'plan_progress')
+    progress_cost = probe.collect(DiagnosticArray, 'plan_progress_cost')
+    process = planners.start(params={'occupied_threshold': 99, 'progress_period': 0.0})
     wait_for_planner(probe, planners)
     [shortest] = probe.wait_for(lambda: first_plan(probe, START, GOAL), STARTUP_S,
                                 'a plan on the costmap')
@@ -92,6 +122,7 @@ def test_cost_weight_set_at_runtime_plans_by_j_and_reports_it(
     assert float(second['cost']) == pytest.approx(cost.polyline(aware), abs=2e-3)
     assert float(second['length']) == pytest.approx(path_length(aware), abs=2e-3)
     assert float(second['cost']) > float(second['length']) + 1.0  # J, not the length
+    assert_progress_carries_j(probe, progress, progress_cost, cost)
     refused = probe.call(SetParameters, '/igwo_planner/set_parameters', SetParameters.Request(
         parameters=[ParameterMsg(name='cost_weight', value=ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0))])).results

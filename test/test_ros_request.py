@@ -21,6 +21,8 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision
+from igwo_planner.path_cost import PathCost
+from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert, request
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.parameters import grid_options, PARAMETERS
@@ -60,7 +62,7 @@ def run(goal: PoseStamped, start: Any = START, tolerance: float = 0.0,
         snap: MapSnapshot | None = None, to_frame: Any = no_transforms,
         **values: Any) -> Outcome:
     return attempt(goal, start, tolerance, snap or snapshot(), {**VALUES, **values},
-                   cancel=lambda: False, progress=lambda path: None, to_frame=to_frame)
+                   cancel=lambda: False, progress=lambda path, cost: None, to_frame=to_frame)
 
 
 def test_a_topic_goal_is_planned_around_the_wall() -> None:
@@ -81,7 +83,7 @@ def test_a_service_request_brings_its_own_start_message() -> None:
 
 
 def test_without_a_map_or_a_start_the_request_waits() -> None:
-    no_map = attempt(pose(9.0, 1.0), START, 0.0, None, VALUES, lambda: False, lambda p: None)
+    no_map = attempt(pose(9.0, 1.0), START, 0.0, None, VALUES, lambda: False, lambda p, j: None)
     assert (no_map.reason, no_map.message, no_map.waiting) == (
         'NO_MAP', 'no map received yet', True)
     assert not no_map.found and no_map.goal == 'goal=(?)'
@@ -152,12 +154,31 @@ def test_tolerance_moves_an_occupied_goal_to_free_space() -> None:
 
 def test_cancel_and_progress_reach_the_core() -> None:
     outcome = attempt(pose(9.0, 1.0), START, 0.0, snapshot(), VALUES, cancel=lambda: True,
-                      progress=lambda path: None)
+                      progress=lambda path, cost: None)
     assert (outcome.reason, outcome.canceled, outcome.input_error) == ('CANCELED', True, False)
-    seen: list[np.ndarray] = []
+    seen: list[tuple[np.ndarray, float]] = []
     assert attempt(pose(9.0, 1.0), START, 0.0, snapshot(), VALUES, cancel=lambda: False,
-                   progress=seen.append).found
-    assert seen and all(p.shape[1] == 2 for p in seen)
+                   progress=lambda path, cost: seen.append((path, cost))).found
+    assert seen and all(p.shape[1] == 2 for p, _ in seen)
+    assert all(cost == pytest.approx(path_length(p), abs=1e-9) for p, cost in seen)
+
+
+def test_progress_reports_the_j_of_each_path_on_the_plans_grid() -> None:
+    data = np.zeros((20, 20), dtype=np.int8)
+    data[:14, 9:11] = 100
+    data[14:, 9:11] = 40   # the gap every path takes costs 40: J > L on every path
+    snap = MapSnapshot(convert.occupancy_grid_args(
+        convert.occupancy_grid_msg(data.reshape(-1), 20, 20, 0.5)), 'map', None)
+    seen: list[tuple[np.ndarray, float]] = []
+    outcome = attempt(pose(9.0, 1.0), START, 0.0, snap, {**VALUES, 'cost_weight': 4.0},
+                      cancel=lambda: False,
+                      progress=lambda path, cost: seen.append((path, cost)))
+    assert outcome.found and seen
+    cost = PathCost(snap.grid(grid_options(VALUES)), 4.0)
+    for path, reported in seen:
+        assert reported == pytest.approx(cost.polyline(path), rel=1e-12)
+        assert reported > path_length(path) + 0.5
+    assert seen[-1][1] >= outcome.cost - 1e-9   # the result is no worse than its progress
 
 
 def test_the_log_line_says_what_happened() -> None:
@@ -183,20 +204,21 @@ def test_progress_is_throttled_to_one_path_per_period_and_stops_on_cancel(
     monkeypatch.setattr(request, 'time', SimpleNamespace(monotonic=lambda: now[0]))
     sent: list[int] = []
     canceled = [False]
-    progress = throttled(lambda path: sent.append(len(path)), 0.5, lambda: canceled[0])
-    progress(np.zeros((1, 2)))  # the first improvement goes out at once
+    progress = throttled(lambda path, cost: sent.append(len(path)), 0.5,
+                         lambda: canceled[0])
+    progress(np.zeros((1, 2)), 0.0)  # the first improvement goes out at once
     now[0] += 0.375
-    progress(np.zeros((2, 2)))
+    progress(np.zeros((2, 2)), 0.0)
     assert sent == [1]
     now[0] += 0.125           # one period after the last one sent
-    progress(np.zeros((3, 2)))
+    progress(np.zeros((3, 2)), 0.0)
     assert sent == [1, 3]
     now[0] += 5.0
     canceled[0] = True
-    progress(np.zeros((4, 2)))
+    progress(np.zeros((4, 2)), 0.0)
     assert sent == [1, 3]
     every: list[int] = []
-    unthrottled = throttled(lambda path: every.append(len(path)), 0.0, lambda: False)
+    unthrottled = throttled(lambda path, cost: every.append(len(path)), 0.0, lambda: False)
     for k in range(5):
-        unthrottled(np.zeros((k, 2)))
+        unthrottled(np.zeros((k, 2)), 0.0)
     assert every == [0, 1, 2, 3, 4]

@@ -20,13 +20,19 @@ input (malformed map, bad pose, a configuration the core refuses) is an ERROR, a
 did not succeed (no path, timeout) a WARN, a path OK. The status keeps the last plan's
 values until the next plan, so a monitor polling ``/diagnostics`` after a refusal still sees
 what the last plan did, and it counts the plans finished.
+
+:func:`progress_cost` is the companion of a ``plan_progress`` Path: a nav_msgs/Path has no
+field for the path's J, so its length and J go out beside it as a DiagnosticArray (the
+standard message with a header and named values) under the Path's own header, which a
+subscriber matches the two by.
 """
 
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from igwo_planner.ros.request import Outcome
 from igwo_planner.ros.status import NodeStatus
+from std_msgs.msg import Header
 
 
 class Status(NodeStatus):
@@ -71,3 +77,19 @@ class Status(NodeStatus):
 
     def _current(self) -> DiagnosticStatus:
         return self._status
+
+
+def progress_cost(node: str, header: Header, length: float, cost: float,
+                  waypoints: int) -> DiagnosticArray:
+    """
+    Return the companion of the plan_progress Path stamped `header`: its length and J.
+
+    One OK status named '<node>: plan_progress' (`node` the fully qualified name, as the
+    node's /diagnostics status) with the values ``length`` and ``cost`` (metres, 3
+    decimals, as in /diagnostics) and ``waypoints``.
+    """
+    values = {'length': f'{length:.3f}', 'cost': f'{cost:.3f}', 'waypoints': str(waypoints)}
+    status = DiagnosticStatus(
+        level=DiagnosticStatus.OK, name=f'{node}: plan_progress', hardware_id=node,
+        message='best path so far', values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    return DiagnosticArray(header=header, status=[status])

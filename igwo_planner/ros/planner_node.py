@@ -50,8 +50,9 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert, parameter_table, parameters
-from igwo_planner.ros.diagnostics import Status
+from igwo_planner.ros.diagnostics import progress_cost, Status
 from igwo_planner.ros.inputs import DIAGNOSTICS_PERIOD, PlannerInputs
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.nav2_actions import Nav2Server
@@ -107,6 +108,9 @@ class PlannerBase(PlannerInputs):
         self._progress_pub = self.create_publisher(
             Path, 'plan_progress', PATH_QOS,
             event_callbacks=publisher_events(log, 'plan_progress'))
+        self._progress_cost_pub = self.create_publisher(
+            DiagnosticArray, 'plan_progress_cost', PATH_QOS,
+            event_callbacks=publisher_events(log, 'plan_progress_cost'))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         for msg_type, topic, callback, group in (
                 (OccupancyGrid, 'map', self._on_map, map_group),
@@ -225,10 +229,18 @@ class PlannerBase(PlannerInputs):
 
     def plan_leg(self, job: Job, goal: PoseStamped, start: Start | PoseStamped | Outcome,
                  snapshot: MapSnapshot | None, params: dict[str, Any]) -> Outcome:
-        """Plan `goal` from `start` for `job`: canceled with it, progress on plan_progress."""
-        def publish_progress(path: np.ndarray) -> None:
-            self._safe_publish(self._progress_pub,
-                               self.path_message(path, snapshot, goal.pose.orientation))
+        """
+        Plan `goal` from `start` for `job`: canceled with it, progress on plan_progress.
+
+        Each progress Path is followed by its length and J on plan_progress_cost, under the
+        Path's header.
+        """
+        def publish_progress(path: np.ndarray, cost: float) -> None:
+            msg = self.path_message(path, snapshot, goal.pose.orientation)
+            if self._safe_publish(self._progress_pub, msg):
+                self._safe_publish(self._progress_cost_pub, progress_cost(
+                    self.get_fully_qualified_name(), msg.header, path_length(path), cost,
+                    len(path)))
         canceled = functools.partial(self.jobs.canceled, job)
         return attempt(goal, start, job.tolerance, snapshot, params, canceled,
                        throttled(publish_progress, params['progress_period'], canceled),

@@ -38,6 +38,7 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from igwo_planner.grid import InvalidMapError
+from igwo_planner.path_cost import PathCost
 from igwo_planner.planning import plan, PlanResult, Reason
 from igwo_planner.ros import convert, parameters
 from igwo_planner.ros.map_snapshot import MapSnapshot
@@ -141,8 +142,12 @@ class Outcome:
         return line
 
 
-def throttled(send: Callable[[np.ndarray], Any], period: float,
-              canceled: Callable[[], bool]) -> Callable[[np.ndarray], None]:
+# A plan's progress: the best feasible path so far and its J (the length at cost_weight 0).
+Progress = Callable[[np.ndarray, float], None]
+
+
+def throttled(send: Callable[[np.ndarray, float], Any], period: float,
+              canceled: Callable[[], bool]) -> Progress:
     """
     Return a progress callback that sends an improved path at most once per `period` s.
 
@@ -151,19 +156,18 @@ def throttled(send: Callable[[np.ndarray], Any], period: float,
     """
     last = [-math.inf]
 
-    def progress(path: np.ndarray) -> None:
+    def progress(path: np.ndarray, cost: float) -> None:
         now = time.monotonic()
         if canceled() or now - last[0] < period:
             return
         last[0] = now
-        send(path)
+        send(path, cost)
     return progress
 
 
 def attempt(goal: PoseStamped, start: Start | PoseStamped | Outcome, tolerance: float,
             snapshot: MapSnapshot | None, values: dict[str, Any], cancel: Callable[[], bool],
-            progress: Callable[[np.ndarray], None],
-            to_frame: ToFrame = no_transforms) -> Outcome:
+            progress: Progress, to_frame: ToFrame = no_transforms) -> Outcome:
     """
     Plan from `start` to `goal` on `snapshot` with parameter `values`; refusals are Outcomes.
 
@@ -174,6 +178,7 @@ def attempt(goal: PoseStamped, start: Start | PoseStamped | Outcome, tolerance: 
     first problem found is reported, in this order: no map (NO_MAP), no start, the goal
     (INVALID_POSE), its transform (TF_ERROR), the start, its transform, the tolerance, the
     Grid for the grid parameters (INVALID_MAP), the PlanConfig (INVALID_CONFIG).
+    `progress` gets each improved path with its J on the plan's own grid.
     """
     if snapshot is None:
         return Outcome('NO_MAP', 'no map received yet')
@@ -200,7 +205,9 @@ def attempt(goal: PoseStamped, start: Start | PoseStamped | Outcome, tolerance: 
     except InvalidMapError as exc:
         return Outcome(Reason.INVALID_MAP.value, str(exc), goal_xy)
     try:
-        config = parameters.plan_config(values, tolerance, cancel, progress)
+        cost = PathCost(grid, values['cost_weight'], values['unknown_cost'])
+        config = parameters.plan_config(values, tolerance, cancel,
+                                        lambda path: progress(path, cost.polyline(path)))
     except ValueError as exc:  # parameters the validation let through
         return Outcome('INVALID_CONFIG', str(exc), goal_xy)
     return Outcome.from_result(plan(grid, start_xy, goal_xy, config), goal_xy)
