@@ -15,6 +15,7 @@
     seed: -1                    # -1 = a fresh random seed per plan
     seed_neighbours: 32         # seed grid search: 8-, 16- or 32-connected
     seed_tighten: 20            # elastic-band passes onto obstacle corners; 0 = off
+    seed_refine: 4              # seed search splits cells k x k on small maps; 1 = off
     stall_iterations: 40        # stop after this many iterations without gain; 0 = all
     occupied_threshold: 65      # occupancy >= this is an obstacle (map_server's 0.65)
     unknown_is_occupied: true   # unknown (-1) cells are obstacles

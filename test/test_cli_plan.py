@@ -150,6 +150,23 @@ def test_no_path_exits_1(tmp_path: Path) -> None:
     assert json.loads(proc.stdout)['reason'] == 'GOAL_OUTSIDE_MAP'
 
 
+def test_seed_refine_splits_the_cells_of_a_small_map(tmp_path: Path) -> None:
+    """On this fresh paper-like map the whole-cell seed takes the side 3 % longer."""
+    generated = paper_maps.generate(5175)
+    path = paper_maps.write_map_server(generated, tmp_path)
+    query = (path, '--start', *map(str, generated.start), '--goal', *map(str, generated.goal),
+             *POINT, '--seed', '1', '--json')
+    lengths = {}
+    for refine in ('default', '4', '1'):
+        proc = _run(*query, *(() if refine == 'default' else ('--seed-refine', refine)))
+        assert proc.returncode == 0, proc.stderr
+        lengths[refine] = json.loads(proc.stdout)['length']
+    optimum = generated.shortest()[0]
+    assert lengths['default'] == lengths['4'] < optimum * 1.001
+    assert lengths['1'] > optimum * 1.02
+    assert 'must be 1..256, got 0' in _one_line_error(_run(*query[:-1], '--seed-refine', '0'))
+
+
 @pytest.mark.parametrize(('args', 'needle'), [
     (('--start', 'a', '1', '--goal', '1', '1'), 'not a number'),
     (('--start', 'nan', '1', '--goal', '1', '1'), 'not a finite number'),

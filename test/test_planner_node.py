@@ -37,7 +37,10 @@ from conftest import executable, ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner import collision
+from igwo_planner.experiments import paper_maps
+from igwo_planner.experiments.paper_maps import SIZE
 from igwo_planner.grid import Grid
+from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.planner_node import (
@@ -497,6 +500,34 @@ def test_executor_stays_responsive_while_a_long_plan_runs_and_sigterm_ends_it(
     assert process.stop(signal.SIGTERM) == 0
     assert time.monotonic() - began < 5.0
     assert 'Traceback' not in process.log()
+
+
+def set_parameter(probe: Probe, name: str, value: int) -> Any:
+    """Set an integer parameter of /igwo_planner; return the SetParametersResult."""
+    return probe.call(SetParameters, '/igwo_planner/set_parameters', SetParameters.Request(
+        parameters=[ParameterMsg(name=name, value=ParameterValue(
+            type=ParameterType.PARAMETER_INTEGER, integer_value=value))])).results[0]
+
+
+def test_seed_refine_set_at_runtime_splits_the_cells_of_a_small_map(
+        probe: Probe, planners: Planners) -> None:
+    # A fresh paper-like map on which the whole-cell seed takes the side 3 % longer.
+    generated = paper_maps.generate(5175)
+    msg = convert.occupancy_grid_msg(np.where(generated.occupied, 100, 0).astype(
+        np.int8).reshape(-1), SIZE, SIZE, generated.resolution)
+    probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(msg)
+    planners.start(params={'inflation_radius': 0.0})
+    wait_for_planner(probe, planners)
+    start, goal = generated.start, generated.goal
+    [split] = probe.wait_for(lambda: first_plan(probe, start, goal), STARTUP_S, 'a plan')
+    optimum = generated.shortest()[0]
+    assert_good_path(split, start, goal, generated.grid())
+    assert path_length(split) < optimum * 1.001
+    assert not set_parameter(probe, 'seed_refine', 0).successful   # out of range
+    assert set_parameter(probe, 'seed_refine', 1).successful
+    whole = probe.make_plan(pose(*start), pose(*goal))
+    assert_good_path(whole, start, goal, generated.grid())
+    assert path_length(whole) > optimum * 1.02
 
 
 def test_parameter_defaults_match_config_file() -> None:

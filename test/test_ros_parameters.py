@@ -104,14 +104,17 @@ def test_plan_config_maps_the_values_and_a_negative_seed_to_a_fresh_one() -> Non
         pass
     config = parameters.plan_config(DEFAULTS, 0.5, cancel, progress)
     for name in ('algorithm', 'agents', 'iterations', 'waypoints', 'objective', 'penalty',
-                 'max_planning_time', 'path_resolution', 'seed_tighten', 'stall_iterations',
-                 'cost_weight', 'unknown_cost'):
+                 'max_planning_time', 'path_resolution', 'seed_tighten', 'seed_refine',
+                 'stall_iterations', 'cost_weight', 'unknown_cost'):
         assert getattr(config, name) == DEFAULTS[name], name
     assert config.seed_neighbours == (DEFAULTS['seed_neighbours'],)
-    # the node's defaults are the library's (issue 12 part 3's seeding and stall rule)
+    # the node's defaults are the library's (the seeding and the stall rule)
     library = PlanConfig()
-    assert (config.seed_neighbours, config.seed_tighten, config.stall_iterations) == (
-        library.seed_neighbours, library.seed_tighten, library.stall_iterations)
+    assert (config.seed_neighbours, config.seed_tighten, config.seed_refine,
+            config.stall_iterations) == (library.seed_neighbours, library.seed_tighten,
+                                         library.seed_refine, library.stall_iterations)
+    assert parameters.plan_config({**DEFAULTS, 'seed_refine': 1}, 0.0, cancel,
+                                  progress).seed_refine == 1
     assert DEFAULTS['seed'] < 0 and config.seed is None
     assert (config.goal_tolerance, config.cancel, config.progress) == (0.5, cancel, progress)
     assert parameters.plan_config({**DEFAULTS, 'seed': 0}, 0.0, cancel, progress).seed == 0

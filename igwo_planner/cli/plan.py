@@ -37,11 +37,12 @@ from typing import Any, ClassVar
 
 from igwo_planner import mapfile
 from igwo_planner.cli.arguments import (
-    add_grid_options, BadInputError, emit, finite, non_negative, non_negative_int,
+    add_grid_options, BadInputError, emit, finite, int_in, non_negative, non_negative_int,
     output_file, Parser, positive_int, run_command)
 from igwo_planner.grid import Grid, InvalidMapError, UNKNOWN_VALUE_MIN
 from igwo_planner.planning import plan, PlanConfig
-from igwo_planner.planning.config import SEED_NEIGHBOURS
+from igwo_planner.planning.config import SEED_NEIGHBOURS, SEED_REFINE_MAX
+from igwo_planner.planning.seeding import REFINED_MAX_CELLS
 import numpy as np
 
 ALGORITHMS = ('igwo', 'gwo', 'pso', 'woa')
@@ -108,6 +109,14 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar='PASSES',
                    help='elastic-band passes that pull the seed onto the obstacle corners; '
                         f'0 = off (default {library.seed_tighten})')
+    p.add_argument('--seed-refine', type=int_in(1, SEED_REFINE_MAX),
+                   default=library.seed_refine, metavar='K',
+                   help="split each cell into at most K x K sub-cells for the seed's grid "
+                        'search, K as large as keeps the split grid within '
+                        f'{REFINED_MAX_CELLS} cells (so only small maps are split: the seed '
+                        'then comes within 1/(2K) of a cell of the obstacle corners and takes '
+                        'the shorter side of a narrow passage); 1 = whole cells, '
+                        f'1..{SEED_REFINE_MAX} (default {library.seed_refine})')
     p.add_argument('--objective', choices=OBJECTIVES, default='default',
                    help='default: length plus a penalty that never ranks a colliding path '
                         'above a collision-free one; paper: Eq. (11) literally (length, or '
@@ -279,7 +288,7 @@ def run(args: argparse.Namespace) -> int:
                             max_planning_time=args.max_time,
                             stall_iterations=args.stall_iterations,
                             seed_neighbours=(args.seed_neighbours,),
-                            seed_tighten=args.seed_tighten)
+                            seed_tighten=args.seed_tighten, seed_refine=args.seed_refine)
     except ValueError as exc:   # e.g. fewer agents than the algorithm needs
         raise BadInputError(str(exc)) from None
     data, grid = _load_grid(args)  # after every check that needs no map

@@ -29,6 +29,7 @@ from typing import Any
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.path_cost import validate_cost_settings
+from igwo_planner.planning.seeding import REFINED_MAX_CELLS
 import numpy as np
 
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
@@ -38,6 +39,9 @@ INIT_MODES = ('grid', 'random')
 SEED_NEIGHBOURS = (8, 16, 32)
 #: Values of :attr:`PlanConfig.search_region`.
 SEARCH_REGIONS = ('informed', 'map')
+#: The largest split :attr:`PlanConfig.seed_refine` can take effect with: the one a
+#: single-cell map gets (a larger value splits no map further).
+SEED_REFINE_MAX = math.isqrt(REFINED_MAX_CELLS)
 
 
 @dataclass

@@ -35,7 +35,8 @@ from igwo_planner import optim
 from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD, UNKNOWN_IS_OCCUPIED
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
-from igwo_planner.planning.config import SEED_NEIGHBOURS
+from igwo_planner.planning.config import SEED_NEIGHBOURS, SEED_REFINE_MAX
+from igwo_planner.planning.seeding import REFINED_MAX_CELLS
 from igwo_planner.ros.parameter_table import Spec
 import numpy as np
 
@@ -58,6 +59,11 @@ PARAMETERS: dict[str, Spec] = {
                                 'closer to Euclidean, the right side of an obstacle)', (8, 32)),
     'seed_tighten': Spec(20, 'elastic-band passes pulling the seed onto obstacle corners; '
                              '0 = off', (0, 1000)),
+    'seed_refine': Spec(4, "the seed's fine grid search splits each cell into at most k x k "
+                           'sub-cells, k as large as keeps the split grid within '
+                           f'{REFINED_MAX_CELLS} cells (small maps: its path then comes '
+                           'closer to the obstacle corners); 1 = no split',
+                        (1, SEED_REFINE_MAX)),
     'stall_iterations': Spec(40, 'stop once this many iterations gained < 1e-3 cell; 0 = '
                                  'run every iteration', (0, 100000)),
     'occupied_threshold': Spec(OCCUPIED_THRESHOLD, 'cells with occupancy >= this value are '
@@ -143,6 +149,7 @@ def plan_config(values: Mapping[str, Any], tolerance: float, cancel: Callable[[]
         cost_weight=values['cost_weight'], unknown_cost=values['unknown_cost'],
         seed=None if values['seed'] < 0 else values['seed'],
         seed_neighbours=(values['seed_neighbours'],), seed_tighten=values['seed_tighten'],
+        seed_refine=values['seed_refine'],
         stall_iterations=values['stall_iterations'],
         max_planning_time=values['max_planning_time'],
         path_resolution=values['path_resolution'],
