@@ -479,6 +479,35 @@ def test_options_a_command_cannot_apply_are_refused(
                         flag)
 
 
+def _a_good_value(action: argparse.Action) -> list[str]:
+    """Return the words of a value other than the default that the option's type accepts."""
+    if action.nargs == 0:
+        return []
+    for text in ('2', 'udpout:127.0.0.1:14550', 'ab' * 32):
+        try:
+            if action.type(text) != action.default:
+                return [text]
+        except (argparse.ArgumentTypeError, ValueError):
+            pass
+    raise AssertionError(f'no good value for {action.option_strings}')
+
+
+def test_a_fence_written_with_its_origin_refuses_every_link_option(
+        capsys: pytest.CaptureFixture[str], work: Path, tmp_path: Path) -> None:
+    """A fence --out with --origin asks no vehicle: a link option would go unused."""
+    parser = PARSERS[('igwo-mission', 'fence')]
+    [link] = [g for g in parser._action_groups if g.title == 'link']
+    out = tmp_path / 'f.plan'
+    base = [*_base(work, 'igwo-mission', ['fence'])[:-1], str(out)]
+    assert len(link._group_actions) > 10   # the walk found the link options
+    for action in link._group_actions:
+        flag = action.option_strings[0]
+        outcome = _run(capsys, 'igwo-mission', [*base, flag, *_a_good_value(action)])
+        _assert_refused(outcome, 'igwo-mission', 2, flag)
+        assert not out.exists()
+    assert _run(capsys, 'igwo-mission', base).code == 0 and out.exists()
+
+
 def test_a_foreign_report_json_is_one_line(
         capsys: pytest.CaptureFixture[str], work: Path) -> None:
     for content in ('{"protocol": {"runs": 1}, "records": [], "wall_time_s": 0}', '[1, 2]',

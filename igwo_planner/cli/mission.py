@@ -266,7 +266,8 @@ def _add_fence_parser(sub: Any) -> None:
     fence.add_argument('--out', type=Path, metavar='FILE.plan',
                        help='write a QGroundControl .plan with the geoFence section instead '
                             'of uploading (an existing .plan keeps its mission and rally '
-                            'points)')
+                            'points); with --origin no link option applies, and one given is '
+                            'refused')
     _add_json_option(fence)
     _add_link_options(fence, required=False)
 
@@ -447,6 +448,14 @@ def _fence_summary(fence: Fence, seconds: float) -> str:
             f'built in {seconds:.2f} s)')
 
 
+def _link_flags_given(args: argparse.Namespace) -> list[str]:
+    """Return the link options `args` sets to other than their defaults, as flags."""
+    link = argparse.ArgumentParser(add_help=False)
+    _add_link_options(link, required=False)
+    return ['--' + name.replace('_', '-') for name, default in vars(link.parse_args([])).items()
+            if getattr(args, name) != default]
+
+
 def run_fence(args: argparse.Namespace) -> int:
     """Run ``igwo-mission fence``: build, then write ``--out`` or upload and verify."""
     if args.origin_from is not None and args.connection is None:
@@ -455,6 +464,11 @@ def run_fence(args: argparse.Namespace) -> int:
     if args.origin_from is None and (args.out is None) == (args.connection is None):
         raise BadInputError('give exactly one of --connection URL (upload) and --out '
                             'FILE.plan (write)')
+    unused = _link_flags_given(args) if args.origin_from is None and args.out else []
+    if unused:
+        raise BadInputError(f'{", ".join(unused)}: only when a vehicle is asked (--connection '
+                            'to upload, or --origin-from); --out with --origin talks to no '
+                            'vehicle')
     input_file(args.map, '--map')
     if args.out is not None:
         output_file(args.out, '--out')
