@@ -81,6 +81,9 @@ YAW_TOLERANCE = 1e-9
 #: :attr:`Grid.values` at or above this are the negative int8 values: unknown cells.
 UNKNOWN_VALUE_MIN = 128
 
+#: What :meth:`Grid.blocking_cell` finds blocking a point, the worst first.
+BLOCKING_KINDS = ('unknown', 'occupied', 'inflation')
+
 
 class InvalidMapError(ValueError):
     """The map cannot be used: malformed fields, unsupported geometry or bad options."""
@@ -255,6 +258,11 @@ class Grid:
     (-1 unknown reads 255), kept for the cost-aware objective
     (:mod:`igwo_planner.path_cost`) and only when a traversable cell holds a non-zero value
     or is unknown: a map of 0 and 100 pays nothing for it, a cost map one byte a cell.
+
+    ``unknown`` (read-only, or None) marks the unknown cells that count as obstacles, one
+    bit a cell (``np.packbits`` of each row), kept only when there are any: ``occupied``
+    alone cannot tell them from lethal cells, and a start or goal refused on one should be
+    called unknown (:meth:`blocking_cell`).
     """
 
     occupied: np.ndarray
@@ -264,6 +272,7 @@ class Grid:
     origin_y: float = 0.0
     inflation_radius: float = 0.0
     values: np.ndarray | None = None
+    unknown: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         """Validate the fields and freeze the masks."""
@@ -303,6 +312,16 @@ class Grid:
                 values = np.array(values, order='C')
                 values.flags.writeable = False
             object.__setattr__(self, 'values', values)
+        if self.unknown is not None:
+            unknown = np.asarray(self.unknown)
+            packed = (occupied.shape[0], (occupied.shape[1] + 7) // 8)
+            if unknown.dtype != np.uint8 or unknown.shape != packed:
+                raise InvalidMapError(f'unknown must be a packed uint8 array of shape {packed}, '
+                                      f'got {unknown.dtype} {unknown.shape}')
+            if unknown.flags.writeable:
+                unknown = unknown.copy()
+                unknown.flags.writeable = False
+            object.__setattr__(self, 'unknown', unknown)
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -347,7 +366,12 @@ class Grid:
         if ((cells != 0) & ~occupied).any():
             kept = cells.view(np.uint8).copy()
             kept.flags.writeable = False
-        return cls._with_inflation(occupied, resolution, origin_x, origin_y, radius, kept)
+        unknown = None
+        if unknown_is_occupied and (cells < 0).any():
+            unknown = np.packbits(cells < 0, axis=1)
+            unknown.flags.writeable = False
+        return cls._with_inflation(occupied, resolution, origin_x, origin_y, radius, kept,
+                                   unknown)
 
     @classmethod
     def from_mask(cls, occupied: np.ndarray, resolution: float, origin_x: float = 0.0,
@@ -364,15 +388,15 @@ class Grid:
 
     @classmethod
     def _with_inflation(cls, occupied: np.ndarray, resolution: float, origin_x: float,
-                        origin_y: float, radius: float,
-                        values: np.ndarray | None = None) -> Grid:
+                        origin_y: float, radius: float, values: np.ndarray | None = None,
+                        unknown: np.ndarray | None = None) -> Grid:
         blocked = inflate(occupied, radius / resolution)
         occupied = np.ascontiguousarray(occupied)
         if blocked is occupied or np.shares_memory(blocked, occupied):
             blocked = blocked.copy()
         occupied.flags.writeable = False  # fresh arrays: freeze instead of copying
         blocked.flags.writeable = False
-        return cls(occupied, blocked, resolution, origin_x, origin_y, radius, values)
+        return cls(occupied, blocked, resolution, origin_x, origin_y, radius, values, unknown)
 
     # ----------------------------------------------------------------- geometry
     @property
@@ -469,3 +493,47 @@ class Grid:
         if dist[best] > tol:
             return None
         return centres[best]
+
+    def blocking_cell(self, xy: Any) -> tuple[str, int, int] | None:
+        """
+        Return what blocks point `xy` and where: (kind, col, row), or None if nothing does.
+
+        The cells are closed squares, as the collision test takes them, so a point on an
+        edge or a corner touches every cell sharing it. `kind` is the worst the point
+        touches: 'unknown' (an unknown cell counted as an obstacle), 'occupied' (a lethal
+        cell), else 'inflation' (a cell blocked only by the inflation radius). Why: a plan
+        refused at its start or goal should say which of the three to change (map,
+        threshold or unknown policy, radius).
+        """
+        point = np.asarray(xy, dtype=float).reshape(-1)
+        if point.shape != (2,) or not bool(self.contains(point)):
+            return None
+        scaled = (point - np.array([self.origin_x, self.origin_y])) / self.resolution
+        near = [sorted({math.floor(v), math.ceil(v) - 1} & set(range(size)))
+                for v, size in zip(scaled, (self.width, self.height), strict=True)]
+        cells = [(c, r) for r in near[1] for c in near[0] if self.blocked[r, c]]
+        if not cells:
+            return None
+
+        def rank(cell: tuple[int, int]) -> int:
+            col, row = cell
+            if not self.occupied[row, col]:
+                return 2
+            unknown = self.unknown is not None and bool(
+                (self.unknown[row, col >> 3] >> (7 - (col & 7))) & 1)
+            return 0 if unknown else 1
+        col, row = min(cells, key=rank)
+        return BLOCKING_KINDS[rank((col, row))], col, row
+
+    def what_blocks(self, xy: Any) -> str:
+        """Return how a refused start or goal at `xy` is described (see blocking_cell)."""
+        found = self.blocking_cell(xy)
+        kind = found[0] if found is not None else None
+        if kind == 'unknown':
+            return 'touches an unknown cell, which counts as an obstacle'
+        if kind == 'occupied':
+            return 'touches an occupied cell'
+        if kind == 'inflation':
+            return (f'lies within the inflation radius ({self.inflation_radius:g} m) of an '
+                    'obstacle')
+        return 'touches a blocked cell'  # the collision test's rounding at a cell edge

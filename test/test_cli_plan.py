@@ -209,7 +209,7 @@ def test_inflation_keeps_the_path_out_of_the_band() -> None:
 
 
 def test_grid_options_match_the_node(tmp_path: Path) -> None:
-    """--occupied-threshold and --unknown-is-free act, and an unknown goal is named so."""
+    """--occupied-threshold and --unknown-is-free act; an unknown start or goal is named so."""
     values = np.zeros((6, 8), dtype=np.uint8)   # raw mode: the pixel is the occupancy
     values[:, 4] = 255           # above 100: unknown
     values[2, 6] = 45            # free at threshold 65, occupied at 40
@@ -223,6 +223,12 @@ def test_grid_options_match_the_node(tmp_path: Path) -> None:
     doc = json.loads(proc.stdout)
     assert doc['reason'] == 'GOAL_OCCUPIED' and 'unknown cell' in doc['message']
     assert 'unknown cell' in proc.stderr
+    proc = _run(*common, '--start', '4.5', '1.5', '--goal', '1.5', '1.5')
+    assert json.loads(proc.stdout)['reason'] == 'START_OCCUPIED'
+    assert 'start (4.5, 1.5) lies on an unknown cell' in proc.stderr
+    # On the edge of the unknown column (its own cell is free): the unknown cell it touches.
+    proc = _run(*common, '--start', '1.5', '1.5', '--goal', '5', '1.5')
+    assert 'goal (5, 1.5) lies on an unknown cell' in proc.stderr, proc.stderr
     proc = _run(*common, '--start', '1.5', '1.5', '--goal', '4.5', '1.5', '--unknown-is-free')
     assert proc.returncode == 0, proc.stderr
     goal = ('--start', '5.5', '1.5', '--goal', '6.5', '3.5')   # row 2 from the top = y 3

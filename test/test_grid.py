@@ -199,3 +199,34 @@ def test_real_map_inflation_grows_the_obstacles() -> None:
     near = ndimage.binary_dilation(grid.occupied, structure=np.ones((3, 3), dtype=bool))
     dist = ndimage.distance_transform_edt(~near) * grid.resolution  # gap to the squares
     assert np.array_equal(grid.blocked, dist < 0.2 - 1e-12)
+
+
+def test_blocking_cell_names_the_worst_cell_a_point_touches() -> None:
+    data = np.zeros((6, 8), dtype=np.int8)
+    data[:, 4] = -1      # an unknown column, x 4-5
+    data[2, 6] = 100     # one occupied cell, x 6-7, y 2-3
+    grid = Grid.from_occupancy_grid(data.reshape(-1), 8, 6, 1.0, 0.0, 0.0,
+                                    inflation_radius=0.5)
+    assert grid.values is None and grid.unknown.nbytes == 6   # one bit a cell, packed rows
+    assert grid.blocking_cell((4.5, 1.5)) == ('unknown', 4, 1)
+    assert grid.blocking_cell((5.0, 3.0)) == ('unknown', 4, 2)   # a corner: the worst cell
+    assert grid.blocking_cell((6.5, 2.5)) == ('occupied', 6, 2)
+    assert grid.blocking_cell((6.0, 2.5)) == ('occupied', 6, 2)  # the edge to an inflated cell
+    assert grid.blocking_cell((3.9, 1.5)) == ('inflation', 3, 1)
+    assert grid.blocking_cell((1.5, 1.5)) is None
+    assert grid.blocking_cell((8.5, 1.5)) is None                # off the map
+    assert 'unknown cell' in grid.what_blocks((4.5, 1.5))
+    assert grid.what_blocks((6.5, 2.5)) == 'touches an occupied cell'
+    assert '(0.5 m)' in grid.what_blocks((3.9, 1.5))
+    bare = Grid.from_occupancy_grid(data.reshape(-1), 8, 6, 1.0, 0.0, 0.0)
+    assert bare.blocking_cell((4.0, 1.5)) == ('unknown', 4, 1)   # on the edge, radius 0
+    assert bare.blocking_cell((3.9, 1.5)) is None
+    free = Grid.from_occupancy_grid(data.reshape(-1), 8, 6, 1.0, 0.0, 0.0,
+                                    unknown_is_occupied=False)
+    assert free.unknown is None and free.blocking_cell((4.5, 1.5)) is None
+    with pytest.raises(InvalidMapError, match='packed'):
+        Grid(grid.occupied, grid.blocked, 1.0, unknown=np.zeros((6, 8), dtype=np.uint8))
+    plain = Grid.from_occupancy_grid(np.where(data < 0, 0, data).reshape(-1), 8, 6, 1.0,
+                                     0.0, 0.0)
+    assert plain.values is None and plain.unknown is None        # 0 and 100: nothing kept
+    assert plain.blocking_cell((6.5, 2.5)) == ('occupied', 6, 2)

@@ -24,6 +24,7 @@ processes are stopped in fixture teardown whatever the outcome.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+import functools
 import math
 import os
 from pathlib import Path
@@ -528,6 +529,35 @@ def test_seed_refine_set_at_runtime_splits_the_cells_of_a_small_map(
     whole = probe.make_plan(pose(*start), pose(*goal))
     assert_good_path(whole, start, goal, generated.grid())
     assert path_length(whole) > optimum * 1.02
+
+
+def test_a_start_or_goal_on_an_unknown_cell_is_called_unknown(
+        probe: Probe, planners: Planners) -> None:
+    data = np.zeros((40, 40), dtype=np.int8)   # 20 m at 0.5 m
+    data[20:30, 20:30] = -1                    # unknown: x and y 10-15 m
+    data[28:32, 4:8] = 100                     # occupied: x 2-4 m, y 14-16 m
+    probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(
+        convert.occupancy_grid_msg(data.reshape(-1), 40, 40, 0.5))
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
+    process = planners.start()
+    wait_for_planner(probe, planners)
+    probe.wait_for(lambda: first_plan(probe, (1.0, 1.0), (5.0, 1.0)), STARTUP_S, 'a plan')
+
+    def refusal(reason: str, words: str) -> str:
+        """Return the latest diagnostics message of `reason` if it holds `words`, else ''."""
+        messages = [s.message for d in diagnostics for s in d.status
+                    if s.message.startswith(reason)]
+        return messages[-1] if messages and words in messages[-1] else ''
+    for start, goal, reason, words in (
+            ((1.0, 1.0), (12.5, 12.5), 'GOAL_OCCUPIED', 'touches an unknown cell'),
+            ((12.5, 12.5), (1.0, 1.0), 'START_OCCUPIED', 'touches an unknown cell'),
+            ((1.0, 1.0), (3.0, 15.0), 'GOAL_OCCUPIED', 'touches an occupied cell'),
+            ((1.0, 1.0), (9.9, 12.5), 'GOAL_OCCUPIED', 'within the inflation radius (0.2 m)')):
+        assert len(probe.make_plan(pose(*start), pose(*goal))) == 0
+        message = probe.wait_for(functools.partial(refusal, reason, words), 5.0,
+                                 f'{reason} saying {words!r}')
+        assert 'occupied or inflated' not in message
+    assert 'which counts as an obstacle' in process.log()
 
 
 def test_parameter_defaults_match_config_file() -> None:

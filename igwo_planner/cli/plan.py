@@ -246,15 +246,17 @@ def _json_number(value: Any) -> float | None:
 
 def _blocked_message(which: str, point: np.ndarray, data: mapfile.MapData, grid: Grid,
                      args: argparse.Namespace) -> str:
-    """Say why `point` (start or goal) is blocked: unknown, occupied, or inflation."""
-    col, row = grid.world_to_cell(point)
-    value = int(data.array[row, col])
+    """Say why `point` (start or goal) is blocked, in the flags' words (Grid.blocking_cell)."""
     where = f'{which} ({point[0]:g}, {point[1]:g})'
-    if value < 0:
+    found = grid.blocking_cell(point)
+    if found is None:
+        return f'{where} {grid.what_blocks(point)}'
+    kind, col, row = found
+    if kind == 'unknown':
         return (f'{where} lies on an unknown cell, which counts as an obstacle '
                 '(--unknown-is-free plans through unknown cells)')
-    if value >= args.occupied_threshold:
-        return (f'{where} lies on an occupied cell (occupancy {value} >= '
+    if kind == 'occupied':
+        return (f'{where} lies on an occupied cell (occupancy {int(data.array[row, col])} >= '
                 f'--occupied-threshold {args.occupied_threshold})')
     return (f'{where} lies within --inflation {args.inflation:g} m of an obstacle or an '
             'unknown cell')

@@ -215,14 +215,13 @@ def _validated_query(grid: Grid, start: Any, goal: Any,
                          f'{_extent_text(grid)}')
     if bool(points_collide(grid, start)):
         raise _StopError(Reason.START_OCCUPIED,
-                         f'start {start.tolist()} touches an occupied or '
-                         f'inflated cell')
+                         f'start {start.tolist()} {grid.what_blocks(start)}')
     if bool(points_collide(grid, goal)):
         substitute = grid.nearest_free(goal, config.goal_tolerance) \
             if config.goal_tolerance > 0 else None
         if substitute is None or bool(points_collide(grid, substitute)):
             raise _StopError(Reason.GOAL_OCCUPIED,
-                             f'goal {goal.tolist()} touches an occupied or inflated cell')
+                             f'goal {goal.tolist()} {grid.what_blocks(goal)}')
         goal = substitute
     return start, goal
 
