@@ -23,6 +23,8 @@ from igwo_planner.grid import Grid
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
 from igwo_planner.ros import parameter_table, parameters
+from igwo_planner.ros.bridge_parameters import PARAMETERS as BRIDGE_PARAMETERS
+from igwo_planner.ros.grid_parameters import grid_options, GRID_SPECS
 from igwo_planner.ros.parameters import PARAMETERS
 import numpy as np
 import pytest
@@ -127,16 +129,21 @@ def test_plan_config_maps_the_values_and_a_negative_seed_to_a_fresh_one() -> Non
 
 
 def test_grid_options_are_the_grid_keywords_and_change_the_grid() -> None:
-    options = parameters.grid_options(DEFAULTS)
+    options = grid_options(DEFAULTS)
     keywords = inspect.signature(Grid.from_occupancy_grid).parameters
-    assert set(options) == set(parameters.GRID_PARAMETERS) <= set(keywords)
+    assert set(options) == set(GRID_SPECS) <= set(keywords)
+    # one definition for both nodes: the same names, defaults and ranges
+    for name, spec in GRID_SPECS.items():
+        for table in (PARAMETERS, BRIDGE_PARAMETERS):
+            assert (table[name].default, table[name].bounds) == (spec.default, spec.bounds)
+            assert table[name].description.startswith(spec.description)
     data = np.zeros(25, dtype=np.int8)
     data[12] = 70  # the centre cell: occupied at the default threshold
     data[0] = -1
-    grid = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **parameters.grid_options(
+    grid = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **grid_options(
         {**DEFAULTS, 'inflation_radius': 0.0}))
     assert grid.blocked.sum() == 2
-    inflated = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **parameters.grid_options(
+    inflated = Grid.from_occupancy_grid(data, 5, 5, 1.0, 0.0, 0.0, **grid_options(
         {**DEFAULTS, 'inflation_radius': 1.0, 'unknown_is_occupied': False,
          'occupied_threshold': 80}))
     assert inflated.blocked.sum() == 0

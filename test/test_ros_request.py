@@ -24,8 +24,9 @@ from igwo_planner import collision
 from igwo_planner.path_cost import PathCost
 from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert, request
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.map_snapshot import MapSnapshot
-from igwo_planner.ros.parameters import grid_options, PARAMETERS
+from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.request import attempt, no_transforms, Outcome, Start, throttled
 from igwo_planner.ros.transforms import TransformError
 from igwo_planner.testing.messages import pose

@@ -93,6 +93,7 @@ from igwo_planner.mission.upload import upload as upload_items, upload_fence
 from igwo_planner.ros import bridge_parameters, convert, entry, parameter_table
 from igwo_planner.ros.bridge_diagnostics import UploadStatus, VehicleStatus
 from igwo_planner.ros.bridge_parameters import PARAMETERS
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.map_snapshot import MapSnapshot, UpdateError
 from igwo_planner.ros.publishing import publish
 from igwo_planner.ros.qos import (
@@ -242,7 +243,7 @@ class MissionBridgeNode(Node):
             args = convert.occupancy_grid_args(msg)
             if self._snapshot is not None and self._snapshot.same(args, frame_id):
                 return  # a re-publication: nothing changed
-            snapshot = MapSnapshot(args, frame_id, bridge_parameters.grid_options(values),
+            snapshot = MapSnapshot(args, frame_id, grid_options(values),
                                    stamp_ns(msg.header.stamp))
         except ValueError as exc:  # MessageError, InvalidMapError
             self.get_logger().error(f'map refused: {exc}')
@@ -353,7 +354,7 @@ class MissionBridgeNode(Node):
         snapshot, version = self._snapshot, self._map_version
         route = self._watched_route()
         blocked = route is not None and snapshot is not None and collision.invalid_pose_indices(
-            snapshot.grid(bridge_parameters.grid_options(values)), route).size > 0
+            snapshot.grid(grid_options(values)), route).size > 0
         self._replanner.pause_on_no_path = values['pause_on_no_path']
         if self._replanner.map_changed(version, blocked) == PLAN:
             self._ask_planner(version)
@@ -435,7 +436,7 @@ class MissionBridgeNode(Node):
 
     def _refusal(self, points: np.ndarray, values: dict[str, Any]) -> str:
         snapshot, fix = self._snapshot, self._fresh_fix()
-        grid = None if snapshot is None else snapshot.grid(bridge_parameters.grid_options(values))
+        grid = None if snapshot is None else snapshot.grid(grid_options(values))
         return path_guard.refusal(grid, points, None if fix is None else fix.xy,
                                   values['max_start_distance'])
 
@@ -472,7 +473,7 @@ class MissionBridgeNode(Node):
         snapshot = self._snapshot
         if snapshot is None:
             raise ValueError("no map received yet on 'map' to build the fence from")
-        fence = build_fence(snapshot.grid(bridge_parameters.grid_options(values)),
+        fence = build_fence(snapshot.grid(grid_options(values)),
                             margin=values['fence_margin'] or None,
                             max_vertices=values['fence_max_vertices'],
                             inclusion=values['fence_inclusion'],

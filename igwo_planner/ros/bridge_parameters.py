@@ -29,11 +29,11 @@ import math
 from typing import Any
 
 from igwo_planner.fence import DEFAULT_INCLUSION, DEFAULT_MAX_VERTICES, INCLUSIONS
-from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD, UNKNOWN_IS_OCCUPIED
 from igwo_planner.mission.items import (
     AUTOPILOTS, END_ACTIONS, GeoOrigin, MissionConfig, MissionConfigError)
 from igwo_planner.mission.origin import ORIGIN_SOURCES
 from igwo_planner.mission.protocol import LinkConfig, parse_signing_key
+from igwo_planner.ros.grid_parameters import grid_parameters
 from igwo_planner.ros.parameter_table import Spec
 
 # Defaults equal config/mission_bridge.yaml (a test checks it).
@@ -90,12 +90,7 @@ PARAMETERS: dict[str, Spec] = {
                             "'extent' (the map's)"),
     'fence_margin': Spec(0.0, 'how far a fence polygon may grow beyond an obstacle, m; 0 = '
                          'half the inflation radius', (0.0, 100.0)),
-    'occupied_threshold': Spec(OCCUPIED_THRESHOLD, "the planner's occupied threshold, for "
-                               'the fence', (1, 100)),
-    'unknown_is_occupied': Spec(UNKNOWN_IS_OCCUPIED, "the planner's unknown policy, for the "
-                                'fence'),
-    'inflation_radius': Spec(INFLATION_RADIUS, "the planner's inflation radius, m: the band "
-                             'the fence may use', (0.0, 100.0)),
+    **grid_parameters(" (set as the planner's: the fence and the route check use its grid)"),
     'vehicle_frame': Spec('base_link', "the TF child frame of the vehicle's pose (the "
                           "planner's robot_base_frame)"),
     'publish_vehicle_tf': Spec(True, 'publish TF map_frame -> vehicle_frame from telemetry'),
@@ -166,13 +161,6 @@ def parameter_origin(values: Mapping[str, Any]) -> GeoOrigin:
         raise MissionConfigError('origin_lat and origin_lon are not set: the geodetic '
                                  'origin of the map frame is required')
     return GeoOrigin(lat, lon, values['origin_alt'])
-
-
-def grid_options(values: Mapping[str, Any]) -> dict[str, Any]:
-    """Return the Grid options (thresholds, unknown policy, inflation) the fence is built on."""
-    return {'occupied_threshold': values['occupied_threshold'],
-            'unknown_is_occupied': values['unknown_is_occupied'],
-            'inflation_radius': values['inflation_radius']}
 
 
 def configs(values: Mapping[str, Any], origin: GeoOrigin | None = None

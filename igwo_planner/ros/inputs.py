@@ -35,7 +35,8 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner.grid import InvalidMapError
-from igwo_planner.ros import convert, parameters
+from igwo_planner.ros import convert
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.map_snapshot import MapSnapshot, UpdateError
 from igwo_planner.ros.request import in_frame, Start
 from igwo_planner.ros.tf_buffer import stamp_ns
@@ -93,7 +94,7 @@ class PlannerInputs:
         if self._map is not None and self._map.same(args, frame_id):
             return
         try:
-            snapshot = MapSnapshot(args, frame_id, parameters.grid_options(params),
+            snapshot = MapSnapshot(args, frame_id, grid_options(params),
                                    stamp_ns(msg.header.stamp))
         except InvalidMapError as exc:
             self._refuse(f'map refused: {exc}')

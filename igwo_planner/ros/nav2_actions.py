@@ -58,7 +58,8 @@ from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
 from igwo_planner import collision
 from igwo_planner.legs import join_legs
-from igwo_planner.ros import convert, parameters
+from igwo_planner.ros import convert
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.request import Outcome, Start
 from igwo_planner.ros.scheduling import Job
@@ -328,7 +329,7 @@ class Nav2Server:
             log.warn(f"is_path_valid: the path is in frame '{sorted(frames)[0]}' but the map "
                      f"is in '{snapshot.frame_id}'; reported invalid")
         else:
-            grid = snapshot.grid(parameters.grid_options(self._node.param_values()))
+            grid = snapshot.grid(grid_options(self._node.param_values()))
             bad = collision.invalid_pose_indices(grid, convert.path_to_array(path))
             response.is_valid = bad.size == 0
             response.invalid_pose_indices = bad.astype(np.int32).tolist()

@@ -15,13 +15,15 @@
 """
 The planner node's ROS parameters: names, defaults, descriptions, ranges and their rules.
 
-The table is the single source: the node declares exactly these, config/planner.yaml
-repeats the defaults (a test checks that they are equal), and :func:`plan_config` and
-:func:`grid_options` map the values to the core's types. Every parameter is read afresh
-when a plan starts, so changing any of them at runtime is safe: it applies to the next
-plan. rclpy enforces the types and the ranges of the descriptors; :func:`refusal` adds
-the checks that need the core or several parameters at once, so that a change it accepts
-never makes a plan fail. ``managed`` is the exception: it chooses the kind of node
+The table is the single source: the node declares exactly these (the grid parameters from
+:mod:`~igwo_planner.ros.grid_parameters`, shared with the mission bridge),
+config/planner.yaml repeats the defaults (a test checks that they are equal), and
+:func:`plan_config` and :func:`~igwo_planner.ros.grid_parameters.grid_options` map the
+values to the core's types. Every parameter is read afresh when a plan starts, so changing
+any of them at runtime is safe: it applies to the next plan. rclpy enforces the types and
+the ranges of the descriptors; :func:`refusal` adds the checks that need the core or
+several parameters at once, so that a change it accepts never makes a plan fail.
+``managed`` is the exception: it chooses the kind of node
 (:mod:`~igwo_planner.ros.lifecycle`), so it is read once, before the node exists.
 """
 
@@ -32,11 +34,11 @@ import math
 from typing import Any
 
 from igwo_planner import optim
-from igwo_planner.grid_defaults import INFLATION_RADIUS, OCCUPIED_THRESHOLD, UNKNOWN_IS_OCCUPIED
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.planning import PlanConfig
 from igwo_planner.planning.config import SEED_NEIGHBOURS, SEED_REFINE_MAX
 from igwo_planner.planning.seeding import REFINED_MAX_CELLS
+from igwo_planner.ros.grid_parameters import grid_parameters
 from igwo_planner.ros.parameter_table import Spec
 import numpy as np
 
@@ -66,11 +68,7 @@ PARAMETERS: dict[str, Spec] = {
                         (1, SEED_REFINE_MAX)),
     'stall_iterations': Spec(40, 'stop once this many iterations gained < 1e-3 cell; 0 = '
                                  'run every iteration', (0, 100000)),
-    'occupied_threshold': Spec(OCCUPIED_THRESHOLD, 'cells with occupancy >= this value are '
-                               'obstacles', (1, 100)),
-    'unknown_is_occupied': Spec(UNKNOWN_IS_OCCUPIED, 'treat unknown (-1) cells as obstacles'),
-    'inflation_radius': Spec(INFLATION_RADIUS, 'obstacles are grown by this radius (m: the '
-                             "vehicle's radius + margin) before planning", (0.0, 100.0)),
+    **grid_parameters(' before planning'),
     'max_planning_time': Spec(5.0, 'time limit of one plan (s); 0 = no limit', (0.0, 3600.0)),
     'path_resolution': Spec(0.0, 'densify the published path to this spacing (m); 0 = off',
                             (0.0, 100.0)),
@@ -91,9 +89,6 @@ PARAMETERS: dict[str, Spec] = {
     'managed': Spec(False, 'start as a lifecycle node that plans only while active (fixed at '
                            'start-up)'),
 }
-
-# The parameters that change the Grid built from a map (Grid.from_occupancy_grid keywords).
-GRID_PARAMETERS = ('occupied_threshold', 'unknown_is_occupied', 'inflation_radius')
 
 
 def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
@@ -126,11 +121,6 @@ def refusal(current: Mapping[str, Any], changes: Mapping[str, Any]) -> str:
     if current and changes.get('managed', current['managed']) != current['managed']:
         return 'managed is fixed at start-up (it decides the kind of node)'
     return ''
-
-
-def grid_options(values: Mapping[str, Any]) -> dict[str, Any]:
-    """Return the Grid.from_occupancy_grid keywords that come from parameter `values`."""
-    return {name: values[name] for name in GRID_PARAMETERS}
 
 
 def plan_config(values: Mapping[str, Any], tolerance: float, cancel: Callable[[], bool],

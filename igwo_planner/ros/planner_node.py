@@ -53,6 +53,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert, parameter_table, parameters
 from igwo_planner.ros.diagnostics import progress_cost, Status
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.inputs import DIAGNOSTICS_PERIOD, PlannerInputs
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.nav2_actions import Nav2Server
@@ -278,7 +279,7 @@ class PlannerBase(PlannerInputs):
     def _prepare(self, snapshot: MapSnapshot) -> None:
         """Build a new map's per-map caches (on the worker), unless it was replaced already."""
         if snapshot is self._map:
-            snapshot.prepare(parameters.grid_options(self.param_values()))
+            snapshot.prepare(grid_options(self.param_values()))
 
     def _finish(self, job: Job, outcome: Outcome, snapshot: MapSnapshot | None) -> None:
         """Publish (or answer) the result, then report it."""

@@ -41,6 +41,7 @@ from igwo_planner.grid import InvalidMapError
 from igwo_planner.path_cost import PathCost
 from igwo_planner.planning import plan, PlanResult, Reason
 from igwo_planner.ros import convert, parameters
+from igwo_planner.ros.grid_parameters import grid_options
 from igwo_planner.ros.map_snapshot import MapSnapshot
 from igwo_planner.ros.transforms import TransformError
 import numpy as np
@@ -201,7 +202,7 @@ def attempt(goal: PoseStamped, start: Start | PoseStamped | Outcome, tolerance: 
     except convert.MessageError as exc:
         return Outcome(Reason.INVALID_POSE.value, str(exc), goal_xy)
     try:
-        grid = snapshot.grid(parameters.grid_options(values))
+        grid = snapshot.grid(grid_options(values))
     except InvalidMapError as exc:
         return Outcome(Reason.INVALID_MAP.value, str(exc), goal_xy)
     try:
