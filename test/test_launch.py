@@ -16,7 +16,8 @@
 The Nav2 launch file, read as source: every node's package, executable, name, parameters.
 
 launch, launch_ros and nav2_costmap_2d have no PyPI wheels, so the file cannot run here;
-its ``Node(...)`` calls are read from the syntax tree instead, and each name is checked
+its ``Node(...)`` calls are read from the syntax tree instead
+(:mod:`igwo_planner.testing.launch_file`), and each name is checked
 against what it must match: this package's entry points and declared parameters, and the
 parameters Nav2's costmap (costmap_2d_ros.cpp) and lifecycle manager (lifecycle_manager.cpp)
 declare, jazzy branch.
@@ -24,12 +25,12 @@ declare, jazzy branch.
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 import re
 from typing import Any
 
 from igwo_planner.ros.parameters import PARAMETERS
+from igwo_planner.testing.launch_file import LaunchFile
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,29 +49,15 @@ MANAGER_PARAMETERS = {'attempt_respawn_reconnection', 'autostart', 'bond_respawn
 NODE_PARAMETERS = {'use_sim_time'}
 
 
-def literal(node: ast.AST) -> Any:
-    """Return a literal, or the name a LaunchConfiguration variable stands for."""
-    try:
-        return ast.literal_eval(node)
-    except ValueError:
-        return ast.unparse(node)
-
-
 def launched_nodes() -> dict[str, dict[str, Any]]:
     """Return each Node(...) of the launch file by name: its keywords, dict parameters merged."""
     nodes = {}
-    for call in ast.walk(ast.parse(LAUNCH.read_text())):
-        if isinstance(call, ast.Call) and getattr(call.func, 'id', '') == 'Node':
-            keywords = {k.arg: k.value for k in call.keywords}
-            node = {key: literal(value) for key, value in keywords.items()
-                    if key not in ('parameters', 'remappings')}
-            items = keywords['parameters'].elts if 'parameters' in keywords else []
-            node['parameter_names'] = {literal(key) for item in items
-                                       if isinstance(item, ast.Dict) for key in item.keys}
-            node['parameter_files'] = [ast.unparse(item) for item in items
-                                       if not isinstance(item, ast.Dict)]
-            node['remappings'] = ast.unparse(keywords.get('remappings', ast.List(elts=[])))
-            nodes[node['name']] = node
+    for node in LaunchFile(LAUNCH).calls('Node'):
+        parameters = node.get('parameters', [])
+        node['parameter_names'] = {name for item in parameters if isinstance(item, dict)
+                                   for name in item}
+        node['parameter_files'] = [item for item in parameters if not isinstance(item, dict)]
+        nodes[node['name']] = node
     return nodes
 
 
@@ -102,19 +89,13 @@ def test_the_planner_is_managed_on_the_costmap_and_the_manager_manages_the_costm
     nodes = launched_nodes()
     planner, costmap = nodes['planner_server'], nodes['global_costmap']
     assert 'managed' in planner['parameter_names']
-    assert "('map', 'global_costmap/costmap')" in planner['remappings']
+    assert ('map', 'global_costmap/costmap') in planner['remappings']
     assert planner['parameter_files'] == costmap['parameter_files'] == ['params_file']
-    assert "'/global_costmap'" in costmap['namespace']
-    manager = ast.unparse(next(
-        call for call in ast.walk(ast.parse(LAUNCH.read_text()))
-        if isinstance(call, ast.Call) and any(
-            k.arg == 'name' and literal(k.value) == 'lifecycle_manager_global_costmap'
-            for k in call.keywords)))
-    assert "'node_names': ['global_costmap/global_costmap']" in manager
+    assert '/global_costmap' in costmap['namespace']
+    [managed] = nodes['lifecycle_manager_global_costmap']['parameters']
+    assert managed['node_names'] == ['global_costmap/global_costmap']
 
 
 def test_the_arguments_are_navigation_launchs() -> None:
-    declared = {literal(call.args[0]) for call in ast.walk(ast.parse(LAUNCH.read_text()))
-                if isinstance(call, ast.Call)
-                and getattr(call.func, 'id', '') == 'DeclareLaunchArgument'}
+    declared = {call['arg0'] for call in LaunchFile(LAUNCH).calls('DeclareLaunchArgument')}
     assert declared == {'namespace', 'params_file', 'use_sim_time', 'autostart'}

@@ -26,7 +26,6 @@ the parameters it took.
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 import re
 from typing import Any
@@ -34,6 +33,7 @@ from typing import Any
 from conftest import ROOT
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.planner_node import NODE_NAME
+from igwo_planner.testing.launch_file import LaunchFile
 from igwo_planner.testing.node_process import NodeProcess
 from igwo_planner.testing.probe import ProbeNode
 import pytest
@@ -43,47 +43,14 @@ import yaml
 LAUNCH = ROOT / 'launch' / 'planner.launch.py'
 
 
-def _value(node: ast.AST) -> Any:
-    """Return a literal, ``LaunchConfiguration('x')`` as ('config', 'x'), else the source."""
-    if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'LaunchConfiguration':
-        return ('config', ast.literal_eval(node.args[0]))
-    if isinstance(node, ast.Dict):
-        pairs = zip(node.keys, node.values, strict=True)
-        return {ast.literal_eval(k): _value(v) for k, v in pairs}
-    if isinstance(node, ast.List):
-        return [_value(item) for item in node.elts]
-    try:
-        return ast.literal_eval(node)
-    except ValueError:
-        return ast.unparse(node)
-
-
-def _calls(name: str) -> list[dict[str, Any]]:
-    """Return the keyword (and first positional, as 'arg0') values of every call of `name`."""
-    found = []
-    for call in ast.walk(ast.parse(LAUNCH.read_text())):
-        if isinstance(call, ast.Call) and getattr(call.func, 'id', '') == name:
-            values = {k.arg: _value(k.value) for k in call.keywords}
-            if call.args:
-                values['arg0'] = _value(call.args[0])
-            found.append(values)
-    return found
-
-
-def _assignments() -> dict[str, str]:
-    """Return the source of every ``name = expression`` in the file, by name."""
-    return {target.id: ast.unparse(node.value)
-            for node in ast.walk(ast.parse(LAUNCH.read_text())) if isinstance(node, ast.Assign)
-            for target in node.targets if isinstance(target, ast.Name)}
-
-
 def _launch() -> tuple[dict[str, Any], dict[str, str]]:
     """Return the Node's keywords and the launch arguments' defaults (source for calls)."""
-    nodes = _calls('Node')
+    launch = LaunchFile(LAUNCH)
+    nodes = launch.calls('Node')
     assert len(nodes) == 1
-    names = _assignments()
+    names = launch.assignments()
     arguments = {a['arg0']: names.get(a.get('default_value'), a.get('default_value'))
-                 for a in _calls('DeclareLaunchArgument')}
+                 for a in launch.calls('DeclareLaunchArgument')}
     return nodes[0], arguments
 
 
