@@ -13,12 +13,14 @@
 # limitations under the License.
 
 """
-The tf2_msgs, bond and map_msgs packages the Makefile builds: verbatim, loadable, usable.
+The interface packages the Makefile builds: all verbatim; tf2_msgs, bond, map_msgs usable.
 
-As for nav2_msgs (test_nav2_msgs.py), a peer built from apt's packages only exchanges
-messages with the planner when the type hashes match, and those follow from the text of the
-definitions. Run as a script, this file is the child process of the round-trip test: it
-echoes every message it gets on ``interfaces_echo/in/<type>`` to ``interfaces_echo/out/<type>``.
+A peer built from apt's packages only exchanges messages with the planner when the type
+hashes match, and those follow from the text of the definitions: each file here must stay
+byte for byte upstream's (and the team's copy in ../shared), for all four packages
+(nav2_msgs's loading and round trip are in test_nav2_msgs.py). Run as a script, this file
+is the child process of the round-trip test: it echoes every message it gets on
+``interfaces_echo/in/<type>`` to ``interfaces_echo/out/<type>``.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ from tf2_msgs.msg import TFMessage
 ROOT = Path(__file__).resolve().parents[1]
 INTERFACES = ROOT / 'interfaces'
 # sha256 of each definition upstream: tf2_msgs 0.36.4 (geometry2 jazzy, 646342c6164e), bond
-# 4.0.0 (bond_core ros2, e6d0fc2cf132), map_msgs 2.4.0 (navigation_msgs rolling, ef3265c996a2)
+# 4.0.0 (bond_core ros2, e6d0fc2cf132), map_msgs 2.4.0 (navigation_msgs rolling, ef3265c996a2),
+# nav2_msgs 1.3.13 (navigation2 jazzy, f4108e5b1c2b)
 UPSTREAM_SHA256 = {
     'tf2_msgs/msg/TFMessage.msg':
         'f3fca610a59b31ee4c7b740522ecdd0fd8c76002170088111409e4df513f1dfc',
@@ -53,11 +56,17 @@ UPSTREAM_SHA256 = {
         '3538e1991e2b02f31d1b8881968df224c7f99fe11b405a19c5bcef33aef2a203',
     'map_msgs/msg/OccupancyGridUpdate.msg':
         '07fc24465284ee2762d3c96eb15a64aed7072256254d837a8bcbcc7815743b61',
+    'nav2_msgs/action/ComputePathToPose.action':
+        '2a1bdad4de1f0308c51f154d39a7c6aad1919bf9cfa848fe621557c7f8a33060',
+    'nav2_msgs/action/ComputePathThroughPoses.action':
+        'f314ad51607adde73808d1578076128579ffdc3a4d6174d9e632f130326ad426',
+    'nav2_msgs/srv/IsPathValid.srv':
+        'bdbdca1e6a9cb90991973bc33025b337a6eda9359376a3e69b842629e0d28165',
 }
 PACKAGES = sorted({name.split('/')[0] for name in UPSTREAM_SHA256})
 # The team's copy: beside the clone (CI, the main checkout) or beside the folder of worktrees.
 SHARED = next((folder for folder in (ROOT.parent / 'shared', ROOT.parents[1] / 'shared')
-               if (folder / 'tf2_msgs').is_dir()), None)
+               if all((folder / package).is_dir() for package in PACKAGES)), None)
 # Both ends keep the last message for a late joiner, so one publication is enough however
 # long discovery takes on a loaded machine.
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -71,7 +80,8 @@ def test_definition_is_upstreams(name: str) -> None:
     assert digest == UPSTREAM_SHA256[name], f'{name} differs from upstream'
 
 
-@pytest.mark.skipif(SHARED is None, reason='no ../shared beside this checkout')
+@pytest.mark.skipif(SHARED is None, reason='no ../shared with every package beside this '
+                    'checkout')
 @pytest.mark.parametrize('name', sorted(UPSTREAM_SHA256))
 def test_definition_is_the_shared_copy(name: str) -> None:
     package, _, file = name.split('/')

@@ -13,19 +13,19 @@
 # limitations under the License.
 
 """
-The nav2_msgs subset the Makefile builds (interfaces/nav2_msgs): verbatim, loadable, usable.
+The nav2_msgs subset the Makefile builds (interfaces/nav2_msgs): loadable and usable.
 
 A Nav2 client built from apt's ros-jazzy-nav2-msgs only talks to the planner when the type
 hashes match, and those follow from the definitions' text: the files must stay byte for
-byte upstream's. Run as a script, this file is the child process of the round-trip test: a
-minimal ComputePathToPose action server and IsPathValid service (the planner's real ones are
+byte upstream's (test_interfaces.py checks them with the other packages'). Run as a
+script, this file is the child process of the round-trip test: a minimal
+ComputePathToPose action server and IsPathValid service (the planner's real ones are
 tested in their own files).
 """
 
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 from pathlib import Path
 import shutil
@@ -46,42 +46,9 @@ from rclpy.executors import ExternalShutdownException
 # Not conftest's ROOT: this file also runs as the server's script, and importing conftest
 # there would tie the server to make's pid (IGWO_TEST_PARENT_PID) instead of this test's.
 ROOT = Path(__file__).resolve().parents[1]
-SUBSET = ROOT / 'interfaces' / 'nav2_msgs'
 # Nav2's names under a namespace of this test's own: a planner of another run that shares the
 # domain by chance (`make demo` picks one at random) never takes the goal.
 ACTION, SERVICE = 'nav2_msgs_echo/compute_path_to_pose', 'nav2_msgs_echo/is_path_valid'
-# sha256 of navigation2 jazzy, nav2_msgs 1.3.13 (commit f4108e5b1c2b)
-UPSTREAM_SHA256 = {
-    'action/ComputePathToPose.action':
-        '2a1bdad4de1f0308c51f154d39a7c6aad1919bf9cfa848fe621557c7f8a33060',
-    'action/ComputePathThroughPoses.action':
-        'f314ad51607adde73808d1578076128579ffdc3a4d6174d9e632f130326ad426',
-    'srv/IsPathValid.srv':
-        'bdbdca1e6a9cb90991973bc33025b337a6eda9359376a3e69b842629e0d28165',
-}
-# The team's copy: beside the clone (CI, the main checkout) or beside the folder of worktrees.
-SHARED = next((folder for folder in (ROOT.parent / 'shared' / 'nav2_msgs',
-                                     ROOT.parents[1] / 'shared' / 'nav2_msgs')
-               if folder.is_dir()), None)
-
-
-@pytest.mark.parametrize('name', sorted(UPSTREAM_SHA256))
-def test_definition_is_upstreams(name: str) -> None:
-    digest = hashlib.sha256((SUBSET / name).read_bytes()).hexdigest()
-    assert digest == UPSTREAM_SHA256[name], f'{name} differs from nav2_msgs 1.3.13'
-
-
-@pytest.mark.skipif(SHARED is None, reason='no ../shared/nav2_msgs beside this checkout')
-@pytest.mark.parametrize('name', sorted(UPSTREAM_SHA256))
-def test_definition_is_the_shared_copy(name: str) -> None:
-    assert (SUBSET / name).read_bytes() == (SHARED / Path(name).name).read_bytes()
-
-
-def test_subset_is_exactly_the_three_definitions() -> None:
-    found = {str(path.relative_to(SUBSET)) for path in SUBSET.rglob('*')
-             if path.suffix in ('.msg', '.srv', '.action')}
-    assert found == set(UPSTREAM_SHA256)
-    assert (SUBSET / 'COLCON_IGNORE').is_file(), 'colcon would discover the subset'
 
 
 def test_loads_without_setup_file_or_library_path(tmp_path: Path) -> None:
