@@ -88,8 +88,7 @@ class PlanConfig:
         path can take the wrong side of an obstacle, a homotopy class IGWO's local
         refinement never leaves; 32 directions are within about 1 %.  (8, 32) fixes most
         of the wrong sides on depot at the cost of a second, 4x larger search.  Default
-        (32,) (issue 12 part 3; (8,) was the seed before it).  On maps searched coarse
-        only the coarse 8-connected search runs.
+        (32,).  On maps searched coarse only the coarse 8-connected search runs.
     seed_tighten
         Passes of :func:`igwo_planner.planning.seeding.tighten` over the seed (0: off):
         an elastic band that pulls the string-pulled vertices from cell centres onto the
@@ -97,7 +96,7 @@ class PlanConfig:
         long on the paper maps and IGWO's jitter wins only part of it back in 200
         iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
         A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
-        Default 20 (0 before issue 12).
+        Default 20.
     seed_refine
         The largest k by which the seed's fine grid search splits each cell (k x k
         sub-cells, blocked where the cell is), taken as large as keeps the split grid
@@ -110,7 +109,9 @@ class PlanConfig:
         200 fresh paper-like maps (seeds 5000-5199) the p90 length ratio to the exact
         optimum goes from 1.0003 to 1.0001 and the worst from 1.026 to 1.006 (bench/
         planning.py's ``fresh`` section); maps above REFINED_MAX_CELLS (every Nav2 map
-        and large map here) are not split, their plans unchanged.
+        and large map here) are not split, their plans unchanged.  The planner node's
+        ``seed_refine`` parameter and ``igwo-plan --seed-refine`` set it, 1 to
+        :data:`SEED_REFINE_MAX`.
     stall_iterations, stall_tolerance
         Stop before ``iterations`` once the best feasible length has improved by less than
         ``stall_tolerance`` cells (times the resolution) over the last
@@ -142,9 +143,9 @@ class PlanConfig:
         plan returns the best path seen, never longer than the seed, so the box loses no
         path that could be returned; on a large map it keeps the randomly initialised
         agents from spending their evaluations on segments across the whole map (a
-        quarter of a short query's time at 4000 x 4000, issue 12 part 4).  On the
-        paper's 20 m maps the box is about the whole map.  'map': the map's extent (the
-        paper's bounds; always so with ``init='random'``, which has no seed).
+        quarter of a short query's time at 4000 x 4000).  On the paper's 20 m maps the box
+        is about the whole map.  'map': the map's extent (the paper's bounds; always so
+        with ``init='random'``, which has no seed).
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).
