@@ -360,16 +360,17 @@ class Grid:
                                   f'{width} x {height} = {width * height}')
         cells = values.reshape(height, width)
         occupied = cells >= np.int8(occupied_threshold)
+        unknown = None
         if unknown_is_occupied:
-            occupied |= cells < 0
+            negative = cells < 0
+            occupied |= negative
+            if negative.any():
+                unknown = np.packbits(negative, axis=1)
+                unknown.flags.writeable = False
         kept = None
         if ((cells != 0) & ~occupied).any():
             kept = cells.view(np.uint8).copy()
             kept.flags.writeable = False
-        unknown = None
-        if unknown_is_occupied and (cells < 0).any():
-            unknown = np.packbits(cells < 0, axis=1)
-            unknown.flags.writeable = False
         return cls._with_inflation(occupied, resolution, origin_x, origin_y, radius, kept,
                                    unknown)
 
