@@ -537,4 +537,4 @@ class Grid:
         if kind == 'inflation':
             return (f'lies within the inflation radius ({self.inflation_radius:g} m) of an '
                     'obstacle')
-        return 'touches a blocked cell'  # the collision test's rounding at a cell edge
+        return 'touches a blocked cell'  # a point the collision test rounds onto a blocked cell
