@@ -505,6 +505,7 @@ def test_a_fence_written_with_its_origin_refuses_every_link_option(
         outcome = _run(capsys, 'igwo-mission', [*base, flag, *_a_good_value(action)])
         _assert_refused(outcome, 'igwo-mission', 2, flag)
         assert not out.exists()
+    _assert_json_refusal(_run(capsys, 'igwo-mission', [*base, '--retries', '2', '--json']), 2)
     assert _run(capsys, 'igwo-mission', base).code == 0 and out.exists()
 
 
