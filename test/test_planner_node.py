@@ -24,6 +24,7 @@ processes are stopped in fixture teardown whatever the outcome.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+import functools
 import math
 import os
 from pathlib import Path
@@ -37,7 +38,10 @@ from conftest import executable, ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from igwo_planner import collision
+from igwo_planner.experiments import paper_maps
+from igwo_planner.experiments.paper_maps import SIZE
 from igwo_planner.grid import Grid
+from igwo_planner.planning.polyline import path_length
 from igwo_planner.ros import convert
 from igwo_planner.ros.parameters import PARAMETERS
 from igwo_planner.ros.planner_node import (
@@ -497,6 +501,63 @@ def test_executor_stays_responsive_while_a_long_plan_runs_and_sigterm_ends_it(
     assert process.stop(signal.SIGTERM) == 0
     assert time.monotonic() - began < 5.0
     assert 'Traceback' not in process.log()
+
+
+def set_parameter(probe: Probe, name: str, value: int) -> Any:
+    """Set an integer parameter of /igwo_planner; return the SetParametersResult."""
+    return probe.call(SetParameters, '/igwo_planner/set_parameters', SetParameters.Request(
+        parameters=[ParameterMsg(name=name, value=ParameterValue(
+            type=ParameterType.PARAMETER_INTEGER, integer_value=value))])).results[0]
+
+
+def test_seed_refine_set_at_runtime_splits_the_cells_of_a_small_map(
+        probe: Probe, planners: Planners) -> None:
+    # A fresh paper-like map on which the whole-cell seed takes the side 3 % longer.
+    generated = paper_maps.generate(5175)
+    msg = convert.occupancy_grid_msg(np.where(generated.occupied, 100, 0).astype(
+        np.int8).reshape(-1), SIZE, SIZE, generated.resolution)
+    probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(msg)
+    planners.start(params={'inflation_radius': 0.0})
+    wait_for_planner(probe, planners)
+    start, goal = generated.start, generated.goal
+    [split] = probe.wait_for(lambda: first_plan(probe, start, goal), STARTUP_S, 'a plan')
+    optimum = generated.shortest()[0]
+    assert_good_path(split, start, goal, generated.grid())
+    assert path_length(split) < optimum * 1.001
+    assert not set_parameter(probe, 'seed_refine', 0).successful   # out of range
+    assert set_parameter(probe, 'seed_refine', 1).successful
+    whole = probe.make_plan(pose(*start), pose(*goal))
+    assert_good_path(whole, start, goal, generated.grid())
+    assert path_length(whole) > optimum * 1.02
+
+
+def test_a_start_or_goal_on_an_unknown_cell_is_called_unknown(
+        probe: Probe, planners: Planners) -> None:
+    data = np.zeros((40, 40), dtype=np.int8)   # 20 m at 0.5 m
+    data[20:30, 20:30] = -1                    # unknown: x and y 10-15 m
+    data[28:32, 4:8] = 100                     # occupied: x 2-4 m, y 14-16 m
+    probe.publisher(OccupancyGrid, 'map', MAP_QOS).publish(
+        convert.occupancy_grid_msg(data.reshape(-1), 40, 40, 0.5))
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
+    process = planners.start()
+    wait_for_planner(probe, planners)
+    probe.wait_for(lambda: first_plan(probe, (1.0, 1.0), (5.0, 1.0)), STARTUP_S, 'a plan')
+
+    def refusal(reason: str, words: str) -> str:
+        """Return the latest diagnostics message of `reason` if it holds `words`, else ''."""
+        messages = [s.message for d in diagnostics for s in d.status
+                    if s.message.startswith(reason)]
+        return messages[-1] if messages and words in messages[-1] else ''
+    for start, goal, reason, words in (
+            ((1.0, 1.0), (12.5, 12.5), 'GOAL_OCCUPIED', 'touches an unknown cell'),
+            ((12.5, 12.5), (1.0, 1.0), 'START_OCCUPIED', 'touches an unknown cell'),
+            ((1.0, 1.0), (3.0, 15.0), 'GOAL_OCCUPIED', 'touches an occupied cell'),
+            ((1.0, 1.0), (9.9, 12.5), 'GOAL_OCCUPIED', 'within the inflation radius (0.2 m)')):
+        assert len(probe.make_plan(pose(*start), pose(*goal))) == 0
+        message = probe.wait_for(functools.partial(refusal, reason, words), 5.0,
+                                 f'{reason} saying {words!r}')
+        assert 'occupied or inflated' not in message
+    assert 'which counts as an obstacle' in process.log()
 
 
 def test_parameter_defaults_match_config_file() -> None:
