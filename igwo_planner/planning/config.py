@@ -157,11 +157,12 @@ class PlanConfig:
         With an active cost, the seed's string pulling (and tightening's) accepts a
         shortcut whose J is at most ``1 + seed_pull_tolerance`` times that of the stretch
         it replaces (0: only shortcuts that do not raise J).  Why: along a cost slope each
-        vertex of the grid path saves a trace of J, so J-only pulling kept them all (126
-        waypoints instead of 30 on a 155 m path of a 2000 x 2000 warehouse), and IGWO's
-        time grows with the waypoints.  Default 1e-3: there 48 waypoints, 0.3 x the time
-        and a lower final J; quality on bench/cost.py's maps in docs/results/cost.md.  A
-        w = 0 plan does not use it (its pulls test collisions only).
+        vertex of the grid path saves a trace of J, so with 0 the pulls keep them all (126
+        waypoints where w = 0 has 30 on a 155 m path of a 2000 x 2000 warehouse), and
+        IGWO's time grows with the waypoints.  Default 1e-3: there 48 waypoints, 0.4 x
+        the time of 0 and a lower final J; on bench/cost.py's costmaps the ratios to the
+        Dijkstras within 1e-3 of 0's (docs/results/cost.md).  A w = 0 plan does not use
+        it (its pulls test collisions only).
     """
 
     algorithm: str = 'igwo'
