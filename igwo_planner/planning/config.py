@@ -132,10 +132,11 @@ class PlanConfig:
         tb3_sandbox with Nav2 inflation costs: within 1e-4 of the final J after 0-130
         iterations, within 1e-5 only after 35-180), which tripled the plan time for
         nothing a path shows.  Default 1e-3: on bench/cost.py's large warehouses (4000 x
-        4000 at 0.03 m, w = 4) 1.74 x the w = 0 CPU time against 2.28 x with 3e-4 (137
-        iterations instead of 74 on one query), and on its costmaps (144 queries, w = 1
-        and 4) the same ratio to the Dijkstras (median 0.9745, p90 0.9965, worst 0.9992),
-        J within 9e-6 (median), 3e-4 (p90) and 1e-2 (worst) of 3e-4's.  0 keeps the
+        4000 at 0.03 m, w = 4; 6 queries, both values in one process) 1.80 x the w = 0
+        CPU time against 2.33 x with 3e-4 (74 iterations instead of 137 on one query),
+        and on its costmaps (144 queries, w = 1 and 4) the same ratios to the Dijkstras
+        (median 0.9745, p90 0.9965, worst 0.9992), J within 9e-6 (median), 3e-4 (p90)
+        and 1e-2 (worst) of 3e-4's.  0 keeps the
         absolute tolerance alone.  w = 0 plans do not use it.
     search_region
         Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
