@@ -80,18 +80,25 @@ against the lower bound below), from the true grown shapes (offsets with round j
   on the boundary of two polygons).
 
 Lower bound.  :func:`lower_bound` counts the vertices below which no fence within the
-margin (of the outlines) exists, whatever its construction.  The inclusion polygon must
-hold every free cell a path from the start may reach (F: the start's 4-connected free
-cells), hence, being simple, every region those cells enclose, and it stays within the map
-grown by the margin.  Each group of obstacles inside such a region (outlines closer than
-2 m, mitred, share a group: merged more than needed, never less) needs exclusions of its
-own that cover it and stay within m of its outlines; their convex hull holds the largest
-disc inscribed in the group's largest obstacle, and its vertices lie within the farthest
-outline point plus m of the disc's centre, which bounds their vertex count
-(:func:`igwo_planner.nested_polygon.vertex_lower_bound`, never below 3; 4 for a group
-whose band holds no triangle).  The inclusion is bounded the same way from F's inscribed
-disc and the grown map's corners.  :attr:`Fence.groups` gives the count behind the simpler
-bound 3 groups + 3.
+margin (of the outlines) exists.  The inclusion polygon must hold every free cell a path
+from the start may reach (F: the start's 4-connected free cells), hence, being simple,
+every region those cells enclose (F filled), and it stays within the map grown by the
+margin.  Each group of obstacles inside F filled (outlines closer than 2 m, mitred, share
+a group: merged more than needed, never less) needs exclusions of its own that cover its
+cells there and stay within m of its outlines, so in the group's mitred region.  The
+convex hull of those exclusions has no more vertices than they have together, holds the
+cells and lies in the region's hull: two bounds on it, the larger counted
+(:func:`igwo_planner.nested_polygon.convex_lower_bound`, the tangent walks between the two
+hulls: 4 for a box or a shelf, whose band holds no triangle;
+:func:`igwo_planner.nested_polygon.vertex_lower_bound`, the disc inscribed in the group's
+largest obstacle within the farthest outline point plus m).  The inclusion is bounded the
+same two ways from F filled and the grown map's corners, and, for ``free_space`` (walls
+outside the inclusion, as the issue poses the problem: no blocked cell in it), by the link
+bound of the band from F filled to the outer boundary of its own band (the map grown by
+the margin, outside the walls' guard outlines, not through a gap in a wall that U does not
+pass; :func:`igwo_planner.nested_polygon.annulus_lower_bound`): a wall's shelves and
+bends cost the inclusion vertices that no fence of this kind avoids.  :attr:`Fence.groups`
+gives the count behind the simpler bound 3 groups + 3.
 
 Vertex budget.  Autopilots store few fence points.  ArduPilot: "polygon fences with up to
 70 points" (ardupilot.org/plane/docs/common-polygon_fence.html) in the fence area of its
@@ -116,7 +123,8 @@ from dataclasses import dataclass
 import math
 
 from igwo_planner.grid import Grid
-from igwo_planner.nested_polygon import nested_polygons, vertex_lower_bound
+from igwo_planner.nested_polygon import (
+    annulus_lower_bound, convex_lower_bound, nested_polygons, vertex_lower_bound)
 from igwo_planner.planning.seeding import free_components
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -143,6 +151,9 @@ _CANDIDATES_PER_BAND = 4
 
 #: Metres below which a closing depth is no closing (the margin at its largest).
 _TINY = 1e-9
+
+#: Cells between the gates of the inclusion's lower bound along its inner boundary.
+_GATES_PER_CELL = 1.0
 
 #: How many of the costliest polygons an over-budget message names.
 _COSTLIEST = 3
@@ -353,27 +364,31 @@ def largest_free_point(grid: Grid) -> tuple[float, float] | None:
 
 
 # ---------------------------------------------------------------- lower bound
-def _groups(shapes: np.ndarray, margin: float, points: np.ndarray) -> np.ndarray:
+def _group_regions(shapes: np.ndarray, margin: float) -> list[shapely.Polygon]:
     """
-    Label the groups no fence within ``margin`` of ``shapes`` can split: one per point.
+    Return the regions of the groups no fence within ``margin`` of ``shapes`` can split.
 
-    Two shapes share a group when they grown by ``margin`` with mitred joins (which hold
-    the true round offsets) overlap, so groups may be merged more than needed, never less:
-    a connected polygon within the margin of its shapes never spans two.
+    The parts of the shapes grown by ``margin`` with mitred joins (which hold the true round
+    offsets): groups may be merged more than needed, never less, as a connected polygon
+    within the margin of its shapes never spans two, and each such polygon lies in its
+    group's region.
     """
-    grown = _parts(shapely.union_all(shapely.buffer(shapes, margin, join_style='mitre')))
-    return _members(points, grown)
+    return _parts(shapely.union_all(shapely.buffer(shapes, margin, join_style='mitre')))
 
 
-def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: float
-                   ) -> np.ndarray:
+def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: float,
+                   held: np.ndarray, rooms: np.ndarray) -> np.ndarray:
     """
     Return, per region, the fewest vertices of polygons that hold it within its reach.
 
-    ``regions[i]`` (filled) must be held; ``reach_points[i]`` are the points whose convex
-    hull, grown by ``margin``, holds every vertex (see the module docstring).  Two discs
-    are tried, the largest inscribed one and the one round the centroid (a box's inscribed
-    disc may sit off its centre), and the larger bound kept.
+    Two bounds on the convex hull of those polygons (it has no more vertices), the larger
+    kept.  The disc bound: ``regions[i]`` (filled) must be held, ``reach_points[i]`` are the
+    points whose convex hull, grown by ``margin``, holds every vertex; two discs are tried,
+    the largest inscribed one and the one round the centroid (a box's inscribed disc may
+    sit off its centre).  The walk bound
+    (:func:`igwo_planner.nested_polygon.convex_lower_bound`): the hull holds ``held[i]`` and
+    lies in the hull of ``rooms[i]``; it sees a box's 4 and a thin shelf's 4, where a disc
+    sees a triangle's room.
     """
     circles = shapely.maximum_inscribed_circle(regions)
     centroids = shapely.centroid(regions)
@@ -381,14 +396,21 @@ def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: 
     discs = [(shapely.get_coordinates(shapely.get_point(circles, 0)), shapely.length(circles)),
              (shapely.get_coordinates(centroids),
               np.where(inside, shapely.distance(centroids, shapely.boundary(regions)), 0.0))]
-    return np.array([max(vertex_lower_bound(float(radii[i]), float(np.max(np.hypot(
+    disc = np.array([max(vertex_lower_bound(float(radii[i]), float(np.max(np.hypot(
         *(points - centres[i]).T))) + margin) for centres, radii in discs)
         for i, points in enumerate(reach_points)], dtype=np.int64)
+    return np.maximum(disc, convex_lower_bound(held, rooms))
 
 
 def _bound(grid: Grid, margin: float, start: tuple[float, float] | None,
-           obstacles: np.ndarray, closed: np.ndarray) -> tuple[int, int]:
-    """Return (lower bound, enclosed groups) of :func:`lower_bound`."""
+           obstacles: np.ndarray, closed: np.ndarray,
+           room: shapely.Polygon | None = None) -> tuple[int, int]:
+    """
+    Return (lower bound, enclosed groups) of :func:`lower_bound`.
+
+    ``room`` is the outer boundary of a ``free_space`` inclusion's band (None: an
+    ``extent`` inclusion, whose walls may lie inside it, in exclusions).
+    """
     labels = free_components(np.asarray(grid.blocked))
     start = largest_free_point(grid) if start is None else start
     if start is None:
@@ -400,35 +422,60 @@ def _bound(grid: Grid, margin: float, start: tuple[float, float] | None,
     xmin, xmax, ymin, ymax = grid.extent
     corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]]) + \
         margin * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-    bound = int(_polygon_bound(np.array([reached], dtype=object), [corners], 0.0)[0])
+    box = shapely.Polygon(corners)
+    bound = int(_polygon_bound(np.array([reached], dtype=object), [corners], 0.0,
+                               np.array([reached], dtype=object),
+                               np.array([box], dtype=object))[0])
+    if room is not None:  # a free_space inclusion: it runs between F and its band's outer
+        bound = max(bound, annulus_lower_bound(reached, room,
+                                               _GATES_PER_CELL * grid.resolution))
     if obstacles.size == 0:
         return bound, 0
-    group = _groups(closed, margin, shapely.point_on_surface(obstacles))
-    shape_group = _groups(closed, margin, shapely.point_on_surface(closed))
+    regions = _group_regions(closed, margin)
+    group = _members(shapely.point_on_surface(obstacles), regions)
+    shape_group = _members(shapely.point_on_surface(closed), regions)
+    # Only the obstacles inside the region the inclusion holds need an exclusion; a group
+    # may also take in a wall outside it.
     inside = shapely.contains(reached, shapely.point_on_surface(obstacles))
     enclosed = np.unique(group[inside])
     if enclosed.size == 0:
         return bound, 0
     areas = shapely.area(obstacles)
-    regions, reach = [], []
+    largest, held, reach = [], [], []
     for label in enclosed:  # per group (tens on a map), not per cell
-        members = np.flatnonzero(group == label)
-        regions.append(_filled(obstacles[members[np.argmax(areas[members])]]))
+        members = np.flatnonzero((group == label) & inside)
+        largest.append(_filled(obstacles[members[np.argmax(areas[members])]]))
+        held.append(shapely.union_all(obstacles[members]))
         reach.append(shapely.get_coordinates(closed[shape_group == label]))
-    per_group = _polygon_bound(np.array(regions, dtype=object), reach, margin)
+    rooms = np.array([regions[label] for label in enclosed], dtype=object)
+    per_group = _polygon_bound(np.array(largest, dtype=object), reach, margin,
+                               np.array(held, dtype=object), rooms)
     return bound + int(per_group.sum()), int(enclosed.size)
 
 
-def lower_bound(grid: Grid, margin: float, start: tuple[float, float] | None = None) -> int:
+def lower_bound(grid: Grid, margin: float, start: tuple[float, float] | None = None,
+                inclusion: str = DEFAULT_INCLUSION, guard: float = GUARD) -> int:
     """
     Return a number of vertices below which no fence within ``margin`` exists.
 
-    For the paths from ``start`` (None: from the largest free component); see the module
-    docstring for the argument.  Never below 3 (the inclusion polygon alone).
+    For the paths from ``start`` (None: from the largest free component) and an inclusion
+    of kind ``inclusion``; see the module docstring for the argument.  Never below 3 (the
+    inclusion polygon alone).
     """
     obstacles = np.array(obstacle_polygons(grid), dtype=object)
-    closed = _closed(obstacles, _closing_depth(grid, margin))
-    return _bound(grid, margin, start, obstacles, closed)[0]
+    depth = _closing_depth(grid, margin, guard)
+    closed = _closed(obstacles, depth)
+    room = None
+    if inclusion == 'free_space' and obstacles.size and margin > 2.0 * guard:
+        start = _start_point(grid, start)
+        xmin, xmax, ymin, ymax = grid.extent
+        clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
+        try:
+            room = _free_space_bands(obstacles, closed, depth, margin, guard, clip,
+                                     shapely.box(xmin, ymin, xmax, ymax), start).outers[0]
+        except FenceError:  # a start within the margin of an obstacle: no such inclusion
+            room = None
+    return _bound(grid, margin, start, obstacles, closed, room)[0]
 
 
 def _closing_depth(grid: Grid, margin: float, guard: float = GUARD) -> float:
@@ -680,7 +727,8 @@ def build_fence(grid: Grid, margin: float | None = None,
     shell_polygon = shapely.Polygon(shell)
     exclusion_polygons = [shapely.Polygon(p) for p in exclusions]
     _check_promises(shell_polygon, exclusion_polygons, bands)
-    bound, groups = _bound(grid, margin, start, obstacles, closed)
+    bound, groups = _bound(grid, margin, start, obstacles, closed,
+                           bands.outers[0] if inclusion == 'free_space' else None)
     needed = len(shell) + sum(len(p) for p in exclusions)
     if needed > max_vertices:
         raise _over_budget(needed, shell, exclusions, margin, inclusion, max_vertices, bound,

@@ -42,13 +42,21 @@ best; the walk with the fewest vertices that passes the exact checks (a valid po
 covering I, covered by O) is kept.  The inset ring itself lies in the band by
 construction: it is the last resort.
 
-The lower bound (:func:`vertex_lower_bound`): every polygon that contains a disc of radius
-a centred at c and has its vertices within b of c has at least pi / arccos(a / b)
-vertices.  Its convex hull has no more vertices and also contains the disc, so every edge
-line is at least a from c; an edge whose ends are within b of c subtends at most
-2 arccos(a / b) at c, and the edges of a convex polygon round an interior point subtend
-2 pi in all.  A circle of radius 1.5 m fenced within 0.1 m needs 9 vertices; a polygon of
-fewer than 4 vertices (a triangle) fits only where b >= 2 a.
+Three lower bounds, each proved in its docstring and never above a polygon that nests:
+:func:`vertex_lower_bound` (a disc within a reach: pi / arccos(a / b); a circle of radius
+1.5 m fenced within 0.1 m needs 9 vertices), :func:`convex_lower_bound` (the convex
+problem between two hulls, by the tangent walks of Aggarwal et al.: 4 for a box, whose
+band holds no triangle) and :func:`annulus_lower_bound` (the link distance across the
+band cut open, after Suri's link-distance argument, with visibility over-estimated by
+line stabbing of chords across the band: a shelf standing on a wall costs the polygon
+round it 4 vertices).
+
+The disc bound: every polygon that contains a disc of radius a centred at c and has its
+vertices within b of c has at least pi / arccos(a / b) vertices.  Its convex hull has no
+more vertices and also contains the disc, so every edge line is at least a from c; an edge
+whose ends are within b of c subtends at most 2 arccos(a / b) at c, and the edges of a
+convex polygon round an interior point subtend 2 pi in all.  A polygon of fewer than 4
+vertices (a triangle) fits only where b >= 2 a.
 """
 
 from __future__ import annotations
@@ -87,6 +95,19 @@ AGAIN = 4
 #: Walks per problem, from start points spread evenly over the candidate ring.
 DEFAULT_STARTS = 6
 
+#: Starts of the tangent walks of :func:`convex_lower_bound`, evenly spaced round the outer
+#: hull (more: a bound closer to the convex optimum, slower).
+WALK_SAMPLES = 64
+
+#: Steps after which a tangent walk that has not closed stops (the bound is then this many).
+WALK_MOST = 64
+
+#: Cuts tried by :func:`annulus_lower_bound` (each gives a bound; the largest is kept).
+ANNULUS_CUTS = 8
+
+#: Gates :func:`_reach` tests at most per line (evenly spaced over a longer run).
+REACH_GATES = 128
+
 
 def vertex_lower_bound(inscribed_radius: float, reach: float) -> int:
     """
@@ -100,6 +121,205 @@ def vertex_lower_bound(inscribed_radius: float, reach: float) -> int:
         return 3
     sides = math.pi / math.acos(min(1.0, inscribed_radius / reach))
     return max(3, math.ceil(sides - 1e-9))
+
+
+def _padded_rings(hulls: np.ndarray) -> np.ndarray:
+    """Return each convex polygon's vertices, counter-clockwise, padded by its last: (P, n, 2)."""
+    rings = [np.asarray(shapely.get_coordinates(shapely.get_exterior_ring(
+        shapely.orient_polygons(hull))))[:-1] for hull in hulls]
+    size = max(len(ring) for ring in rings)
+    return np.stack([np.concatenate([ring, np.repeat(ring[-1:], size - len(ring), axis=0)])
+                     for ring in rings])
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def convex_lower_bound(inners: np.ndarray, outers: np.ndarray,
+                       samples: int = WALK_SAMPLES, most: int = WALK_MOST) -> np.ndarray:
+    """
+    Return per problem the fewest vertices a convex polygon nested between the hulls needs.
+
+    Polygon T with hull(inner) inside T inside hull(outer): so for any polygon whose convex
+    hull must hold the inner and stay in the outer's hull (at most :data:`WALK_MOST`; 3
+    where the inner is not strictly inside).  Proof.  Let I, H be the two hulls, ∂H
+    parametrised by arc length s (counter-clockwise, lifted to the real line, perimeter L).
+    From x on ∂H the chords x->y that keep I on their left reach the arc [x, f(x)], f(x)
+    where the ray from x tangent to I (I on its left) leaves H: the chord's direction turns
+    counter-clockwise with y, and past the tangent it cuts I.  f is non-decreasing: for x'
+    in [x, f(x)], x' lies right of the chord x->f(x) and I left of it, so I lies left of
+    x'->f(x) as well and f(x') >= f(x).  Let T = v_1 ... v_k (counter-clockwise, convex)
+    hold I inside H, z_i and y_i the points where the line of edge v_i v_i+1 leaves H
+    behind v_i and beyond v_i+1.  That line keeps I on its left, so f(z_i) >= y_i; and
+    round v_i+1 (the angles seen from a point of I's interior grow along T and along both
+    lines) z_i+1 <= y_i.  By induction with f monotone, f^k(z_1) >= y_k >= z_k+1 = z_1 + L:
+    some start closes in k steps.  Conversely the bound: with starts s_q = q L / n, every
+    x in [s_q-1, s_q] has f^j(x) <= f^j(s_q), so a start there closes in j steps only if
+    f^j(s_q) >= s_q-1 + L; the least such j over q is at most k.  The walks are computed
+    exactly at the starts (no interpolation), each step pushed 1e-9 L forward so that
+    rounding errs towards a lower bound.
+    """
+    inner_hulls = shapely.convex_hull(np.asarray(inners, dtype=object))
+    outer_hulls = shapely.convex_hull(np.asarray(outers, dtype=object))
+    out = np.full(len(inner_hulls), 3, dtype=np.int64)
+    fine = shapely.contains_properly(outer_hulls, inner_hulls) & \
+        (shapely.get_type_id(inner_hulls) == shapely.GeometryType.POLYGON)
+    if not fine.any():
+        return out
+    inner = _padded_rings(inner_hulls[fine])
+    corner = _padded_rings(outer_hulls[fine])
+    edge = np.roll(corner, -1, axis=1) - corner
+    length = np.hypot(edge[..., 0], edge[..., 1])
+    begin = np.cumsum(length, axis=1) - length
+    perimeter = length.sum(axis=1)
+    centre = inner.mean(axis=1)
+
+    def point_at(position: np.ndarray) -> np.ndarray:
+        """Return the points of ∂H at these arc positions (per problem, modulo L)."""
+        wrapped = np.mod(position, perimeter[:, None])
+        index = np.clip((begin[:, None, :] <= wrapped[..., None]).sum(axis=-1) - 1, 0, None)
+        ahead = np.take_along_axis(length, index, axis=1)
+        part = np.clip(wrapped - np.take_along_axis(begin, index, axis=1), 0.0, ahead)
+        start = np.take_along_axis(corner, index[..., None], axis=1)
+        unit = np.take_along_axis(edge, index[..., None], axis=1) / \
+            np.maximum(ahead, 1e-300)[..., None]
+        return start + part[..., None] * unit
+
+    starts = perimeter[:, None] * np.arange(samples)[None, :] / samples
+    position = starts.copy()
+    steps = np.zeros(position.shape, dtype=np.int64)
+    open_ = np.ones(position.shape, dtype=bool)
+    for step in range(1, most + 1):
+        x = point_at(position)
+        toward = centre[:, None, :] - x
+        offset = inner[:, None, :, :] - x[:, :, None, :]
+        angle = np.arctan2(_cross(toward[:, :, None, :], offset),
+                           np.sum(toward[:, :, None, :] * offset, axis=-1))
+        tangent = np.take_along_axis(offset, np.argmin(angle, axis=-1)[..., None, None],
+                                     axis=2)[:, :, 0, :]
+        turn = _cross(edge[:, None, :, :], tangent[:, :, None, :])
+        room = _cross(edge[:, None, :, :], x[:, :, None, :] - corner[:, None, :, :])
+        size = np.hypot(tangent[..., 0], tangent[..., 1])
+        leaving = turn < -1e-12 * length[:, None, :] * size[..., None]
+        reach = np.where(leaving, room / np.where(leaving, -turn, 1.0), np.inf)
+        exit_edge = np.argmin(reach, axis=-1)
+        y = x + np.take_along_axis(reach, exit_edge[..., None], axis=-1) * tangent
+        gone = y - np.take_along_axis(corner, exit_edge[..., None], axis=1)
+        along = np.hypot(gone[..., 0], gone[..., 1])
+        landed = np.take_along_axis(begin, exit_edge, axis=1) + np.minimum(
+            along, np.take_along_axis(length, exit_edge, axis=1))
+        advance = np.mod(landed - position, perimeter[:, None])
+        position = position + advance + 1e-9 * perimeter[:, None]
+        closed = open_ & (position - starts >= perimeter[:, None] * (1.0 - 1.0 / samples))
+        steps[closed] = step
+        open_ &= ~closed
+        if (~open_).any(axis=1).all():  # each problem's first closing is its least
+            break
+    steps[open_] = most
+    out[fine] = np.maximum(3, steps.min(axis=1))
+    return out
+
+
+def _gates(inner: shapely.Polygon, outer: shapely.Polygon, spacing: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (inner end, outer end) points of chords across the band, in ring order.
+
+    From points at most ``spacing`` apart along the inner boundary (counter-clockwise) to
+    their nearest point of the outer boundary: such a segment lies in the outer region (the
+    open disc round its inner end up to that point holds no outer boundary point), two never
+    cross (for crossing segments q1 a1, q2 a2, |q1 a2| + |q2 a1| < |q1 a1| + |q2 a2| would
+    make one end not nearest), and those that enter the inner region are dropped.
+    """
+    ring = shapely.get_exterior_ring(shapely.orient_polygons(inner))
+    ends, _ = _ring_points(np.array([ring], dtype=object), spacing)
+    corners = shapely.get_coordinates(outer.exterior)
+    sides = shapely.linestrings(np.stack([corners[:-1], corners[1:]], axis=1))
+    points = shapely.points(ends)
+    which, side = shapely.STRtree(sides).query_nearest(points, all_matches=False)
+    lines = shapely.shortest_line(points[which], sides[side])
+    far = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 1]
+    shapely.prepare(inner)
+    # Interiors apart: the chord touches the inner region (at its end) or misses it.
+    apart = shapely.touches(inner, lines) | shapely.disjoint(inner, lines)
+    return ends[which][apart], far[apart]
+
+
+def _reach(inside: np.ndarray, outside: np.ndarray, first: int) -> int:
+    """
+    Return the last gate a straight line crossing gates ``first``, first + 1, ... may reach.
+
+    Gate indices run on round the ring (modulo its size, up to one turn).  A line crossing
+    gates a..b forward has every inner end on its left and every outer end on its right, so
+    the vectors inner_i - outer_j (i, j in a..b) lie in a closed half-plane: their angles,
+    taken round one of them, spread over at most pi.  Over a long run only
+    :data:`REACH_GATES` evenly spaced gates are tested, and near-opposite vectors (whose side
+    rounding could flip) are left out: fewer conditions, so the answer errs long.
+    """
+    count = len(inside)
+    window = REACH_GATES
+    while True:
+        span = min(window, count)
+        stride = max(1, span // REACH_GATES)
+        steps = np.arange(0, span, stride)
+        index = (first + steps) % count
+        vectors = inside[index][:, None, :] - outside[index][None, :, :]
+        angle = np.arctan2(vectors[..., 1], vectors[..., 0])
+        pick = 0 if np.any(vectors[0, 0] != 0.0) else min(1, len(index) - 1)
+        relative = _wrap(angle - angle[0, pick])
+        relative[(np.abs(relative) > math.pi - 1e-6) |
+                 np.all(vectors == 0.0, axis=-1)] = np.nan
+        with np.errstate(invalid='ignore'):
+            high = np.fmax.accumulate(np.fmax.accumulate(relative, axis=1), axis=0)
+            low = np.fmin.accumulate(np.fmin.accumulate(relative, axis=1), axis=0)
+            spread = np.diagonal(high) - np.diagonal(low)
+        wide = np.flatnonzero(spread > math.pi + 1e-9)
+        if wide.size:  # gates first..steps[wide[0]] admit no line: it stops before
+            return first + int(steps[wide[0]]) - 1
+        if span == count:
+            return first + count
+        window *= 2
+
+
+def annulus_lower_bound(inner: shapely.Polygon, outer: shapely.Polygon, spacing: float,
+                        cuts: int = ANNULUS_CUTS) -> int:
+    """
+    Return a number of vertices below which no polygon holds ``inner`` inside ``outer``.
+
+    Both hole-free, ``inner`` inside ``outer``: any simple polygon P with inner inside P
+    inside outer (at least 3).  Proof.  P's boundary is a closed polygonal path in the band
+    B (outer minus the interior of inner) that winds once round the inner region, counter-
+    clockwise.  Take chords g_0, ..., g_n-1 of B from the inner to the outer boundary,
+    pairwise disjoint, in ring order (:func:`_gates`), and cut B along g_0: a disc S whose
+    boundary holds g_0 twice, g_0- and g_0+ = g_n, and in which every g_i separates g_0-
+    from g_n.  P's boundary crosses g_0; between its last touch of g_0- and its first
+    touch of g_n after it, it runs in S, on at most k + 1 pieces of its k edges.  A straight
+    piece of S crosses the gates between its ends forward, each once (each separates), so
+    one that starts at or behind gate a reaches no gate beyond R(a), the last one a line
+    crossing gates a, a + 1, ... forward can reach (:func:`_reach`, an over-estimate, and
+    non-decreasing in a).  So the pieces reach at most R(0), R(R(0) + 1), ...: if j of
+    them are needed to reach g_n, k + 1 >= j.  Each of ``cuts`` gates, spread round the
+    ring, serves as g_0; the largest j - 1 is returned.  ``spacing`` is the gates' largest
+    distance apart along the inner boundary: smaller, a sharper bound, slower.
+    """
+    inside, outside = _gates(inner, outer, spacing)
+    count = len(inside)
+    best = 3
+    if count < 3:
+        return best
+    reach: dict[int, int] = {}
+    for cut in (np.arange(cuts) * count // cuts + count // (2 * cuts)) % count:
+        pieces, last = 1, _reach(inside, outside, int(cut))
+        while last < cut + count:
+            start = last + 1
+            if start % count not in reach:
+                reach[start % count] = _reach(inside, outside, start % count) - \
+                    start % count
+            last = start + reach[start % count]
+            pieces += 1
+        best = max(best, pieces - 1)
+    return best
 
 
 def _ragged(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

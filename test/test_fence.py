@@ -361,7 +361,8 @@ def test_walls_on_the_border_become_the_inclusion_polygon() -> None:
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
     fence = build_fence(grid, start=(0.5, 0.5))
     assert len(fence.inclusion) == 4 and len(fence.exclusions) == 1
-    assert fence.vertex_count == 8 and fence.lower_bound == 6
+    # The box's band holds no triangle, nor the map's: 4 + 4, and the fence meets the bound.
+    assert fence.vertex_count == 8 == fence.lower_bound
     assert_conservative(grid, fence)
     assert_bounded(grid, fence)
     extent = build_fence(grid, inclusion='extent', max_vertices=UNLIMITED)
@@ -475,8 +476,9 @@ def test_a_box_is_four_vertices() -> None:
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
     fence = build_fence(grid, start=(0.1, 0.1))
     assert [len(p) for p in fence.exclusions] == [4]
-    # The map (4 x 3 m) is no triangle's within the margin; a long box may be one's.
-    assert fence.vertex_count == 8 and fence.lower_bound == 4 + 3
+    # Neither the map (4 x 3 m) nor the box (1.75 x 0.75 m) is a triangle's within the
+    # margin: the fence meets the bound.
+    assert fence.vertex_count == 8 == fence.lower_bound
     assert_conservative(grid, fence)
 
 

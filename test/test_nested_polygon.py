@@ -17,9 +17,11 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
-from igwo_planner.nested_polygon import nested_polygons, vertex_lower_bound
+from igwo_planner.nested_polygon import (
+    annulus_lower_bound, convex_lower_bound, nested_polygons, vertex_lower_bound)
 import numpy as np
 import pytest
 import shapely
@@ -89,3 +91,119 @@ def test_a_long_thin_inner_keeps_the_ring_s_side() -> None:
     polygon = nest(wall, outer, depth=0.2)
     assert_nested(polygon, wall, outer)
     assert len(polygon) <= 4
+
+
+def walk_bound(inner: shapely.Geometry, outer: shapely.Geometry) -> int:
+    return int(convex_lower_bound(np.array([inner], dtype=object),
+                                  np.array([outer], dtype=object))[0])
+
+
+def test_the_walk_bound_sees_a_box_s_four_and_a_circle_s_nine() -> None:
+    for box in (shapely.box(0.0, 0.0, 1.0, 1.0), shapely.box(0.0, 0.0, 0.15, 2.0)):
+        assert walk_bound(box, box.buffer(0.1, join_style='mitre')) == 4  # no triangle
+    circle = shapely.Point(0.0, 0.0).buffer(1.5, quad_segs=64)
+    assert walk_bound(circle, shapely.Point(0.0, 0.0).buffer(1.6, quad_segs=64)) == 9
+    room = shapely.Point(0.0, 0.0).buffer(1.0, quad_segs=64)
+    assert walk_bound(room, shapely.Point(0.0, 0.0).buffer(2.05, quad_segs=64)) == 3
+    assert walk_bound(room, room) == 3  # no room between the two: nothing to say
+
+
+def fewest_convex_by_brute_force(inner: np.ndarray, ring: np.ndarray, most: int) -> int:
+    """
+    Return the fewest vertices of a polygon on the ring's points that holds the inner ones.
+
+    Up to ``most`` (else most + 1); ``ring`` are counter-clockwise points of the outer
+    boundary.  Every choice of vertices in ring order; a polygon holds the inner points
+    when each lies left of (or on) every edge.
+    """
+    for k in range(3, most + 1):
+        for chosen in itertools.combinations(range(len(ring)), k):
+            corner = ring[list(chosen)]
+            edge = np.roll(corner, -1, axis=0) - corner
+            offset = inner[None, :, :] - corner[:, None, :]
+            if np.all(edge[:, None, 0] * offset[..., 1] - edge[:, None, 1] * offset[..., 0]
+                      >= -1e-12):
+                return k
+    return most + 1
+
+
+@pytest.mark.parametrize('seed', range(12))
+def test_the_walk_bound_is_never_above_a_brute_force_polygon(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    inner = shapely.MultiPoint(rng.normal(size=(6, 2)) * rng.uniform(0.2, 1.0, 2)
+                               ).convex_hull
+    outer = inner.buffer(rng.uniform(0.01, 0.15), join_style='mitre')
+    ring = shapely.get_coordinates(shapely.segmentize(shapely.orient_polygons(
+        outer).exterior, outer.length / 28))[:-1]
+    corners = shapely.get_coordinates(inner.exterior)[:-1]
+    found = fewest_convex_by_brute_force(corners, ring, 5)
+    bound = walk_bound(inner, outer)
+    assert bound <= found
+    polygon = nest(inner, outer, spacing=outer.length / 400, depth=0.02)
+    assert bound <= len(polygon)
+
+
+def comb_room(fingers: int) -> tuple[shapely.Polygon, shapely.Polygon]:
+    """Return (inner, outer) of a 10 x 4 m room with thin shelves standing on one wall."""
+    room = shapely.box(0.0, 0.0, 10.0, 4.0)
+    shelves = shapely.union_all([shapely.box(x, 0.0, x + 0.15, 2.0)
+                                 for x in np.linspace(2.0, 8.0, fingers)])
+    outer = shapely.difference(room, shelves)
+    inner = shapely.difference(room.buffer(-0.2, join_style='mitre'),
+                               shelves.buffer(0.2, join_style='mitre'))
+    return max(shapely.get_parts(inner), key=lambda p: p.area), outer
+
+
+def test_the_link_bound_of_a_thin_ring_and_of_a_comb_is_their_fewest() -> None:
+    square = shapely.box(0.0, 0.0, 1.0, 1.0)
+    assert annulus_lower_bound(square, square.buffer(0.05, join_style='mitre'), 0.01) == 4
+    # Round each shelf 2 vertices at its top and 2 at the foot of each gap between them:
+    # 4 per shelf and the room's 4 corners.
+    inner, outer = comb_room(4)
+    bound = annulus_lower_bound(inner, outer, 0.02)
+    assert bound == 4 * 4 + 4
+    polygon = nest(inner, outer, spacing=0.02, depth=0.05)
+    assert_nested(polygon, inner, outer)
+    assert bound <= len(polygon)
+
+
+def nested_by_brute_force(inner: shapely.Polygon, outer: shapely.Polygon,
+                          candidates: np.ndarray, fewest: int, most: int) -> int | None:
+    """
+    Return the fewest vertices of a polygon on the candidates that nests (None: none).
+
+    Between ``fewest`` and ``most`` vertices, holding ``inner`` inside ``outer`` (GEOS's
+    exact predicates).  Every choice of k candidates, in the order of their nearest points
+    along the inner ring.
+    """
+    order = np.argsort(shapely.line_locate_point(inner.exterior, shapely.points(candidates)))
+    candidates = candidates[order]
+    for k in range(fewest, most + 1):
+        chosen = np.array(list(itertools.combinations(range(len(candidates)), k)))
+        polygons = shapely.polygons(candidates[chosen])
+        if np.any(shapely.is_valid(polygons) & shapely.covers(polygons, inner) &
+                  shapely.covers(outer, polygons)):
+            return k
+    return None
+
+
+@pytest.mark.parametrize('seed', range(8))
+def test_the_link_bound_is_never_above_a_brute_force_polygon(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    # A room of two overlapping boxes (an L, a T, a cross), its band of random width.
+    boxes = [shapely.box(*sorted(rng.uniform(0, 3, 2)), *sorted(rng.uniform(0, 3, 2)))
+             for _ in range(2)]
+    outer = shapely.union_all(boxes).buffer(0.3, join_style='mitre')
+    outer = shapely.Polygon(max(shapely.get_parts(outer), key=lambda p: p.area).exterior)
+    width = rng.uniform(0.05, 0.25)
+    inner = shapely.Polygon(max(shapely.get_parts(outer.buffer(-width, join_style='mitre')),
+                                key=lambda p: p.area).exterior)
+    bound = annulus_lower_bound(inner, outer, 0.01)
+    # Candidates: the outer corners pulled in a little, and the inner corners pushed out.
+    candidates = np.concatenate([
+        shapely.get_coordinates(outer.buffer(-1e-4, join_style='mitre').exterior)[:-1],
+        shapely.get_coordinates(inner.buffer(0.5 * width, join_style='mitre').exterior)[:-1]])
+    assert bound >= 3
+    assert nested_by_brute_force(inner, outer, candidates, 3, bound - 1) is None
+    polygon = nest(inner, outer, spacing=0.01, depth=0.5 * width)
+    assert bound <= len(polygon)
