@@ -18,13 +18,14 @@ Geofence figures: vertex count against lower bounds, free area given up, convers
 Maps: ``maps/depot.yaml``, ``maps/tb3_sandbox.yaml`` and ``maps/demo.yaml`` at 0.2 m
 inflation (the issue's case), each fenced with both inclusion kinds (``free_space`` from a
 fixed start per map, and ``extent``) at the default margin (half the inflation) and at the
-largest one (inflation - guard), plus ``--map YAML`` ones (``free_space`` from the largest
-free component); and a synthetic 4000 x 4000 grid (0.05 m cells, ~3000 blob obstacles) for
+largest one (inflation - guard), plus ``--maps YAML...`` ones (``free_space`` from the
+largest free component); and a synthetic 4000 x 4000 grid (0.05 m cells, ~3000 blob obstacles) for
 the conversion time on a large map (``--quick`` skips it). Each fence is built with an
 unlimited budget to show what it needs, beside two lower bounds (no fence within that
-margin has fewer vertices): the per-polygon one of :func:`lower_bound` and the simpler one
-the issue's targets are set against, 3 per obstacle group + 3 (``group_bound``); the
-target is at most twice the latter. Depot is then scanned over inflation radii.
+margin has fewer vertices): :func:`lower_bound` (per polygon: tangent walks, discs, and
+the inclusion's link bound) and the simpler one the issue's targets are set against,
+3 per obstacle group + 3 (``group_bound``); the target is at most twice the latter, and
+both ratios are reported. Depot is then scanned over inflation radii.
 Conversion time is the best of ``--runs`` (wall clock); the machine's load average is
 written beside it.
 
@@ -92,6 +93,7 @@ def measure(name: str, grid: Grid, start: tuple[float, float] | None, inclusion:
         'largest_exclusions': sorted((len(p) for p in fence.exclusions), reverse=True)[:10],
         'lower_bound': fence.lower_bound, 'groups': fence.groups,
         'group_bound': fence.group_bound,
+        'ratio_to_lower_bound': round(fence.vertex_count / fence.lower_bound, 2),
         'ratio_to_group_bound': round(fence.vertex_count / fence.group_bound, 2),
         'area_given_up_m2': round(fence.area_given_up, 3),
         'free_area_m2': round(fence.free_area, 3),
@@ -175,11 +177,12 @@ def report(rows: list[dict[str, Any]], scan: list[dict[str, Any]], figures: list
              f'`bench/fence.py`, {INFLATION:g} m inflation, guard {GUARD:g} m. '
              'Conversion: best wall-clock time of the runs, with the 1-minute load average '
              'of the shared machine at that moment. Target: at most twice the bound of '
-             '3 vertices per obstacle group + 3.', '',
+             '3 vertices per obstacle group + 3; the ratio to the sharper lower bound '
+             '(tangent walks, discs, the inclusion\'s link bound) beside it.', '',
              '| map | inclusion | margin | vertices (inclusion + exclusions) | lower bound '
-             '| 3 per group + 3 | ratio | given up | conversion (load) | upload + verify '
-             f'| default budget ({DEFAULT_MAX_VERTICES}) |',
-             '|---|---|---|---|---|---|---|---|---|---|---|']
+             '| ratio | 3 per group + 3 | ratio | given up | conversion (load) '
+             f'| upload + verify | default budget ({DEFAULT_MAX_VERTICES}) |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for row in rows:
         lines.append(_row_line(row))
     lines += ['', '| depot: inflation | margin | free_space vertices | lower bound '
@@ -199,7 +202,8 @@ def _row_line(row: dict[str, Any]) -> str:
     verdict = row['default_budget'].split(' more than')[0].split(' (inclusion')[0]
     return (f'| {row["map"]} | {row["inclusion"]} | {row["margin_m"]:g} m | '
             f'{row["vertices"]} ({row["inclusion_vertices"]} + {row["exclusions"]} polygons) '
-            f'| {row["lower_bound"]} | {row["group_bound"]} | {row["ratio_to_group_bound"]} | '
+            f'| {row["lower_bound"]} | {row["ratio_to_lower_bound"]} | {row["group_bound"]} | '
+            f'{row["ratio_to_group_bound"]} | '
             f'{row["area_given_up_m2"]:.2f} m2 ({row["given_up_percent"]} %) | '
             f'{row["conversion_s"]:.2f} s ({row["load_average"]:g}) | {up} | {verdict} |')
 
@@ -210,9 +214,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--runs', type=int, default=3, help='conversions per map (best of)')
     parser.add_argument('--quick', action='store_true',
                         help='skip the 4000 x 4000 grid and the depot scan')
-    parser.add_argument('--map', type=Path, action='append', default=[], metavar='YAML',
-                        help='also fence this Nav2 map (free_space from its largest free '
-                             'component, default margin); repeatable')
+    parser.add_argument('--maps', type=Path, nargs='+', default=[], metavar='YAML',
+                        help='also fence these Nav2 maps (free_space from the largest free '
+                             'component, default margin), e.g. maps held out of the repo')
     parser.add_argument('--connection', default=None, metavar='URL',
                         help='upload to this vehicle instead of the harness FenceVehicle')
     parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'results' / 'bench',
@@ -225,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     figures_dir.mkdir(parents=True, exist_ok=True)
     rows, figures = [], []
     cases = [(ROOT / 'maps' / name, start) for name, start in STARTS.items()] + \
-        [(path, None) for path in args.map]
+        [(path, None) for path in args.maps]
     with contextlib.ExitStack() as stack:
         if args.connection is None:
             vehicle = stack.enter_context(FenceVehicle(capacity=UNLIMITED))

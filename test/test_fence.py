@@ -339,7 +339,9 @@ def test_free_space_fences_in_the_start_s_side_of_a_ring() -> None:
     assert_bounded(grid, fence)
     assert_flyable(grid, fence, np.array([[0.6, 0.6], [1.4, 1.4]]))
     assert not inside(np.array([[0.1, 0.1]]), fence.inclusion).any()  # outside the ring
-    assert fence.lower_bound == 3  # the ring can be left outside the inclusion polygon
+    # The ring is left outside the inclusion polygon, a square: its band (between the free
+    # square and the ring) holds no triangle, and the fence meets the bound.
+    assert fence.lower_bound == fence.vertex_count == 4
     # Outside it: the ring is one exclusion (its unreachable inside filled), no cut needed.
     fence = build_fence(grid, max_vertices=UNLIMITED, start=(0.02, 0.02))
     assert len(fence.exclusions) == 1
