@@ -152,8 +152,9 @@ _CANDIDATES_PER_BAND = 4
 #: Metres below which a closing depth is no closing (the margin at its largest).
 _TINY = 1e-9
 
-#: Cells between the gates of the inclusion's lower bound along its inner boundary.
-_GATES_PER_CELL = 1.0
+#: Gates of the inclusion's lower bound per band width along its inner boundary (more: a
+#: sharper bound, slower).
+_GATES_PER_BAND = 2
 
 #: How many of the costliest polygons an over-budget message names.
 _COSTLIEST = 3
@@ -427,8 +428,8 @@ def _bound(grid: Grid, margin: float, start: tuple[float, float] | None,
                                np.array([reached], dtype=object),
                                np.array([box], dtype=object))[0])
     if room is not None:  # a free_space inclusion: it runs between F and its band's outer
-        bound = max(bound, annulus_lower_bound(reached, room,
-                                               _GATES_PER_CELL * grid.resolution))
+        bound = max(bound, annulus_lower_bound(
+            reached, room, (margin - 2.0 * GUARD) / _GATES_PER_BAND))
     if obstacles.size == 0:
         return bound, 0
     regions = _group_regions(closed, margin)

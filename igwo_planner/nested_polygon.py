@@ -106,7 +106,7 @@ WALK_MOST = 64
 ANNULUS_CUTS = 8
 
 #: Gates :func:`_reach` tests at most per line (evenly spaced over a longer run).
-REACH_GATES = 128
+REACH_GATES = 64
 
 
 def vertex_lower_bound(inscribed_radius: float, reach: float) -> int:
@@ -227,10 +227,12 @@ def _gates(inner: shapely.Polygon, outer: shapely.Polygon, spacing: float
     Return the (inner end, outer end) points of chords across the band, in ring order.
 
     From points at most ``spacing`` apart along the inner boundary (counter-clockwise) to
-    their nearest point of the outer boundary: such a segment lies in the outer region (the
-    open disc round its inner end up to that point holds no outer boundary point), two never
-    cross (for crossing segments q1 a1, q2 a2, |q1 a2| + |q2 a1| < |q1 a1| + |q2 a2| would
-    make one end not nearest), and those that enter the inner region are dropped.
+    their nearest point of the outer boundary: such a segment lies in the outer region and
+    meets its boundary at that point only (the open disc round its inner end up to there
+    holds no outer boundary point), and two never cross (for crossing segments q1 a1, q2 a2,
+    |q1 a2| + |q2 a1| < |q1 a1| + |q2 a2| would make one end not nearest).  Those that meet
+    the inner region anywhere but at their inner end are dropped, so two meet at most at a
+    shared outer end.
     """
     ring = shapely.get_exterior_ring(shapely.orient_polygons(inner))
     ends, _ = _ring_points(np.array([ring], dtype=object), spacing)
@@ -239,11 +241,13 @@ def _gates(inner: shapely.Polygon, outer: shapely.Polygon, spacing: float
     points = shapely.points(ends)
     which, side = shapely.STRtree(sides).query_nearest(points, all_matches=False)
     lines = shapely.shortest_line(points[which], sides[side])
-    far = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 1]
+    near, far = ends[which], shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 1]
+    # A chord meets the inner region at its inner end only (so two chords meet at most at a
+    # shared outer end): the rest of it misses the inner region.
+    rest = shapely.linestrings(np.stack([near + 1e-7 * (far - near), far], axis=1))
     shapely.prepare(inner)
-    # Interiors apart: the chord touches the inner region (at its end) or misses it.
-    apart = shapely.touches(inner, lines) | shapely.disjoint(inner, lines)
-    return ends[which][apart], far[apart]
+    alone = np.all(near == far, axis=1) | shapely.disjoint(inner, rest)
+    return near[alone], far[alone]
 
 
 def _reach(inside: np.ndarray, outside: np.ndarray, first: int) -> int:
@@ -289,19 +293,20 @@ def annulus_lower_bound(inner: shapely.Polygon, outer: shapely.Polygon, spacing:
 
     Both hole-free, ``inner`` inside ``outer``: any simple polygon P with inner inside P
     inside outer (at least 3).  Proof.  P's boundary is a closed polygonal path in the band
-    B (outer minus the interior of inner) that winds once round the inner region, counter-
-    clockwise.  Take chords g_0, ..., g_n-1 of B from the inner to the outer boundary,
-    pairwise disjoint, in ring order (:func:`_gates`), and cut B along g_0: a disc S whose
-    boundary holds g_0 twice, g_0- and g_0+ = g_n, and in which every g_i separates g_0-
-    from g_n.  P's boundary crosses g_0; between its last touch of g_0- and its first
-    touch of g_n after it, it runs in S, on at most k + 1 pieces of its k edges.  A straight
-    piece of S crosses the gates between its ends forward, each once (each separates), so
-    one that starts at or behind gate a reaches no gate beyond R(a), the last one a line
-    crossing gates a, a + 1, ... forward can reach (:func:`_reach`, an over-estimate, and
-    non-decreasing in a).  So the pieces reach at most R(0), R(R(0) + 1), ...: if j of
-    them are needed to reach g_n, k + 1 >= j.  Each of ``cuts`` gates, spread round the
-    ring, serves as g_0; the largest j - 1 is returned.  ``spacing`` is the gates' largest
-    distance apart along the inner boundary: smaller, a sharper bound, slower.
+    B (outer minus the interior of inner) that winds once round the inner region,
+    counter-clockwise.  Take chords g_0, ..., g_n-1 of B from the inner to the outer
+    boundary that meet at most at a shared outer end, in ring order (:func:`_gates`), and
+    cut B along g_0: a disc S whose boundary holds g_0 twice, g_0- and g_0+ = g_n, and in
+    which every g_i separates g_0- from g_n.  P's boundary crosses g_0; between its last
+    touch of g_0- and its first touch of g_n after it, it runs in S, on at most k + 1
+    pieces of its k edges.  A straight piece of S crosses the gates between its ends
+    forward, each once (each separates), so one that starts at or behind gate a reaches
+    no gate beyond R(a), the last one a line crossing gates a, a + 1, ... forward can reach
+    (:func:`_reach`, an over-estimate, and non-decreasing in a).  So the pieces reach at
+    most R(0), R(R(0) + 1), ...: if j of them are needed to reach g_n, k + 1 >= j.  Each
+    of ``cuts`` gates, spread round the ring, serves as g_0; the largest j - 1 is
+    returned.  ``spacing`` is the gates' largest distance apart along the inner boundary:
+    smaller, a sharper bound, slower.
     """
     inside, outside = _gates(inner, outer, spacing)
     count = len(inside)
