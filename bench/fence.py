@@ -178,7 +178,7 @@ def report(rows: list[dict[str, Any]], scan: list[dict[str, Any]], figures: list
              'Conversion: best wall-clock time of the runs, with the 1-minute load average '
              'of the shared machine at that moment. Target: at most twice the bound of '
              '3 vertices per obstacle group + 3; the ratio to the sharper lower bound '
-             '(tangent walks, discs, the inclusion\'s link bound) beside it.', '',
+             "(tangent walks, discs, the inclusion's link bound) beside it.", '',
              '| map | inclusion | margin | vertices (inclusion + exclusions) | lower bound '
              '| ratio | 3 per group + 3 | ratio | given up | conversion (load) '
              f'| upload + verify | default budget ({DEFAULT_MAX_VERTICES}) |',
