@@ -149,6 +149,11 @@ _QUAD_SEGS = 4
 #: Candidate vertices per band width along each outer ring (see nested_polygons).
 _CANDIDATES_PER_BAND = 4
 
+#: How deep into the band (a fraction of its width) the second ring of candidates lies:
+#: where a reflex turn's vertices go (0.7 found 1-6 fewer vertices than 0.5 on the Nav2 and
+#: warehouse maps, 0.85 no better).
+_DEEP_RING = 0.7
+
 #: Metres below which a closing depth is no closing (the margin at its largest).
 _TINY = 1e-9
 
@@ -719,7 +724,7 @@ def build_fence(grid: Grid, margin: float | None = None,
     spacing = (margin - 2.0 * guard) / _CANDIDATES_PER_BAND
     polygons = nested_polygons(np.array(bands.inners, dtype=object),
                                np.array(bands.outers, dtype=object), spacing,
-                               0.5 * (margin - 2.0 * guard))
+                               _DEEP_RING * (margin - 2.0 * guard))
     polygons = bands.chosen(polygons)
     if inclusion == 'extent':
         shell, exclusions = np.asarray(clip.exterior.coords)[:-1], polygons

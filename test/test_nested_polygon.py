@@ -164,7 +164,7 @@ def test_the_link_bound_of_a_thin_ring_and_of_a_comb_is_their_fewest() -> None:
     assert bound == 4 * 4 + 4
     polygon = nest(inner, outer, spacing=0.02, depth=0.05)
     assert_nested(polygon, inner, outer)
-    assert bound <= len(polygon)
+    assert len(polygon) == bound  # the walk finds the fewest here
 
 
 def nested_by_brute_force(inner: shapely.Polygon, outer: shapely.Polygon,
