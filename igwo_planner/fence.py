@@ -83,9 +83,10 @@ Lower bound.  :func:`lower_bound` counts the vertices below which no fence withi
 margin (of the outlines) exists.  The inclusion polygon must hold every free cell a path
 from the start may reach (F: the start's 4-connected free cells), hence, being simple,
 every region those cells enclose (F filled), and it stays within the map grown by the
-margin.  Each group of obstacles inside F filled (outlines closer than 2 m, mitred, share
-a group: merged more than needed, never less) needs exclusions of its own that cover its
-cells there and stay within m of its outlines, so in the group's mitred region.  The
+margin.  Each group of obstacles inside F filled (outlines closer than 2 m share a group:
+their offsets by m, the chords of its arcs pushed out to m, merge them more than needed,
+never less) needs exclusions of its own that cover its cells there and stay within m of
+its outlines, so in the group's region.  The
 convex hull of those exclusions has no more vertices than they have together, holds the
 cells and lies in the region's hull: two bounds on it, the larger counted
 (:func:`igwo_planner.nested_polygon.convex_lower_bound`, the tangent walks between the two
@@ -374,12 +375,13 @@ def _group_regions(shapes: np.ndarray, margin: float) -> list[shapely.Polygon]:
     """
     Return the regions of the groups no fence within ``margin`` of ``shapes`` can split.
 
-    The parts of the shapes grown by ``margin`` with mitred joins (which hold the true round
-    offsets): groups may be merged more than needed, never less, as a connected polygon
-    within the margin of its shapes never spans two, and each such polygon lies in its
-    group's region.
+    The parts of the shapes grown by ``margin`` (round): groups may be merged more than
+    needed, never less, as a connected polygon within the margin of its shapes never spans
+    two, and each such polygon lies in its group's region.  The offset's arcs are chords,
+    so the radius is raised until every chord lies ``margin`` from its arc's centre.
     """
-    return _parts(shapely.union_all(shapely.buffer(shapes, margin, join_style='mitre')))
+    radius = margin / math.cos(math.pi / (4 * _QUAD_SEGS))
+    return _parts(shapely.union_all(shapely.buffer(shapes, radius, quad_segs=_QUAD_SEGS)))
 
 
 def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: float,
