@@ -181,7 +181,7 @@ class Fence:
     ``free_space`` also gives up what no path from its start reaches.  ``free_area`` is the
     map's area outside occupied cells, for scale.  ``kind`` is the inclusion's
     (:data:`INCLUSIONS`), ``start`` the point whose free space it fences in (None for
-    ``extent``), ``lower_bound`` :func:`lower_bound` at this margin and start, ``groups``
+    ``extent``), ``lower_bound`` :func:`lower_bound` at this margin, start and kind, ``groups``
     the obstacle groups that bound counts (each needs an exclusion).
     """
 
@@ -663,7 +663,7 @@ def _over_budget(needed: int, shell: np.ndarray, exclusions: list[np.ndarray], m
         f'the map needs {needed} fence vertices at fence_margin {margin:g} m '
         f'(inclusion {inclusion}: {len(shell)} + {len(exclusions)} exclusion polygons; '
         f'costliest: {costliest}), {needed - max_vertices} more than fence_max_vertices '
-        f'{max_vertices}, and no fence within this margin has fewer than {bound} '
+        f'{max_vertices}, and no {inclusion} fence within this margin has fewer than {bound} '
         f'({groups} obstacle groups the margin cannot join); raise fence_max_vertices if '
         f'the autopilot stores more, or the inflation radius to allow a larger margin')
 
