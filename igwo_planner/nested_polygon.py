@@ -306,8 +306,11 @@ def annulus_lower_bound(inner: shapely.Polygon, outer: shapely.Polygon, spacing:
     most R(0), R(R(0) + 1), ...: if j of them are needed to reach g_n, k + 1 >= j.  Each
     of ``cuts`` gates, spread round the ring, serves as g_0; the largest j - 1 is
     returned.  ``spacing`` is the gates' largest distance apart along the inner boundary:
-    smaller, a sharper bound, slower.
+    smaller, a sharper bound, slower.  An inner region of several pieces (touching at a
+    corner) is bounded by its largest: P holds that one too.
     """
+    pieces = shapely.get_parts(inner)
+    inner = pieces[np.argmax(shapely.area(pieces))]
     inside, outside = _gates(inner, outer, spacing)
     count = len(inside)
     best = 3

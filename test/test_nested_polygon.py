@@ -157,6 +157,9 @@ def comb_room(fingers: int) -> tuple[shapely.Polygon, shapely.Polygon]:
 def test_the_link_bound_of_a_thin_ring_and_of_a_comb_is_their_fewest() -> None:
     square = shapely.box(0.0, 0.0, 1.0, 1.0)
     assert annulus_lower_bound(square, square.buffer(0.05, join_style='mitre'), 0.01) == 4
+    # Two squares touching at a corner: the bound of the larger piece (any polygon holds it).
+    pinched = shapely.union(square, shapely.box(1.0, 1.0, 2.0, 2.0))
+    assert annulus_lower_bound(pinched, pinched.buffer(0.05, join_style='mitre'), 0.01) == 4
     # Round each shelf 2 vertices at its top and 2 at the foot of each gap between them:
     # 4 per shelf and the room's 4 corners.
     inner, outer = comb_room(4)
