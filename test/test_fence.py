@@ -339,7 +339,9 @@ def test_free_space_fences_in_the_start_s_side_of_a_ring() -> None:
     assert_bounded(grid, fence)
     assert_flyable(grid, fence, np.array([[0.6, 0.6], [1.4, 1.4]]))
     assert not inside(np.array([[0.1, 0.1]]), fence.inclusion).any()  # outside the ring
-    assert fence.lower_bound == 3  # the ring can be left outside the inclusion polygon
+    # The ring is left outside the inclusion polygon, a square: its band (between the free
+    # square and the ring) holds no triangle, and the fence meets the bound.
+    assert fence.lower_bound == fence.vertex_count == 4
     # Outside it: the ring is one exclusion (its unreachable inside filled), no cut needed.
     fence = build_fence(grid, max_vertices=UNLIMITED, start=(0.02, 0.02))
     assert len(fence.exclusions) == 1
@@ -361,7 +363,8 @@ def test_walls_on_the_border_become_the_inclusion_polygon() -> None:
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
     fence = build_fence(grid, start=(0.5, 0.5))
     assert len(fence.inclusion) == 4 and len(fence.exclusions) == 1
-    assert fence.vertex_count == 8 and fence.lower_bound == 6
+    # The box's band holds no triangle, nor the map's: 4 + 4, and the fence meets the bound.
+    assert fence.vertex_count == 8 == fence.lower_bound
     assert_conservative(grid, fence)
     assert_bounded(grid, fence)
     extent = build_fence(grid, inclusion='extent', max_vertices=UNLIMITED)
@@ -475,8 +478,9 @@ def test_a_box_is_four_vertices() -> None:
     grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
     fence = build_fence(grid, start=(0.1, 0.1))
     assert [len(p) for p in fence.exclusions] == [4]
-    # The map (4 x 3 m) is no triangle's within the margin; a long box may be one's.
-    assert fence.vertex_count == 8 and fence.lower_bound == 4 + 3
+    # Neither the map (4 x 3 m) nor the box (1.75 x 0.75 m) is a triangle's within the
+    # margin: the fence meets the bound.
+    assert fence.vertex_count == 8 == fence.lower_bound
     assert_conservative(grid, fence)
 
 
