@@ -18,7 +18,8 @@ On the demo map, with the real planner and mission_bridge (the held-out judge's 
 parameters) and the harness's flying vehicle (3 m/s, GLOBAL_POSITION_INT at 10 Hz, in
 this process), each trial sends a goal with no start (planned from the vehicle's TF),
 lets the vehicle fly 1 s of it, then publishes a map change and times, on the vehicle's
-side (each trial ends at the goal, where the next one starts):
+side (each trial ends at the goal, where the next one starts, once the vehicle's TF has
+it there: see :func:`_fly`):
 
 - *replace*: a 1 m block dropped on the route 3 m ahead -> the MISSION_SET_CURRENT the
   bridge sends once the replacement mission is uploaded and read back identical (the
@@ -54,6 +55,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 ENDS = ((1.0, 1.0), (18.0, 3.0))  # the two goals the vehicle flies between
+SETTLED_M = 0.05  # a TF this close to the standing vehicle has it where it stands
+SETTLE_S = 0.2  # s that TF must have held (4 re-stamps) before a goal is sent
 TARGETS = {('replace', 0.0): 1.0, ('replace', 0.2): 3.0, ('pause', 0.0): 0.5,
            ('pause', 0.2): 0.5}
 
@@ -64,11 +67,32 @@ def _ahead(path: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray | No
     return None if target > path_length(path) - 1.5 else point_along(path, target)
 
 
+def _settled_for(loop: Loop, here: np.ndarray) -> float:
+    """Return how long the vehicle's TF has put it where it stands (0 if it does not)."""
+    since = None
+    for received, transform in reversed(loop.probe.transforms):
+        at = transform.transform.translation
+        if np.hypot(at.x - here[0], at.y - here[1]) >= SETTLED_M:
+            break
+        since = received
+    return 0.0 if since is None else time.monotonic() - since
+
+
 def _fly(loop: Loop, goal: tuple[float, float], timeout: float) -> np.ndarray:
-    """Send a goal with no start; return its plan once the vehicle flies it for 1 s."""
+    """
+    Send a goal with no start once the vehicle's TF has it where it stands.
+
+    Return the goal's plan once the vehicle flies it for 1 s. The planner plans from the
+    TF of the bridge's last fix, which lags the vehicle by the positions lost on the way:
+    at 20 % loss an arriving vehicle was last heard up to 0.4 s (1.2 m at 3 m/s) short of
+    the goal, and a goal sent at once was planned from there. The TF that reached this
+    probe may not have reached the planner yet: it must have held for SETTLE_S.
+    """
     probe, vehicle = loop.probe, loop.vehicle
-    plans, missions = len(probe.plans), len(vehicle.log.of('mission'))
     here = np.array([vehicle.x, vehicle.y])
+    probe.wait_for(lambda: _settled_for(loop, here) >= SETTLE_S, timeout,
+                   'the TF of the vehicle where it stands')
+    plans, missions = len(probe.plans), len(vehicle.log.of('mission'))
 
     def goal_plan() -> list | None:
         # The goal's plan, not a late replacement of the last trial's (also on `plan`).
@@ -141,16 +165,22 @@ def pause_trial(loop: Loop, goal: tuple[float, float], timeout: float) -> dict[s
     return {'ok': True, 'latency_s': paused - started, 'resume_s': resumed - opened}
 
 
-def run_case(loss: float, trials: int, timeout: float, log_dir: Path) -> list[dict[str, Any]]:
-    """Run ``trials`` replace and pause trials on one loop at ``loss``."""
+KINDS = ('replace', 'pause')
+TRIALS = {'replace': replace_trial, 'pause': pause_trial}
+
+
+def run_case(loss: float, trials: int, timeout: float, log_dir: Path, seed: int = 1,
+             kinds: tuple[str, ...] = KINDS) -> list[dict[str, Any]]:
+    """Run ``trials`` trials of each of ``kinds`` on one loop at ``loss`` (relay ``seed``)."""
     flight = FlightOptions(start=ENDS[0], speed=3.0, position_rate=10.0,
                            acceptance_radius=0.1)
     records = []
-    with Loop(dict(os.environ), log_dir, flight=flight, loss=loss, seed=1) as loop:
+    with Loop(dict(os.environ), log_dir, flight=flight, loss=loss, seed=seed) as loop:
         loop.probe.map_pub.publish(demo_map())
         loop.probe.status('vehicle', lambda v: v['x'] != '', 30.0)
         end = 1
-        for kind, trial in (('replace', replace_trial), ('pause', pause_trial)):
+        for kind in kinds:
+            trial = TRIALS[kind]
             for index in range(trials):
                 try:
                     record = trial(loop, ENDS[end], timeout)
@@ -160,7 +190,7 @@ def run_case(loss: float, trials: int, timeout: float, log_dir: Path) -> list[di
                 record.update(kind=kind, loss=loss, trial=index)
                 records.append(record)
                 figure = (f"{record['latency_s']:.3f} s" if record['ok'] else
-                          f"FAILED: {record['error']}")
+                          f"FAILED at {time.strftime('%H:%M:%S')}: {record['error']}")
                 print(f'  {loss:.0%} loss {kind} {index + 1}/{trials}: {figure}', flush=True)
     return records
 
@@ -208,9 +238,18 @@ def write_report(path: Path, summaries: list[dict[str, Any]], records: list[dict
     figure.tight_layout()
     figure.savefig(png, dpi=110)
     lines = ['# Closed loop: map change -> vehicle', '',
-             f'`bench/replan.py` on the demo map (machine load {load}). Replace: map change ->',
-             'the MISSION_SET_CURRENT that follows the verified replacement upload; pause: map',
-             'change -> DO_PAUSE_CONTINUE 0 at the vehicle.', '',
+             '`bench/replan.py` on the demo map. Replace: map change -> the MISSION_SET_CURRENT',
+             'that follows the verified replacement upload; pause: map change ->',
+             'DO_PAUSE_CONTINUE 0 at the vehicle. Machine load (1, 5, 15 min averages at the',
+             f'start -> end of each case): {load}.', '',
+             'Each trial starts at the end of the last one, its goal sent once the TF of the',
+             "vehicle has held where it stands for 0.2 s: the planner plans from the bridge's",
+             'last fix, which at 20 % loss lagged an arriving vehicle by up to 0.4 s (1.2 m at',
+             '3 m/s), and a goal sent at once was planned from behind the vehicle.', '',
+             'At 20 % loss the replace times fall in two groups: an upload whose final',
+             'MISSION_ACK was lost (one in five) waits (retries + 1) x item_timeout = 1.5 s',
+             'before the read-back shows the vehicle took it, since the harness vehicle, like',
+             'MAVSDK, does not answer a repeated last item (PX4 acknowledges it again).', '',
              '| case | loss | trials (ok) | p50 s | p90 s | max s | target p90 | met |',
              '| --- | --- | --- | --- | --- | --- | --- | --- |']
     for s in summaries:
@@ -220,6 +259,11 @@ def write_report(path: Path, summaries: list[dict[str, Any]], records: list[dict
                      f"{'yes' if s.get('meets_target') else 'no'} |")
     lines += ['', f'![latency CDFs]({png.name})', '']
     path.write_text('\n'.join(lines))
+
+
+def _load() -> str:
+    """Return the 1, 5 and 15 minute load averages (other work shares the machine)."""
+    return ', '.join(f'{v:.1f}' for v in os.getloadavg())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -232,6 +276,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=30.0,
                         help='seconds a trial may wait for each step (default 30)')
     parser.add_argument('--quick', action='store_true', help='2 trials per kind and case')
+    parser.add_argument('--seed', type=int, default=1,
+                        help='seed of the lossy relay (default 1): the same seed drops the '
+                             'same datagrams as far as the endpoints send the same ones')
+    parser.add_argument('--cases', choices=('both', 'loopback', 'lossy'), default='both',
+                        help='run the loopback case, the lossy one, or both (default)')
+    parser.add_argument('--kinds', nargs='+', choices=KINDS, default=list(KINDS),
+                        help='the kinds of trial to run (default: replace pause)')
     parser.add_argument('--logs', type=Path, default=None,
                         help='keep the node logs in this directory (default: a temporary one)')
     parser.add_argument('--out', type=Path, default=ROOT / 'results' / 'bench',
@@ -240,13 +291,18 @@ def main(argv: list[str] | None = None) -> int:
                         help='also write this markdown report and a PNG beside it')
     args = parser.parse_args(argv)
     trials = 2 if args.quick else args.trials
-    load = ', '.join(f'{v:.1f}' for v in os.getloadavg())
     records: list[dict[str, Any]] = []
+    loads = []
     with tempfile.TemporaryDirectory(prefix='replan-bench-') as scratch:
-        for loss in (0.0, args.loss):
+        losses = {'both': (0.0, args.loss), 'loopback': (0.0,), 'lossy': (args.loss,)}
+        for loss in losses[args.cases]:
             case_dir = (args.logs or Path(scratch)) / f'loss{loss:g}'
             case_dir.mkdir(parents=True, exist_ok=True)
-            records += run_case(loss, trials, args.timeout, case_dir)
+            before = _load()
+            records += run_case(loss, trials, args.timeout, case_dir, args.seed,
+                                tuple(args.kinds))
+            loads.append(f'{loss:.0%} loss {before} -> {_load()}')
+    load = '; '.join(loads)
     summaries = summarize(records)
     print(f'\nmap change -> vehicle on the demo map (load {load}; p50 / p90 / max s)')
     for s in summaries:

@@ -90,6 +90,7 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     assert abs(transform.transform.translation.x - 3.0) < 0.05
     status = probe.status('vehicle', lambda v: v['x'] != '', 5.0)
     assert values(status)['positions_accepted'] != '0'
+    assert 0.0 <= float(values(status)['position_age']) < 1.0  # within telemetry_timeout
     # The vehicle stops sending positions (and ignores requests for them): stale.
 
     def go_quiet(vehicle: FlyingVehicle) -> None:
@@ -98,6 +99,7 @@ def test_the_vehicle_pose_and_tf_come_from_telemetry_and_stop_when_stale(
     loop.vehicle.call_soon(go_quiet)
     stale = probe.status('vehicle', lambda v: v['x'] == '', 10.0, since=time.monotonic())
     assert 'telemetry stale' in stale.message
+    assert values(stale)['position_age'] == ''
     count = len(probe.transforms)
     time.sleep(0.5)
     assert len(probe.transforms) == count  # no TF from an old pose

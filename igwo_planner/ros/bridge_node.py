@@ -49,8 +49,9 @@ fix) and, with ``publish_vehicle_tf``, TF ``map_frame -> vehicle_frame`` (``/tf`
 TF is re-stamped every 50 ms from the last fix while that fix is younger than
 ``telemetry_timeout``, so that the planner's ``transform_tolerance`` (0.3 s) holds when
 telemetry datagrams are lost (at 20 % loss, gaps of several periods are common); the pose
-is then at most ``telemetry_timeout`` old. Past that the TF stops (the planner answers
-TF_ERROR, not a plan from an old pose) and /diagnostics says telemetry is stale.
+is then at most ``telemetry_timeout`` old, and /diagnostics says how old
+(``position_age``). Past that the TF stops (the planner answers TF_ERROR, not a plan from
+an old pose) and /diagnostics says telemetry is stale.
 Mission progress (current item, items reached, distance left) is logged and reported.
 
 Replanning (``replan_on_map_change``). While a mission the bridge uploaded is flown,
@@ -639,6 +640,9 @@ class MissionBridgeNode(Node):
                                            link.foreign['GLOBAL_POSITION_INT']),
                   'x': '' if fix is None else f'{fix.x:.2f}',
                   'y': '' if fix is None else f'{fix.y:.2f}',
+                  # The TF and a plan from the vehicle carry this fix: how far behind it is.
+                  'position_age': '' if fix is None else
+                  f'{time.monotonic() - fix.received:.2f}',
                   'current_item': '' if progress is None else str(progress.current),
                   'items_reached': '0' if progress is None else str(progress.items_reached),
                   'distance_left': '' if progress is None or fix is None else
