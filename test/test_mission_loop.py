@@ -215,6 +215,39 @@ def test_an_obstacle_dropped_ahead_at_35_percent_is_avoided_and_the_goal_reached
     assert len(missions) == 2, f'{len(missions)} missions uploaded (the replan once)'
 
 
+def test_a_colliding_plan_that_comes_during_a_replan_does_not_take_the_replacement_s_place(
+        loop_factory: Any) -> None:
+    # A search runs to max_planning_time, 3 s: the bridge waits that long for its
+    # replacement, and a plan on `plan` meanwhile is held for the replan's result. The
+    # planner's own plans go elsewhere, so that nothing but the test's plan is held.
+    flight = FlightOptions(start=START, speed=1.0, position_rate=10.0)
+    loop = loop_factory(flight=flight, bridge_params={'diagnostics_period': 0.2},
+                        planner_params={'agents': 400, 'iterations': 100000,
+                                        'stall_iterations': 0, 'max_planning_time': 3.0},
+                        planner_remap={'plan': 'planner_plan'})
+    probe, vehicle = loop.probe, loop.vehicle
+    probe.map_pub.publish(demo_map())
+    probe.status('vehicle', lambda v: v['x'] != '', 20.0)
+    probe.status('mission upload', lambda v: v['map_cells'] == '40000', 10.0)
+    probe.plan_pub.publish(convert.path_msg(VALID, 'map', convert.Time()))
+    vehicle.log.wait('started', 20.0)
+    wait_until(lambda: _flown(loop) >= 1.0, 60.0, '1 m of the flight')
+    # A 1 m block 9 m ahead (9 s at 1 m/s: the 3 s plan and the upload fit).
+    cx, cy = np.round(point_along(VALID, _flown(loop) + 9.0), 1)
+    block = (cx - 0.5, cx + 0.5, cy - 0.5, cy + 0.5)
+    since = time.monotonic()
+    probe.map_pub.publish(map_with_blocks(demo_map(), [block]))
+    probe.status('vehicle', lambda v: v['replan_state'] == 'planning', 10.0, since=since)
+    through = np.array([_vehicle_xy(loop), [cx, cy], VALID[-1]])
+    probe.plan_pub.publish(convert.path_msg(through, 'map', convert.Time()))
+    refused = probe.status('mission upload', lambda v: v['paths_refused'] == '1', 10.0)
+    assert 'crosses a blocked cell' in refused.message
+    vehicle.log.wait('done', 90.0)
+    assert not vehicle.track().enters(*_inside(block)), f'the track entered {block}'
+    assert np.allclose(_vehicle_xy(loop), VALID[-1], atol=0.5)
+    assert len(vehicle.log.of('mission')) == 2  # the test's plan and the replacement
+
+
 @pytest.mark.parametrize('loss', [0.0, 0.2], ids=['loopback', '20%-loss'])
 def test_a_walled_in_goal_pauses_the_vehicle_before_the_wall_and_it_resumes_when_it_opens(
         loop_factory: Any, loss: float) -> None:

@@ -37,11 +37,13 @@ running upload of an older one: the newest route wins; a service call waits its 
 Every path is first checked (:mod:`~igwo_planner.mission.path_guard`) on the newest map,
 built with the planner's grid options (the bridge's ``occupied_threshold``,
 ``unknown_is_occupied``, ``inflation_radius`` must repeat the planner's), and against
-the vehicle's position; a refused path is logged, counted and not sent. Before the first
-map only the start is checked. The geodetic origin comes from ``origin_lat/lon/alt``
-(no default: uploads are refused until it is set) or, with ``origin_source``, from the
-vehicle. SIGINT and SIGTERM cancel a running upload (the vehicle is told
-MAV_MISSION_OPERATION_CANCELLED) and exit with code 0.
+the vehicle's position; a refused path is logged, counted and not sent. An auto-upload
+plan is checked as it arrives, too, so that an invalid one neither cancels the upload of
+a valid route nor, arriving during a replan, takes the place of its pause or replacement.
+Before the first map only the start is checked. The geodetic origin comes from
+``origin_lat/lon/alt`` (no default: uploads are refused until it is set) or, with
+``origin_source``, from the vehicle. SIGINT and SIGTERM cancel a running upload (the
+vehicle is told MAV_MISSION_OPERATION_CANCELLED) and exit with code 0.
 
 The vehicle's pose. ``GLOBAL_POSITION_INT`` (asked for at ``telemetry_rate`` when the
 vehicle does not send it) becomes ``vehicle_pose`` (geometry_msgs/PoseStamped, on each
@@ -230,6 +232,12 @@ class MissionBridgeNode(Node):
         replacement = self._replan_path
         if replacement is not None and np.array_equal(replacement, points):
             self.get_logger().info('plan is the replacement route being uploaded: not again')
+            return
+        refused = self._refusal(points, self._values())
+        if refused:
+            # At once: held, it would displace the replan's decision (a pause, a
+            # replacement); queued, it would cancel the upload of a valid route.
+            self._report_refusal('auto_upload', f'path refused: {refused}; nothing sent')
         elif self._replanner.state == 'planning':
             self._held_plan = points  # ours (the replan's) or someone's: told at its result
         else:
@@ -421,8 +429,11 @@ class MissionBridgeNode(Node):
         action = self._replanner.plan_result(version, path is not None, not refused, newest)
         held, self._held_plan = self._held_plan, None
         if held is not None and not (path is not None and np.array_equal(held, path)):
-            self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone else's, newer
-            return
+            late = self._refusal(held, values)  # a map may have come since it was held
+            if not late:
+                self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone's, newer
+                return
+            self._report_refusal('auto_upload', f'path refused: {late}; nothing sent')
         if action == UPLOAD:
             self._replan_path = path
             self._jobs.submit(Upload('replan', path, resume=self._replanner.paused), 'replan',
@@ -593,10 +604,13 @@ class MissionBridgeNode(Node):
 
     def _refuse(self, job: Job, message: str) -> None:
         job.response = (False, message)
-        self._status.path_refused(message)
-        self.get_logger().error(f'{job.source}: {message}')
         if job.goal.kind == 'replan':
             self._replan_path = None
+        self._report_refusal(job.source, message)
+
+    def _report_refusal(self, source: str, message: str) -> None:
+        self._status.path_refused(message)
+        self.get_logger().error(f'{source}: {message}')
         self._publish_diagnostics()
 
     def _on_worker_error(self, exc: Exception) -> None:

@@ -135,7 +135,8 @@ class Loop:
     ``autopilot: generic``, ``auto_upload``, ``altitude``, ``replan_on_map_change``);
     ``loss`` puts a LossyRelay with that loss each way between bridge and vehicle,
     ``pty`` runs the link over a pty pair instead of UDP; ``vehicle_type`` is the vehicle
-    (a FlyingVehicle subclass that misbehaves, say).
+    (a FlyingVehicle subclass that misbehaves, say); ``planner_remap`` remaps the planner's
+    names (its ``plan`` away from the bridge's, say).
     """
 
     env: dict[str, str]
@@ -143,6 +144,7 @@ class Loop:
     flight: FlightOptions = field(default_factory=FlightOptions)
     bridge_params: dict[str, Any] = field(default_factory=dict)
     planner_params: dict[str, Any] = field(default_factory=dict)
+    planner_remap: dict[str, str] = field(default_factory=dict)
     loss: float = 0.0
     pty: bool = False
     seed: int = 0
@@ -179,7 +181,8 @@ class Loop:
                   'auto_upload': True, 'altitude': 10.0, 'replan_on_map_change': True,
                   **({'baud': 115200} if self.pty else {}), **self.bridge_params}
         self.planner = NodeProcess('planner', self.planner_params, env=self.env,
-                                   log_path=self.log_dir / 'planner.log')
+                                   log_path=self.log_dir / 'planner.log',
+                                   remap=self.planner_remap)
         self.bridge = NodeProcess('mission_bridge', params, env=self.env,
                                   log_path=self.log_dir / 'bridge.log')
         for process in (self.planner, self.bridge):
