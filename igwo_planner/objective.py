@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import math
 from typing import Any
 
-from igwo_planner.collision import cell_path_counts
+from igwo_planner.collision import cell_path_counts, count_limits as collision_count_limits
 from igwo_planner.grid import Grid
 from igwo_planner.path_cost import PathCost
 import numpy as np
@@ -78,12 +78,14 @@ class PathEvaluation:
     ``length`` in metres, ``cost`` the J of :mod:`igwo_planner.path_cost` of each
     collision-free path (the length of a colliding one, which no scorer ranks by J: the
     integral is skipped for it; the same array as ``length`` when the objective's cost is
-    inactive, e.g. w = 0), ``n_obstacles`` nO.
+    inactive, e.g. w = 0), ``n_obstacles`` nO.  ``cut`` (evaluated with count limits
+    only): the rows whose nO is above their limit, so possibly a lower bound of nO.
     """
 
     length: np.ndarray
     cost: np.ndarray
     n_obstacles: np.ndarray
+    cut: np.ndarray | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -185,13 +187,25 @@ class PathObjective:
         return arr[1:-1].reshape(-1) - self.origin
 
     # ------------------------------------------------------------ evaluation
-    def evaluate(self, x: Any) -> PathEvaluation:
-        """Return the length, J and nO of each agent's path."""
-        arr = np.asarray(x, dtype=float).reshape(-1, self.dim)
-        interior = arr + self._origin_local
+    def _interior_cells(self, x: Any) -> np.ndarray:
+        """Return the agents' interior points in cell units from the map corner, (n, d)."""
+        interior = np.asarray(x, dtype=float).reshape(-1, self.dim) + self._origin_local
         interior /= self.grid.resolution
+        return interior
+
+    def evaluate(self, x: Any, count_limits: np.ndarray | None = None,
+                 limit_per_cell: float = 0.0) -> PathEvaluation:
+        """
+        Return the length, J and nO of each agent's path.
+
+        With ``count_limits`` an nO above its row's limit may be any count above it (see
+        :func:`igwo_planner.collision.cell_path_counts`).
+        """
+        interior = self._interior_cells(x)
         length, n_obstacles = cell_path_counts(self.grid, interior, self._start_cells,
-                                               self._goal_cells)
+                                               self._goal_cells, count_limits, limit_per_cell)
+        cut = None if count_limits is None else n_obstacles > collision_count_limits(
+            count_limits, limit_per_cell, length)
         length *= self.grid.resolution
         cost = length
         if self.cost.active:  # only collision-free paths need J (colliding ones rank by L)
@@ -199,11 +213,48 @@ class PathObjective:
             cost = length.copy()
             cost[feasible] += self.cost.extra(interior[feasible], self._start_cells,
                                               self._goal_cells)
-        return PathEvaluation(length, cost, n_obstacles)
+        return PathEvaluation(length, cost, n_obstacles, cut)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Objective values, (n, d) -> (n,)."""
-        return self._score(self, self.evaluate(x))
+    #: ``self(x, above=...)`` is understood (the optimizers' :class:`~igwo_planner.optim.
+    #: base.Problem` passes it on).
+    prunes = True
+
+    def __call__(self, x: np.ndarray, above: np.ndarray | None = None) -> np.ndarray:
+        """
+        Objective values, (n, d) -> (n,).
+
+        ``above`` ((n,)): the caller only needs row i's value when it is at most
+        ``above[i]``; otherwise any value above ``above[i]`` will do (an optimizer's trial
+        point that can neither beat the agent it challenges nor join the leaders).  With
+        the default objective a colliding path's value ``C + L + P res nO`` grows with nO,
+        so its walk stops once its length and the blocked cells counted so far put it above
+        ``above[i]`` (on a large map most trial paths cross walls, and counting all their
+        blocked cells was most of a long query's time); a value so obtained is checked to
+        exceed ``above[i]`` and recomputed exactly if rounding says otherwise, and every
+        other value is the exact one, so the optimizer takes the same steps as without
+        ``above``.
+        """
+        if above is None or self._score is not _default_score:
+            return self._score(self, self.evaluate(x))
+        arr = np.asarray(x, dtype=float).reshape(-1, self.dim)
+        above = np.asarray(above, dtype=float)
+        step = self.penalty * self.grid.resolution
+        # C + L + step * n > above once n > (above - C - L) / step; with above < C any
+        # blocked cell puts a path above it
+        slack = above - self.infeasible_offset
+        if step > 0:  # (slack - L) / step with L = res * (length in cells)
+            base = np.where(slack < 0.0, -1.0, slack / step)
+            per_cell = self.grid.resolution / step
+        else:
+            base, per_cell = np.where(slack < 0.0, -1.0, np.inf), 0.0
+        evaluation = self.evaluate(arr, np.nan_to_num(base, nan=np.inf), per_cell)
+        values = _default_score(self, evaluation)
+        if evaluation.cut is None:
+            return values
+        redo = np.flatnonzero(evaluation.cut & ~(values > above))
+        if redo.size:
+            values[redo] = _default_score(self, self.evaluate(arr[redo]))
+        return values
 
 
 def paper_objective(length: Any, n_obstacles: Any, penalty: float = 10.0) -> np.ndarray:

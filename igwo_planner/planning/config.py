@@ -29,6 +29,7 @@ from typing import Any
 from igwo_planner import optim
 from igwo_planner.objective import OBJECTIVES
 from igwo_planner.path_cost import validate_cost_settings
+from igwo_planner.planning.seeding import REFINED_MAX_CELLS
 import numpy as np
 
 #: The initial populations plan() can build ('grid': seeded from the grid search; 'random':
@@ -38,6 +39,9 @@ INIT_MODES = ('grid', 'random')
 SEED_NEIGHBOURS = (8, 16, 32)
 #: Values of :attr:`PlanConfig.search_region`.
 SEARCH_REGIONS = ('informed', 'map')
+#: The largest split :attr:`PlanConfig.seed_refine` can take effect with: the one a
+#: single-cell map gets (a larger value splits no map further).
+SEED_REFINE_MAX = math.isqrt(REFINED_MAX_CELLS)
 
 
 @dataclass
@@ -84,8 +88,7 @@ class PlanConfig:
         path can take the wrong side of an obstacle, a homotopy class IGWO's local
         refinement never leaves; 32 directions are within about 1 %.  (8, 32) fixes most
         of the wrong sides on depot at the cost of a second, 4x larger search.  Default
-        (32,) (issue 12 part 3; (8,) was the seed before it).  On maps searched coarse
-        only the coarse 8-connected search runs.
+        (32,).  On maps searched coarse only the coarse 8-connected search runs.
     seed_tighten
         Passes of :func:`igwo_planner.planning.seeding.tighten` over the seed (0: off):
         an elastic band that pulls the string-pulled vertices from cell centres onto the
@@ -93,7 +96,7 @@ class PlanConfig:
         long on the paper maps and IGWO's jitter wins only part of it back in 200
         iterations; tightened, the seed starts within ~1 % and IGWO refines from there.
         A few ms per plan; it stops early once no vertex moves a hundredth of a cell.
-        Default 20 (0 before issue 12).
+        Default 20.
     seed_refine
         The largest k by which the seed's fine grid search splits each cell (k x k
         sub-cells, blocked where the cell is), taken as large as keeps the split grid
@@ -106,7 +109,9 @@ class PlanConfig:
         200 fresh paper-like maps (seeds 5000-5199) the p90 length ratio to the exact
         optimum goes from 1.0003 to 1.0001 and the worst from 1.026 to 1.006 (bench/
         planning.py's ``fresh`` section); maps above REFINED_MAX_CELLS (every Nav2 map
-        and large map here) are not split, their plans unchanged.
+        and large map here) are not split, their plans unchanged.  The planner node's
+        ``seed_refine`` parameter and ``igwo-plan --seed-refine`` set it, 1 to
+        :data:`SEED_REFINE_MAX`.
     stall_iterations, stall_tolerance
         Stop before ``iterations`` once the best feasible length has improved by less than
         ``stall_tolerance`` cells (times the resolution) over the last
@@ -126,10 +131,13 @@ class PlanConfig:
         keeps shaving hundred-thousandths of J off it for hundreds of iterations (depot and
         tb3_sandbox with Nav2 inflation costs: within 1e-4 of the final J after 0-130
         iterations, within 1e-5 only after 35-180), which tripled the plan time for
-        nothing a path shows.  Default 3e-4: on bench/cost.py's maps (36 queries, w = 1
-        and 4) 1.72 x the w = 0 time against 1.97 x with 1e-4, J within 3e-6 (median) and
-        8e-4 (worst) of it.  0 keeps the absolute tolerance alone.  w = 0 plans do not use
-        it.
+        nothing a path shows.  Default 1e-3: on bench/cost.py's large warehouses (4000 x
+        4000 at 0.03 m, w = 4; 6 queries, both values in one process) 1.80 x the w = 0
+        CPU time against 2.33 x with 3e-4 (74 iterations instead of 137 on one query),
+        and on its costmaps (144 queries, w = 1 and 4) the same ratios to the Dijkstras
+        (median 0.9745, p90 0.9965, worst 0.9992), J within 9e-6 (median), 3e-4 (p90)
+        and 1e-2 (worst) of 3e-4's.  0 keeps the
+        absolute tolerance alone.  w = 0 plans do not use it.
     search_region
         Where the agents' waypoints may go.  'informed' (default, with ``init='grid'``):
         the bounding box, clipped to the map and grown by two cells, of the ellipse with
@@ -138,14 +146,24 @@ class PlanConfig:
         plan returns the best path seen, never longer than the seed, so the box loses no
         path that could be returned; on a large map it keeps the randomly initialised
         agents from spending their evaluations on segments across the whole map (a
-        quarter of a short query's time at 4000 x 4000, issue 12 part 4).  On the
-        paper's 20 m maps the box is about the whole map.  'map': the map's extent (the
-        paper's bounds; always so with ``init='random'``, which has no seed).
+        quarter of a short query's time at 4000 x 4000).  On the paper's 20 m maps the box
+        is about the whole map.  'map': the map's extent (the paper's bounds; always so
+        with ``init='random'``, which has no seed).
     goal_tolerance
         Metres: an occupied goal is replaced by the nearest free cell centre this close
         (0: never).
     options
         Extra keyword options for the algorithm (e.g. ``{'acp': False}``).
+    seed_pull_tolerance
+        With an active cost, the seed's string pulling (and tightening's) accepts a
+        shortcut whose J is at most ``1 + seed_pull_tolerance`` times that of the stretch
+        it replaces (0: only shortcuts that do not raise J).  Why: along a cost slope each
+        vertex of the grid path saves a trace of J, so with 0 the pulls keep them all (126
+        waypoints where w = 0 has 30 on a 155 m path of a 2000 x 2000 warehouse), and
+        IGWO's time grows with the waypoints.  Default 1e-3: there 48 waypoints, 0.4 x
+        the time of 0 and a lower final J; on bench/cost.py's costmaps the ratios to the
+        Dijkstras within 1e-3 of 0's (docs/results/cost.md).  A w = 0 plan does not use
+        it (its pulls test collisions only).
     """
 
     algorithm: str = 'igwo'
@@ -170,9 +188,10 @@ class PlanConfig:
     seed_refine: int = 4
     stall_iterations: int = 40
     stall_tolerance: float = 1e-3
-    stall_relative: float = 3e-4
+    stall_relative: float = 1e-3
     search_region: str = 'informed'
     options: dict[str, Any] = field(default_factory=dict)
+    seed_pull_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
         """Reject settings that cannot work (programming errors, raised at construction)."""
@@ -196,13 +215,14 @@ class PlanConfig:
                     or value < low:
                 raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
         for name in ('penalty', 'max_planning_time', 'path_resolution', 'seed_jitter',
-                     'goal_tolerance', 'stall_tolerance', 'stall_relative'):
+                     'goal_tolerance', 'stall_tolerance', 'stall_relative',
+                     'seed_pull_tolerance'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
                     or math.isnan(value):
                 raise ValueError(f'{name} must be a number, got {value!r}')
         for name in ('penalty', 'path_resolution', 'seed_jitter', 'goal_tolerance',
-                     'stall_tolerance', 'stall_relative'):
+                     'stall_tolerance', 'stall_relative', 'seed_pull_tolerance'):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not isinstance(self.seed_neighbours, tuple) or not self.seed_neighbours or any(

@@ -215,14 +215,13 @@ def _validated_query(grid: Grid, start: Any, goal: Any,
                          f'{_extent_text(grid)}')
     if bool(points_collide(grid, start)):
         raise _StopError(Reason.START_OCCUPIED,
-                         f'start {start.tolist()} touches an occupied or '
-                         f'inflated cell')
+                         f'start {start.tolist()} {grid.what_blocks(start)}')
     if bool(points_collide(grid, goal)):
         substitute = grid.nearest_free(goal, config.goal_tolerance) \
             if config.goal_tolerance > 0 else None
         if substitute is None or bool(points_collide(grid, substitute)):
             raise _StopError(Reason.GOAL_OCCUPIED,
-                             f'goal {goal.tolist()} touches an occupied or inflated cell')
+                             f'goal {goal.tolist()} {grid.what_blocks(goal)}')
         goal = substitute
     return start, goal
 
@@ -366,9 +365,11 @@ def _grid_seed(index: seeding.GridIndex, grid: Grid, start: np.ndarray, goal: np
     for neighbours in config.seed_neighbours:
         polyline = seeding.grid_polyline(index, grid, start, goal, start_cell, goal_cell,
                                          neighbours, config.seed_refine, cost)
-        vertices = seeding.string_pull(grid, polyline, cost=cost)
+        vertices = seeding.string_pull(grid, polyline, cost=cost,
+                                       tolerance=config.seed_pull_tolerance)
         if config.seed_tighten > 0:
-            vertices = seeding.tighten(grid, vertices, config.seed_tighten, cost)
+            vertices = seeding.tighten(grid, vertices, config.seed_tighten, cost,
+                                       config.seed_pull_tolerance)
         value = cost.polyline(vertices)
         if best is None or value < best_cost:
             best, best_cost = vertices, value
