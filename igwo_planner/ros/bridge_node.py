@@ -75,6 +75,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import partial
 import logging
+import threading
 import time
 from typing import Any
 
@@ -167,6 +168,10 @@ class MissionBridgeNode(Node):
         self._map_version = 0
         self._replan_path: np.ndarray | None = None  # the replacement being uploaded
         self._held_plan: np.ndarray | None = None    # a plan that came during a replan
+        self._answer: np.ndarray | None = None       # the planner's last replan answer
+        # A replan's answer switches the replan state before its path is recorded, and the
+        # planner publishes that path on `plan` too: the two are decided one at a time.
+        self._plans_lock = threading.Lock()
         self._replan_asked = 0.0
         self._wanted: int | None = None   # the map version a plan is to be asked on
         self._recheck = False  # a mission just went up: check it on the newest map
@@ -230,19 +235,19 @@ class MissionBridgeNode(Node):
         self.get_logger().info(f'plan with {len(points)} poses received')
         if not self._values()['auto_upload']:
             return
-        replacement = self._replan_path
-        if replacement is not None and np.array_equal(replacement, points):
-            self.get_logger().info('plan is the replacement route being uploaded: not again')
-            return
         refused = self._refusal(points, self._values())
-        if refused:
-            # At once: held, it would displace the replan's decision (a pause, a
-            # replacement); queued, it would cancel the upload of a valid route.
-            self._report_refusal('auto_upload', f'path refused: {refused}; nothing sent')
-        elif self._replanner.state == 'planning':
-            self._held_plan = points  # ours (the replan's) or someone's: told at its result
-        else:
-            self._jobs.submit(Upload('plan', points), 'auto_upload')
+        with self._plans_lock:
+            if any(route is not None and np.array_equal(route, points)
+                   for route in (self._replan_path, self._answer)):
+                self.get_logger().info("plan is the replan's own route: not uploaded again")
+            elif refused:
+                # At once: held, it would displace the replan's decision (a pause, a
+                # replacement); queued, it would cancel the upload of a valid route.
+                self._report_refusal('auto_upload', f'path refused: {refused}; nothing sent')
+            elif self._replanner.state == 'planning':
+                self._held_plan = points  # ours or someone's: told at the replan's result
+            else:
+                self._jobs.submit(Upload('plan', points), 'auto_upload')
 
     def _on_map(self, msg: OccupancyGrid) -> None:
         """Take a full map as the planner does (same snapshot, same Grid options)."""
@@ -427,19 +432,23 @@ class MissionBridgeNode(Node):
     def _plan_done(self, version: int, path: np.ndarray | None, why: str) -> None:
         values, newest = self._values(), self._map_version
         refused = '' if path is None else self._refusal(path, values)
-        action = self._replanner.plan_result(version, path is not None, not refused, newest)
-        held, self._held_plan = self._held_plan, None
-        if held is not None and not (path is not None and np.array_equal(held, path)):
-            late = self._refusal(held, values)  # a map may have come since it was held
-            if not late:
-                self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone's, newer
-                return
-            self._report_refusal('auto_upload', f'path refused: {late}; nothing sent')
-        if action == UPLOAD:
-            self._replan_path = path
-            self._jobs.submit(Upload('replan', path, resume=self._replanner.paused), 'replan',
-                              cancel_service=True)
-        elif action == PLAN:
+        with self._plans_lock:
+            if path is not None:
+                self._answer = path
+            action = self._replanner.plan_result(version, path is not None, not refused,
+                                                 newest)
+            held, self._held_plan = self._held_plan, None
+            if held is not None and not (path is not None and np.array_equal(held, path)):
+                late = self._refusal(held, values)  # a map may have come since it was held
+                if not late:
+                    self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone's, newer
+                    return
+                self._report_refusal('auto_upload', f'path refused: {late}; nothing sent')
+            if action == UPLOAD:
+                self._replan_path = path
+                self._jobs.submit(Upload('replan', path, resume=self._replanner.paused),
+                                  'replan', cancel_service=True)
+        if action == PLAN:
             self.get_logger().info(f'replacement route refused ({refused}): planning again')
             self._ask_planner(newest)
         elif action == PAUSE:
