@@ -37,11 +37,13 @@ running upload of an older one: the newest route wins; a service call waits its 
 Every path is first checked (:mod:`~igwo_planner.mission.path_guard`) on the newest map,
 built with the planner's grid options (the bridge's ``occupied_threshold``,
 ``unknown_is_occupied``, ``inflation_radius`` must repeat the planner's), and against
-the vehicle's position; a refused path is logged, counted and not sent. Before the first
-map only the start is checked. The geodetic origin comes from ``origin_lat/lon/alt``
-(no default: uploads are refused until it is set) or, with ``origin_source``, from the
-vehicle. SIGINT and SIGTERM cancel a running upload (the vehicle is told
-MAV_MISSION_OPERATION_CANCELLED) and exit with code 0.
+the vehicle's position; a refused path is logged, counted and not sent. An auto-upload
+plan is checked as it arrives, too, so that an invalid one neither cancels the upload of
+a valid route nor, arriving during a replan, takes the place of its pause or replacement.
+Before the first map only the start is checked. The geodetic origin comes from
+``origin_lat/lon/alt`` (no default: uploads are refused until it is set) or, with
+``origin_source``, from the vehicle. SIGINT and SIGTERM cancel a running upload (the
+vehicle is told MAV_MISSION_OPERATION_CANCELLED) and exit with code 0.
 
 The vehicle's pose. ``GLOBAL_POSITION_INT`` (asked for at ``telemetry_rate`` when the
 vehicle does not send it) becomes ``vehicle_pose`` (geometry_msgs/PoseStamped, on each
@@ -49,8 +51,9 @@ fix) and, with ``publish_vehicle_tf``, TF ``map_frame -> vehicle_frame`` (``/tf`
 TF is re-stamped every 50 ms from the last fix while that fix is younger than
 ``telemetry_timeout``, so that the planner's ``transform_tolerance`` (0.3 s) holds when
 telemetry datagrams are lost (at 20 % loss, gaps of several periods are common); the pose
-is then at most ``telemetry_timeout`` old. Past that the TF stops (the planner answers
-TF_ERROR, not a plan from an old pose) and /diagnostics says telemetry is stale.
+is then at most ``telemetry_timeout`` old, and /diagnostics says how old
+(``position_age``). Past that the TF stops (the planner answers TF_ERROR, not a plan from
+an old pose) and /diagnostics says telemetry is stale.
 Mission progress (current item, items reached, distance left) is logged and reported.
 
 Replanning (``replan_on_map_change``). While a mission the bridge uploaded is flown,
@@ -72,6 +75,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import partial
 import logging
+import threading
 import time
 from typing import Any
 
@@ -164,6 +168,10 @@ class MissionBridgeNode(Node):
         self._map_version = 0
         self._replan_path: np.ndarray | None = None  # the replacement being uploaded
         self._held_plan: np.ndarray | None = None    # a plan that came during a replan
+        self._answer: np.ndarray | None = None       # the planner's last replan answer
+        # A replan's answer switches the replan state before its path is recorded, and the
+        # planner publishes that path on `plan` too: the two are decided one at a time.
+        self._plans_lock = threading.Lock()
         self._replan_asked = 0.0
         self._wanted: int | None = None   # the map version a plan is to be asked on
         self._recheck = False  # a mission just went up: check it on the newest map
@@ -227,13 +235,19 @@ class MissionBridgeNode(Node):
         self.get_logger().info(f'plan with {len(points)} poses received')
         if not self._values()['auto_upload']:
             return
-        replacement = self._replan_path
-        if replacement is not None and np.array_equal(replacement, points):
-            self.get_logger().info('plan is the replacement route being uploaded: not again')
-        elif self._replanner.state == 'planning':
-            self._held_plan = points  # ours (the replan's) or someone's: told at its result
-        else:
-            self._jobs.submit(Upload('plan', points), 'auto_upload')
+        refused = self._refusal(points, self._values())
+        with self._plans_lock:
+            if any(route is not None and np.array_equal(route, points)
+                   for route in (self._replan_path, self._answer)):
+                self.get_logger().info("plan is the replan's own route: not uploaded again")
+            elif refused:
+                # At once: held, it would displace the replan's decision (a pause, a
+                # replacement); queued, it would cancel the upload of a valid route.
+                self._report_refusal('auto_upload', f'path refused: {refused}; nothing sent')
+            elif self._replanner.state == 'planning':
+                self._held_plan = points  # ours or someone's: told at the replan's result
+            else:
+                self._jobs.submit(Upload('plan', points), 'auto_upload')
 
     def _on_map(self, msg: OccupancyGrid) -> None:
         """Take a full map as the planner does (same snapshot, same Grid options)."""
@@ -418,16 +432,23 @@ class MissionBridgeNode(Node):
     def _plan_done(self, version: int, path: np.ndarray | None, why: str) -> None:
         values, newest = self._values(), self._map_version
         refused = '' if path is None else self._refusal(path, values)
-        action = self._replanner.plan_result(version, path is not None, not refused, newest)
-        held, self._held_plan = self._held_plan, None
-        if held is not None and not (path is not None and np.array_equal(held, path)):
-            self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone else's, newer
-            return
-        if action == UPLOAD:
-            self._replan_path = path
-            self._jobs.submit(Upload('replan', path, resume=self._replanner.paused), 'replan',
-                              cancel_service=True)
-        elif action == PLAN:
+        with self._plans_lock:
+            if path is not None:
+                self._answer = path
+            action = self._replanner.plan_result(version, path is not None, not refused,
+                                                 newest)
+            held, self._held_plan = self._held_plan, None
+            if held is not None and not (path is not None and np.array_equal(held, path)):
+                late = self._refusal(held, values)  # a map may have come since it was held
+                if not late:
+                    self._jobs.submit(Upload('plan', held), 'auto_upload')  # someone's, newer
+                    return
+                self._report_refusal('auto_upload', f'path refused: {late}; nothing sent')
+            if action == UPLOAD:
+                self._replan_path = path
+                self._jobs.submit(Upload('replan', path, resume=self._replanner.paused),
+                                  'replan', cancel_service=True)
+        if action == PLAN:
             self.get_logger().info(f'replacement route refused ({refused}): planning again')
             self._ask_planner(newest)
         elif action == PAUSE:
@@ -593,10 +614,13 @@ class MissionBridgeNode(Node):
 
     def _refuse(self, job: Job, message: str) -> None:
         job.response = (False, message)
-        self._status.path_refused(message)
-        self.get_logger().error(f'{job.source}: {message}')
         if job.goal.kind == 'replan':
             self._replan_path = None
+        self._report_refusal(job.source, message)
+
+    def _report_refusal(self, source: str, message: str) -> None:
+        self._status.path_refused(message)
+        self.get_logger().error(f'{source}: {message}')
         self._publish_diagnostics()
 
     def _on_worker_error(self, exc: Exception) -> None:
@@ -640,6 +664,9 @@ class MissionBridgeNode(Node):
                                            link.foreign['GLOBAL_POSITION_INT']),
                   'x': '' if fix is None else f'{fix.x:.2f}',
                   'y': '' if fix is None else f'{fix.y:.2f}',
+                  # The TF and a plan from the vehicle carry this fix: how far behind it is.
+                  'position_age': '' if fix is None else
+                  f'{time.monotonic() - fix.received:.2f}',
                   'current_item': '' if progress is None else str(progress.current),
                   'items_reached': '0' if progress is None else str(progress.items_reached),
                   'distance_left': '' if progress is None or fix is None else
