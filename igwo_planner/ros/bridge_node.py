@@ -619,8 +619,10 @@ class MissionBridgeNode(Node):
         self._report_refusal(job.source, message)
 
     def _report_refusal(self, source: str, message: str) -> None:
+        # A warning, not an error: a route published before the newest map is refused as
+        # a matter of course while the map changes, and nothing was sent.
         self._status.path_refused(message)
-        self.get_logger().error(f'{source}: {message}')
+        self.get_logger().warning(f'{source}: {message}')
         self._publish_diagnostics()
 
     def _on_worker_error(self, exc: Exception) -> None:
