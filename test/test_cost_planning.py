@@ -104,6 +104,13 @@ def _costly_square() -> Grid:
                                     occupied_threshold=99)
 
 
+def _detour_round_the_square() -> np.ndarray:
+    """Return a 49-vertex polyline going round the costly square (16 points a side)."""
+    corners = np.array([(2.5, 10.0), (2.5, 17.5), (17.5, 17.5), (17.5, 10.0)])
+    return np.vstack([np.linspace(a, b, 16, endpoint=False)
+                      for a, b in itertools.pairwise(corners)] + [corners[-1:]])
+
+
 def test_a_free_straight_segment_loses_to_a_cheaper_detour() -> None:
     # The straight line is collision-free, so at w = 0 it is the answer; at w = 4 the
     # costed grid search finds the way round the square, which IGWO refines.
@@ -123,9 +130,7 @@ def test_string_pulling_and_tightening_accept_only_lower_j() -> None:
     # straight through the square, the cost-aware pull keeps the detour.
     grid = _costly_square()
     cost = PathCost(grid, 4.0)
-    corners = np.array([(2.5, 10.0), (2.5, 17.5), (17.5, 17.5), (17.5, 10.0)])
-    polyline = np.vstack([np.linspace(a, b, 16, endpoint=False)
-                          for a, b in itertools.pairwise(corners)] + [corners[-1:]])
+    polyline = _detour_round_the_square()
     pulled = seeding.string_pull(grid, polyline, cost=cost)
     blind = seeding.string_pull(grid, polyline)
     assert blind.shape[0] == 2  # the chord is collision-free
@@ -187,9 +192,7 @@ def test_a_pull_tolerance_trades_a_bounded_share_of_j_for_fewer_vertices() -> No
     # large t accepts the chord through the costly square.  At w = 0 nothing changes.
     grid = _costly_square()
     cost = PathCost(grid, 4.0)
-    corners = np.array([(2.5, 10.0), (2.5, 17.5), (17.5, 17.5), (17.5, 10.0)])
-    polyline = np.vstack([np.linspace(a, b, 16, endpoint=False)
-                          for a, b in itertools.pairwise(corners)] + [corners[-1:]])
+    polyline = _detour_round_the_square()
     strict = seeding.string_pull(grid, polyline, cost=cost)
     assert np.array_equal(seeding.string_pull(grid, polyline, cost=cost, tolerance=0.0), strict)
     counts = []
