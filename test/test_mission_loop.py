@@ -130,6 +130,10 @@ def test_telemetry_of_other_ids_glitches_and_no_fix_is_ignored_and_counted(
     status = probe.status('vehicle', lambda v: all(int(v[k]) >= 3 for k in (
         'positions_foreign', 'positions_jump', 'positions_out_of_range')), 20.0)
     assert int(values(status)['positions_accepted']) > 0
+    # The diagnostics and vehicle_pose subscriptions match the bridge separately: once in
+    # CI the matching status came (3 s after start) before any pose had reached the probe:
+    # wait for one; its absence within 10 s still fails.
+    probe.wait_for(lambda: probe.poses, 10.0, 'a vehicle_pose')
     assert probe.poses and all(abs(p.pose.position.x - START[0]) < 0.05
                                and abs(p.pose.position.y - START[1]) < 0.05
                                for p in probe.poses)
