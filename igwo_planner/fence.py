@@ -45,15 +45,19 @@ occupied cell (a closed square):
   most 0.08 guard inside the true arc: 0.92 cm at the default guard), so that rounding the
   vertices to MAVLink's 1e-7 degrees (at most 0.56 cm per axis, 0.79 cm diagonally) cannot
   uncover an obstacle.
-- **Flyable.**  Let U be the points farther than m - guard from every outline, at most
-  2 guard outside the map, that a path from the start reaches without leaving that set
-  (``extent``: all of them).  No fence edge enters U.  The planner keeps every point of
-  every path at least R (to 1e-12 relative) from every occupied square: a cell is blocked
-  when its closed square is closer than R to an occupied square, and a path only touches
-  the closed squares of free cells (see :mod:`igwo_planner.grid`); an outline lies within
-  D of its cells, so paths lie in U.  A fence point b outside U is at least 2 guard from
-  every path point p: the segment from p to b leaves U where d <= D + m - guard =
-  R - 2 guard, or 2 guard outside the map.  Both are rounded to 1e-7 degrees on the way to
+- **Flyable.**  Let P be the closed squares of the start's free cells (the planner's
+  free space that holds it), and U the points farther than m - guard from every outline,
+  at most 2 guard outside the map and (``free_space``) within 2 guard of P, that a path
+  from the start reaches without leaving that set (``extent``: all points farther than
+  m - guard from every outline).  No fence edge enters U.  The planner keeps every point
+  of every path at least R (to 1e-12 relative) from every occupied square: a cell is
+  blocked when its closed square is closer than R to an occupied square, and a path only
+  touches the closed squares of free cells it reaches, so of P (see
+  :mod:`igwo_planner.grid`); an outline lies within D of its cells, so paths lie in U.  A
+  fence point b outside U is at least 2 guard from every path point p: the segment from p
+  to b leaves U where d <= D + m - guard = R - 2 guard, or 2 guard outside the map, or
+  2 guard from P (the offset's arcs are chords pushed out to 2 guard from their centres).
+  Both are rounded to 1e-7 degrees on the way to
   the autopilot, each by at most 0.79 cm < ``guard``; so a path stays inside the inclusion
   and outside every exclusion, for every path :func:`igwo_planner.planning.plan` returns on
   that grid.  ``m <= R - guard`` (then D = 0: no closing); a larger margin is refused.
@@ -66,13 +70,20 @@ Construction: each polygon is nested in a band between an inner and an outer bou
 against the lower bound below), from the true grown shapes (offsets with round joins):
 
 - inclusion (``free_space``): inner = U with its holes filled; outer = the map grown by
-  the margin, minus every obstacle outside U's outline grown by the guard (mitred, so that
-  the polygon turns round a corner in one vertex), within R - 3 guard of U's outline (so
-  that it cannot leak through a gap in a wall that U does not pass and enclose the wall).
-  Obstacles that this outer region still encloses get an exclusion each, from their guard
-  outline to half the band beyond it.
-- exclusions: one per hole of U (``extent``: per part of the outlines grown by m - guard),
-  inner = its obstacles grown by the guard (filled), outer = the hole (the part).  Where
+  the margin, within R - 3 guard of the outline of the region beyond the margin (V: the
+  points farther than m - guard from every outline that the start reaches; so that the
+  polygon cannot leak through a gap in a wall that V does not pass and enclose the wall),
+  minus the guard outlines (mitred, so that the polygon turns round a corner in one
+  vertex) of the obstacles it does not hold.  It holds the obstacles inside U's outline;
+  of those that only V's outline encloses (specks the paths never pass behind, between
+  them and a wall), it holds a cluster that one exclusion can hold, and passes in front
+  of the others, a notch of about 4 vertices instead of 3 or more per exclusion.
+  Obstacles that the outer region still encloses are cut open to its edge (the inclusion
+  holds no blocked cell; :func:`_cut_open`); where a cut would cross U, an exclusion each
+  instead, from their guard outline to half the band beyond it.
+- exclusions: one per hole of V that holds obstacles the inclusion holds (``extent``:
+  per part of the outlines grown by m - guard), inner = its obstacles grown by the guard
+  (filled), outer = the hole (the part), so within the margin.  Where
   the obstacles of a hole are apart (a box and a stray cell), one polygon per piece is
   tried too, and the fewer vertices kept.  MAVLink fence polygons have no holes: an
   ``extent`` part around free space (a ring obstacle) is cut in two along a vertical line
@@ -218,11 +229,13 @@ def max_margin(grid: Grid, guard: float = GUARD) -> float:
 
 
 # ---------------------------------------------------------------- exact outlines
-def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+def _rings(mask: np.ndarray
+           ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
     """
     Trace the outlines of the True cells of ``mask`` on the cell-corner lattice.
 
-    Returns (rings, component label per ring, signed area per ring).  Each ring is an
+    Returns (rings, component label per ring, signed area per ring, whether each ring
+    touches itself: passes a saddle vertex twice, which GEOS calls invalid).  Each ring is an
     (n, 2) array of integer lattice vertices (x = column, y = row of the original mask), with
     the cells on its left: outer boundaries counter-clockwise (positive area), holes
     clockwise.  Components are 4-connected; where two cells touch only at a corner, each
@@ -253,7 +266,7 @@ def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     node_out = np.concatenate([out_dir, (s_in + 1) % 4])
     n = node_i.size
     if n == 0:
-        return [], np.zeros(0, dtype=np.int64), np.zeros(0)
+        return [], np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=bool)
     succ = np.empty(n, dtype=np.int64)
     span = max(padded.shape) + 2
     for direction in range(4):
@@ -294,7 +307,10 @@ def _rings(mask: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     cell_dy = np.array([1, 1, 0, 0])[fo]
     ring_label = labels[fj + cell_dy, fi + cell_dx]
     area = np.array([_signed_area(r) for r in rings])
-    return rings, ring_label, area
+    pair = ii.size + 2 * np.arange(si.size)  # the two nodes of each saddle
+    touches = np.zeros(len(rings), dtype=bool)
+    touches[ring_of[pair[ring_of[pair] == ring_of[pair + 1]]]] = True
+    return rings, ring_label, area, touches
 
 
 def _signed_area(ring: np.ndarray) -> float:
@@ -304,7 +320,7 @@ def _signed_area(ring: np.ndarray) -> float:
 
 def _outlines(mask: np.ndarray, grid: Grid) -> list[shapely.Geometry]:
     """Return the exact outline of each 4-connected component of ``mask``'s cells (metres)."""
-    rings, ring_label, area = _rings(np.asarray(mask))
+    rings, ring_label, area, touches = _rings(np.asarray(mask))
     origin = np.array([grid.origin_x, grid.origin_y])
     shells: dict[int, np.ndarray] = {}
     holes: dict[int, list[np.ndarray]] = {}
@@ -314,10 +330,14 @@ def _outlines(mask: np.ndarray, grid: Grid) -> list[shapely.Geometry]:
             shells[label] = world
         else:
             holes.setdefault(label, []).append(world)
-    polygons = [shapely.Polygon(shells[label], holes.get(label, [])) for label in sorted(shells)]
-    # A component that touches itself at a corner traces a shell through that vertex twice;
+    labels = sorted(shells)
+    polygons = np.array([shapely.Polygon(shells[label], holes.get(label, []))
+                         for label in labels], dtype=object)
+    # A component that touches itself at a corner traces a ring through that vertex twice;
     # make_valid re-expresses the same point set as a valid (multi)polygon.
-    return list(shapely.make_valid(np.array(polygons, dtype=object)))
+    invalid = np.isin(labels, ring_label[touches])
+    polygons[invalid] = shapely.make_valid(polygons[invalid])
+    return list(polygons)
 
 
 def obstacle_polygons(grid: Grid) -> list[shapely.Geometry]:
@@ -352,22 +372,50 @@ def _members(points: np.ndarray, regions: list[shapely.Geometry]) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- free components
-def largest_free_point(grid: Grid) -> tuple[float, float] | None:
+def largest_free_point(grid: Grid, labels: np.ndarray | None = None
+                       ) -> tuple[float, float] | None:
     """
     Return a free cell's centre in the largest free component (None: no free cell).
 
     The cell nearest the component's mean cell, so that the point is inside it; this is the
-    start ``free_space`` fences in when it is given none.
+    start ``free_space`` fences in when it is given none.  ``labels``: the grid's free
+    components (:func:`igwo_planner.planning.seeding.free_components`), if at hand.
     """
-    labels = free_components(np.asarray(grid.blocked))
+    if labels is None:
+        labels = free_components(np.asarray(grid.blocked))
     sizes = np.bincount(labels.reshape(-1))
     sizes[0] = 0
     if sizes.max(initial=0) == 0:
         return None
-    rows, cols = np.nonzero(labels == np.argmax(sizes))
-    pick = np.argmin((cols - cols.mean()) ** 2 + (rows - rows.mean()) ** 2)
-    x, y = grid.cell_to_world(np.array([cols[pick], rows[pick]]))
+    largest = labels == np.argmax(sizes)
+    per_row, per_col = largest.sum(axis=1), largest.sum(axis=0)
+    mean = np.array([per_col @ np.arange(per_col.size), per_row @ np.arange(per_row.size)]
+                    ) / per_row.sum()
+    col, row = np.rint(mean).astype(int)
+    if largest[row, col] and not np.any(np.abs(mean - np.rint(mean)) == 0.5):
+        pick_col, pick_row = col, row  # the nearest cell of all, so of the component
+    else:
+        rows, cols = np.nonzero(largest)
+        pick = np.argmin((cols - mean[0]) ** 2 + (rows - mean[1]) ** 2)
+        pick_col, pick_row = cols[pick], rows[pick]
+    x, y = grid.cell_to_world(np.array([pick_col, pick_row]))
     return float(x), float(y)
+
+
+def _paths_region(grid: Grid, labels: np.ndarray, start: tuple[float, float] | None
+                  ) -> shapely.Geometry | None:
+    """
+    Return the closed free cells of the start's free component: where its paths run.
+
+    The planner's paths from ``start`` touch only these squares (see the module
+    docstring); None when the start's cell is blocked (it reaches nothing).
+    """
+    if start is None:
+        return None
+    col, row = grid.world_to_cell(np.asarray(start, dtype=float))
+    if labels[row, col] == 0:
+        return None
+    return shapely.union_all(_outlines(labels == labels[row, col], grid))
 
 
 # ---------------------------------------------------------------- lower bound
@@ -410,23 +458,19 @@ def _polygon_bound(regions: np.ndarray, reach_points: list[np.ndarray], margin: 
     return np.maximum(disc, convex_lower_bound(held, rooms))
 
 
-def _bound(grid: Grid, margin: float, start: tuple[float, float] | None,
+def _bound(grid: Grid, margin: float, paths: shapely.Geometry | None,
            obstacles: np.ndarray, closed: np.ndarray,
            room: shapely.Polygon | None = None) -> tuple[int, int]:
     """
     Return (lower bound, enclosed groups) of :func:`lower_bound`.
 
-    ``room`` is the outer boundary of a ``free_space`` inclusion's band (None: an
-    ``extent`` inclusion, whose walls may lie inside it, in exclusions).
+    ``paths`` is :func:`_paths_region` of the start (None: it reaches nothing), ``room``
+    the outer boundary of a ``free_space`` inclusion's band (None: an ``extent``
+    inclusion, whose walls may lie inside it, in exclusions).
     """
-    labels = free_components(np.asarray(grid.blocked))
-    start = largest_free_point(grid) if start is None else start
-    if start is None:
+    if paths is None:
         return 3, 0
-    col, row = grid.world_to_cell(np.asarray(start, dtype=float))
-    if labels[row, col] == 0:  # a blocked start reaches nothing
-        return 3, 0
-    reached = _filled(shapely.union_all(_outlines(labels == labels[row, col], grid)))
+    reached = _filled(paths)
     xmin, xmax, ymin, ymax = grid.extent
     corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]]) + \
         margin * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
@@ -473,17 +517,22 @@ def lower_bound(grid: Grid, margin: float, start: tuple[float, float] | None = N
     obstacles = np.array(obstacle_polygons(grid), dtype=object)
     depth = _closing_depth(grid, margin, guard)
     closed = _closed(obstacles, depth)
+    labels = free_components(np.asarray(grid.blocked))
+    if inclusion == 'free_space':
+        start = _start_point(grid, start, labels)
+    elif start is None:
+        start = largest_free_point(grid, labels)
+    paths = _paths_region(grid, labels, start)
     room = None
     if inclusion == 'free_space' and obstacles.size and margin > 2.0 * guard:
-        start = _start_point(grid, start)
         xmin, xmax, ymin, ymax = grid.extent
         clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
         try:
             room = _free_space_bands(obstacles, closed, depth, margin, guard, clip,
-                                     shapely.box(xmin, ymin, xmax, ymax), start).outers[0]
+                                     shapely.box(xmin, ymin, xmax, ymax), start, paths).room
         except FenceError:  # a start within the margin of an obstacle: no such inclusion
             room = None
-    return _bound(grid, margin, start, obstacles, closed, room)[0]
+    return _bound(grid, margin, paths, obstacles, closed, room)[0]
 
 
 def _closing_depth(grid: Grid, margin: float, guard: float = GUARD) -> float:
@@ -525,6 +574,10 @@ class _Bands:
     #: (one polygon round all, one per piece) where a group's guard outline has pieces:
     #: whichever needs fewer vertices is kept.
     choices: list[tuple[int, list[int]]]
+    #: The inclusion's outer boundary before obstacles in it were cut open to its edge
+    #: (a free_space inclusion's; None for extent): every inclusion lies in it, so the
+    #: lower bound runs to it.
+    room: shapely.Polygon | None
 
     def add(self, held: shapely.Geometry, outer: shapely.Polygon) -> None:
         """Add the band of an exclusion that holds ``held`` within ``outer``."""
@@ -559,9 +612,48 @@ class _Bands:
         return [p for i, p in enumerate(polygons) if i not in dropped]
 
 
+def _allowed(grown: shapely.Geometry, inside: np.ndarray, obstacles: np.ndarray,
+             guard: float, point: shapely.Point) -> shapely.Polygon:
+    """
+    Return where an inclusion that holds the obstacles marked ``inside`` may run.
+
+    Within ``grown``, outside the guard outlines of the other obstacles (mitred: the
+    inclusion may turn round an obstacle's corner in one vertex); the obstacles it
+    encloses are its holes.
+    """
+    walls = shapely.buffer(obstacles[~inside], guard, join_style='mitre')
+    return _part_covering(shapely.difference(grown, shapely.union_all(walls)), point)
+
+
+def _held_obstacles(obstacles: np.ndarray, by_paths: np.ndarray, by_margin: np.ndarray,
+                    owner: np.ndarray, apart: float) -> np.ndarray:
+    """
+    Return which obstacles the inclusion holds (each then in an exclusion); others it avoids.
+
+    It holds those U's outline encloses (``by_paths``), and of those that only V's outline
+    encloses (``by_margin``: specks between the paths and a wall), each cluster (obstacles
+    within 2 ``apart`` of each other) that one exclusion can hold: all in one hole of V
+    (``owner``: each obstacle's).  A cluster that needs two exclusions or more (3 vertices
+    each at least) is left outside the inclusion, which passes in front of it in a notch
+    of about 4.
+    """
+    between = np.flatnonzero(by_margin & ~by_paths)
+    inside = by_paths.copy()
+    if between.size == 0:
+        return inside
+    clusters = _parts(shapely.union_all(shapely.buffer(obstacles[between], apart)))
+    cluster = _members(shapely.point_on_surface(obstacles[between]), clusters)
+    for label in np.unique(cluster):
+        members = between[cluster == label]
+        if np.unique(owner[members]).size == 1:
+            inside[members] = True
+    return inside
+
+
 def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
                       margin: float, guard: float, clip: shapely.Polygon,
-                      box: shapely.Polygon, start: tuple[float, float]) -> _Bands:
+                      box: shapely.Polygon, start: tuple[float, float],
+                      paths: shapely.Geometry | None) -> _Bands:
     """Return the inclusion's band (first) and the exclusions' (see the module docstring)."""
     point = shapely.Point(start)
     reach = shapely.union_all(shapely.buffer(closed, margin - guard, quad_segs=_QUAD_SEGS))
@@ -569,33 +661,74 @@ def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
         raise FenceError(f'the start ({start[0]:g}, {start[1]:g}) is within fence_margin of '
                          f'an obstacle: no planned path starts there')
     room = shapely.buffer(box, 2.0 * guard, join_style='mitre')
-    usable = _part_covering(shapely.difference(room, reach), point)
+    beyond_margin = _part_covering(shapely.difference(room, reach), point)  # V
+    usable = beyond_margin
+    if paths is not None:  # U: only as far as 2 guard round the paths' cells
+        near_paths = shapely.buffer(paths, 2.0 * guard / math.cos(math.pi / (4 * _QUAD_SEGS)),
+                                    quad_segs=_QUAD_SEGS)
+        usable = _part_covering(shapely.intersection(beyond_margin, near_paths), point)
     held = shapely.Polygon(usable.exterior)
     near = shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS)
-    inside = shapely.contains(held, shapely.point_on_surface(obstacles))
-    # The outer limit: no farther from U's outline than an occupied cell's guard outline can
-    # be, so that it cannot leak through a gap in a wall too narrow for U (closed over) and
-    # enclose the wall.
-    grown = shapely.intersection(shapely.buffer(held, depth + margin - 2.0 * guard,
+    # The outer limit: no farther from V's outline than an occupied cell's guard outline
+    # can be, so that it cannot leak through a gap in a wall too narrow for V (closed over)
+    # and enclose the wall.
+    beyond = shapely.Polygon(beyond_margin.exterior)
+    grown = shapely.intersection(shapely.buffer(beyond, depth + margin - 2.0 * guard,
                                                 quad_segs=_QUAD_SEGS), clip)
-    # Mitred: the inclusion may turn round an obstacle's corner in one vertex.
-    walls = shapely.buffer(obstacles[~inside], guard, join_style='mitre')
-    allowed = _part_covering(shapely.difference(grown, shapely.union_all(walls)), point)
-    bands = _Bands([held], [shapely.Polygon(allowed.exterior)], usable, near, [])
-    holes = [shapely.Polygon(ring) for ring in usable.interiors]
-    owner = _members(shapely.point_on_surface(obstacles), holes)
-    for index, hole in enumerate(holes):  # per obstacle group, not per cell
+    spots = shapely.point_on_surface(obstacles)
+    by_margin = shapely.contains(beyond, spots)
+    holes = [shapely.Polygon(ring) for ring in beyond_margin.interiors]
+    owner = _members(spots, holes)
+    inside = _held_obstacles(obstacles, shapely.contains(held, spots), by_margin, owner,
+                             depth + margin)
+    allowed = _cut_open(_allowed(grown, inside, obstacles, guard, point), held, guard)
+    # The lower bound's outer boundary: round the obstacles outside V's outline (a superset
+    # of where any inclusion runs, as its proof needs).
+    wide = _allowed(grown, by_margin, obstacles, guard, point)
+    bands = _Bands([held], [shapely.Polygon(allowed.exterior)], usable, near, [],
+                   shapely.Polygon(wide.exterior))
+    for index, hole in enumerate(holes):  # exclusions within the margin, per hole of V
         members = near[inside & (owner == index)]
         if members.size:
             bands.add(members[0] if members.size == 1 else shapely.union_all(members), hole)
-    # Obstacles the allowed region encloses lie in no hole of U: an exclusion each, from
-    # their guard outline to half the band beyond it (within m - guard of them; filled, as
-    # growing a hooked outline closes its mouth, which U, needing a wider gap, never enters).
+    # Obstacles the allowed region still encloses (no cut reached its edge) lie in no hole
+    # of V: an exclusion each, from their guard outline to half the band beyond it (within
+    # m - guard of them; filled, as growing a hooked outline closes its mouth, which V,
+    # needing a wider gap, never enters).
     for ring in allowed.interiors:
         walled = shapely.Polygon(ring)
         bands.add(walled, _filled(shapely.buffer(walled, 0.5 * (margin - 2.0 * guard),
                                                  quad_segs=_QUAD_SEGS)))
     return bands
+
+
+def _cut_open(allowed: shapely.Polygon, held: shapely.Polygon, guard: float) -> shapely.Polygon:
+    """
+    Return ``allowed`` with each hole joined to its outer edge by a cut that misses ``held``.
+
+    A hole is an obstacle the inclusion may not hold: the issue's inclusion holds no blocked
+    cell.  Cut open, the inclusion's outer boundary has no hole, and the polygon passes
+    between the obstacle and the free space it fences, so a row of specks along a wall
+    costs a notch of a few vertices instead of a triangle each.  The cut is the shortest
+    segment from the hole to the outer edge, ``guard`` / 4 wide; a hole whose cut would
+    enter ``held`` (or leave another hole enclosed) stays, and gets an exclusion.
+    """
+    if not allowed.interiors:
+        return allowed
+    edge = allowed.exterior
+    lines = shapely.shortest_line(np.array([shapely.LinearRing(r) for r in allowed.interiors],
+                                           dtype=object), edge)
+    # Each end reaches guard beyond the line, into the hole and out of the edge.
+    ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)
+    along = ends[:, 1] - ends[:, 0]
+    along *= (guard / np.maximum(np.hypot(*along.T), _TINY))[:, None]
+    cuts = shapely.buffer(shapely.linestrings(np.stack([ends[:, 0] - along, ends[:, 1] + along],
+                                                       axis=1)), 0.25 * guard, cap_style='flat')
+    cuts = cuts[~shapely.intersects(cuts, held)]
+    if cuts.size == 0:
+        return allowed
+    return _part_covering(shapely.difference(allowed, shapely.union_all(cuts)),
+                          held.representative_point())
 
 
 def _extent_bands(obstacles: np.ndarray, closed: np.ndarray, margin: float, guard: float,
@@ -606,7 +739,8 @@ def _extent_bands(obstacles: np.ndarray, closed: np.ndarray, margin: float, guar
     near = shapely.buffer(obstacles, guard, quad_segs=_QUAD_SEGS)
     owner = _members(shapely.point_on_surface(obstacles), parts)
     room = shapely.buffer(box, 2.0 * guard, join_style='mitre')
-    bands = _Bands([], [], shapely.difference(room, shapely.union_all(parts)), near, [])
+    bands = _Bands([], [], shapely.difference(room, shapely.union_all(parts)), near, [],
+                   None)
     for index, part in enumerate(parts):  # per obstacle group, not per cell
         for outer, inner in _without_holes(part, shapely.union_all(near[owner == index])):
             bands.add(inner, outer)
@@ -646,10 +780,10 @@ def _check_promises(shell: shapely.Polygon, exclusions: list[shapely.Polygon],
                     bands: _Bands) -> None:
     """Raise RuntimeError unless the fence is conservative and flyable (module docstring)."""
     fenced = shapely.union_all(exclusions)
-    naked = shapely.difference(shapely.union_all(bands.near), fenced)
+    naked = shapely.difference(bands.near, fenced)  # per obstacle: what no exclusion holds
     if not shell.covers(bands.usable) or \
             shapely.relate_pattern(fenced, bands.usable, 'T********') or \
-            shapely.relate_pattern(naked, shell, 'T********'):
+            shapely.relate_pattern(naked, shell, 'T********').any():
         raise RuntimeError('fence: the fence broke a promise it was built to keep (a bug)')
 
 
@@ -691,8 +825,11 @@ def build_fence(grid: Grid, margin: float | None = None,
     if inclusion not in INCLUSIONS:
         raise FenceError(f'fence_inclusion must be one of {", ".join(INCLUSIONS)}, got '
                          f'{inclusion!r}')
+    labels = free_components(np.asarray(grid.blocked))
     if inclusion == 'free_space':
-        start = _start_point(grid, start)
+        start = _start_point(grid, start, labels)
+    paths = _paths_region(grid, labels, start if start is not None else
+                          largest_free_point(grid, labels))
     margin = default_margin(grid, guard) if margin is None else float(margin)
     if not math.isfinite(margin) or margin < 0.0:
         raise FenceError(f'fence_margin must be a finite number >= 0 m, got {margin}')
@@ -703,7 +840,7 @@ def build_fence(grid: Grid, margin: float | None = None,
     clip = shapely.box(xmin - margin, ymin - margin, xmax + margin, ymax + margin)
     obstacles = np.array(obstacle_polygons(grid) if occupied_area > 0 else [], dtype=object)
     if obstacles.size == 0:  # nothing to fence: the grown extent is the whole fence
-        bound, groups = _bound(grid, margin, start, obstacles, obstacles)
+        bound, groups = _bound(grid, margin, paths, obstacles, obstacles)
         return Fence(np.asarray(clip.exterior.coords)[:-1], (), margin, guard, 0.0, free_area,
                      inclusion, bound, groups, start)
     limit = max_margin(grid, guard)
@@ -722,7 +859,8 @@ def build_fence(grid: Grid, margin: float | None = None,
     if inclusion == 'extent':
         bands = _extent_bands(obstacles, closed, margin, guard, box)
     else:
-        bands = _free_space_bands(obstacles, closed, depth, margin, guard, clip, box, start)
+        bands = _free_space_bands(obstacles, closed, depth, margin, guard, clip, box, start,
+                                  paths)
     spacing = (margin - 2.0 * guard) / _CANDIDATES_PER_BAND
     polygons = nested_polygons(np.array(bands.inners, dtype=object),
                                np.array(bands.outers, dtype=object), spacing,
@@ -735,8 +873,7 @@ def build_fence(grid: Grid, margin: float | None = None,
     shell_polygon = shapely.Polygon(shell)
     exclusion_polygons = [shapely.Polygon(p) for p in exclusions]
     _check_promises(shell_polygon, exclusion_polygons, bands)
-    bound, groups = _bound(grid, margin, start, obstacles, closed,
-                           bands.outers[0] if inclusion == 'free_space' else None)
+    bound, groups = _bound(grid, margin, paths, obstacles, closed, bands.room)
     needed = len(shell) + sum(len(p) for p in exclusions)
     if needed > max_vertices:
         raise _over_budget(needed, shell, exclusions, margin, inclusion, max_vertices, bound,
@@ -749,10 +886,11 @@ def build_fence(grid: Grid, margin: float | None = None,
         start=start if inclusion == 'free_space' else None)
 
 
-def _start_point(grid: Grid, start: tuple[float, float] | None) -> tuple[float, float]:
+def _start_point(grid: Grid, start: tuple[float, float] | None, labels: np.ndarray
+                 ) -> tuple[float, float]:
     """Return ``start`` (or the largest free component's point) as two floats, or raise."""
     if start is None:
-        chosen = largest_free_point(grid)
+        chosen = largest_free_point(grid, labels)
         if chosen is None:
             raise FenceError("fence_inclusion 'free_space' found no free cell to fence in "
                              "(every cell is blocked); use 'extent'")

@@ -392,19 +392,37 @@ def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spaci
     deep = order >= len(edge)
     # A walk steps at least to the next candidate: drop the deep ones their neighbours in
     # that order do not see (the pairs of the edge ring lie in the band by construction).
+    # Only the chords into a dropped point change: those are tested again.
+    first, count, after, wrap = _successors(problem, len(outers))
+    blind = ~_covered(bands, problem, points, after, np.arange(len(points)))
     while True:
-        count = np.bincount(problem, minlength=len(outers))
-        first = np.cumsum(count) - count
-        after = np.arange(len(points)) + 1
-        wrap = after == (first + count)[problem]
-        after[wrap] = first[problem[wrap]]
-        chords = shapely.linestrings(np.stack([points, points[after]], axis=1))
-        blind = ~shapely.covers(bands[problem], chords)
         drop = deep & (blind | np.roll(blind, 1) & ~np.roll(wrap, 1))
         drop |= deep & np.isin(np.arange(len(points)), after[blind & wrap])
         if not drop.any():
             return points, first, count
-        points, problem, deep = points[~drop], problem[~drop], deep[~drop]
+        stale = drop[after][~drop]
+        points, problem, deep, blind = (a[~drop] for a in (points, problem, deep, blind))
+        first, count, after, wrap = _successors(problem, len(outers))
+        again = np.flatnonzero(stale)
+        blind[again] = ~_covered(bands, problem, points, after, again)
+
+
+def _successors(problem: np.ndarray, problems: int
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return (first index, count per problem; each point's successor on its ring, wraps)."""
+    count = np.bincount(problem, minlength=problems)
+    first = np.cumsum(count) - count
+    after = np.arange(len(problem)) + 1
+    wrap = after == (first + count)[problem]
+    after[wrap] = first[problem[wrap]]
+    return first, count, after, wrap
+
+
+def _covered(bands: np.ndarray, problem: np.ndarray, points: np.ndarray, after: np.ndarray,
+             which: np.ndarray) -> np.ndarray:
+    """Return whether its band covers the chord from each point ``which`` to its successor."""
+    chords = shapely.linestrings(np.stack([points[which], points[after[which]]], axis=1))
+    return shapely.covers(bands[problem[which]], chords)
 
 
 class _Band:

@@ -484,6 +484,37 @@ def test_a_box_is_four_vertices() -> None:
     assert_conservative(grid, fence)
 
 
+@pytest.mark.parametrize('rows, col, exclusions, most', [
+    # Six specks 0.3 m in front of a wall, 0.25 m apart: the margin cannot join them (one
+    # triangle each: 4 + 6 x 3 = 22 before), the paths never pass behind them.  The
+    # inclusion passes in front of all of them in one notch.
+    (range(14, 47, 6), 43, 0, 9),
+    # Specks 0.1 m from the wall: the inclusion may not hold them (no blocked cell in it),
+    # so its outer boundary is cut open to the wall and it passes in front (9 and 13 before,
+    # an exclusion of 4 each).
+    ((30,), 47, 0, 6),
+    ((20, 40), 47, 0, 8),
+    # Specks one exclusion can hold together (one hole of the region beyond the margin),
+    # and specks far apart: an exclusion is cheaper than a notch, so they keep theirs.
+    (range(14, 47, 4), 43, 1, 8),
+    ((15, 30, 45), 43, 3, 13),
+])
+def test_specks_in_front_of_a_wall_cost_a_notch_or_their_exclusions(
+        rows: range | tuple[int, ...], col: int, exclusions: int, most: int) -> None:
+    mask = np.zeros((60, 60), dtype=bool)
+    mask[:, 50:] = True
+    mask[list(rows), col] = True
+    grid = Grid.from_mask(mask, 0.05, inflation_radius=0.2)
+    fence = build_fence(grid, start=(1.0, 1.5))
+    assert len(fence.exclusions) == exclusions
+    assert fence.lower_bound <= fence.vertex_count <= most
+    assert_conservative(grid, fence)
+    assert_bounded(grid, fence)
+    result = plan(grid, (1.0, 0.4), (1.0, 2.6), PlanConfig(seed=1, max_planning_time=0))
+    assert result.feasible
+    assert_flyable(grid, fence, result.path)
+
+
 def test_without_a_start_the_largest_free_component_is_fenced_in() -> None:
     mask = np.zeros((40, 60), dtype=bool)
     mask[:, 20:23] = True  # a wall: 1 m on the left, 1.85 m on the right
