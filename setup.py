@@ -17,10 +17,10 @@ from glob import glob
 from setuptools import Extension, find_packages, setup
 
 package_name = 'igwo_planner'
-# The compiled loops of the collision test, the path cost's line integral and the seed's
-# grid search (plain C API, no numpy headers).  No FP contraction: the collision counts
-# must stay bit-identical to the numpy reference (no fused multiply-add changing a
-# rounding).
+# The compiled loops of the collision test, the path cost's line integral, the nested
+# polygon walks' chord test and the seed's grid search (plain C API, no numpy headers).  No
+# FP contraction: the collision counts and the chord test must stay bit-identical to their
+# numpy references (no fused multiply-add changing a rounding).
 C_FLAGS = ['-O3', '-ffp-contract=off', '-fno-math-errno', '-std=c11']
 C_HEADER = 'igwo_planner/_buffers.h'  # the argument check the extensions share
 
@@ -33,6 +33,8 @@ setup(
                   depends=[C_HEADER], include_dirs=['igwo_planner'],
                   extra_compile_args=[*C_FLAGS, '-pthread'], extra_link_args=['-pthread']),
         Extension('igwo_planner._path_cost', ['igwo_planner/_path_cost.c'],
+                  depends=[C_HEADER], include_dirs=['igwo_planner'], extra_compile_args=C_FLAGS),
+        Extension('igwo_planner._band_chords', ['igwo_planner/_band_chords.c'],
                   depends=[C_HEADER], include_dirs=['igwo_planner'], extra_compile_args=C_FLAGS),
         Extension('igwo_planner.planning._grid_search',
                   ['igwo_planner/planning/_grid_search.c'], depends=[C_HEADER],

@@ -29,16 +29,18 @@ minimum-link paths (measured against the lower bound below).  Candidate vertices
 O's boundary, pulled in by :data:`INSET` so that a chord between neighbours lies strictly
 inside the band, and spaced at most ``spacing`` apart; a second ring lies deeper in the
 band, where the vertices of a reflex turn round a curved outer boundary go.  From a vertex
-the walk takes the farthest candidate along the ring whose chord may be an edge: the band
-covers it (an exact GEOS ``covers`` on a prepared polygon) and the chord keeps the inner
-region on the ring's side (an angle count round a point of I).  Visibility along the ring
+the walk takes the farthest candidate along the ring whose chord may be an edge: it lies
+in the band (it keeps clear of every ring of the band's boundary, by the compiled,
+conservative test of :mod:`igwo_planner.band_chords`: a chord that only touches the
+boundary is refused, never one that leaves the band accepted) and keeps the inner region
+on the ring's side (an angle count round a point of I).  Visibility along the ring
 flickers (a dent of the outer boundary hides near candidates but not far ones), so the
 search probes far steps first (:meth:`_Band.farthest`).  The walk ends when it sees its
 start; then every vertex whose neighbours see each other is removed, and in the best walk
 two neighbours are replaced by one candidate between them where it sees both of theirs.  Walks from
 ``starts`` points spread over the ring run in lockstep, every walk of every problem in one
-vectorized ``covers`` call per search step, and as many again from the vertices of the
-best; the walk with the fewest vertices that passes the exact checks (a valid polygon,
+call of the chord test per search step, and as many again from the vertices of the best;
+the walk with the fewest vertices that passes the exact checks (GEOS: a valid polygon,
 covering I, covered by O) is kept.  The inset ring itself lies in the band by
 construction: it is the last resort.
 
@@ -63,6 +65,8 @@ from __future__ import annotations
 
 import math
 
+from igwo_planner.band_chords import BoundaryIndex
+from igwo_planner.ragged import ragged
 import numpy as np
 from scipy.spatial import cKDTree
 import shapely
@@ -330,12 +334,6 @@ def annulus_lower_bound(inner: shapely.Polygon, outer: shapely.Polygon, spacing:
     return best
 
 
-def _ragged(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return (row, rank within row) of a ragged array with these row lengths."""
-    row = np.repeat(np.arange(lengths.size), lengths)
-    return row, np.arange(row.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-
-
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Return angles wrapped to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
@@ -359,15 +357,18 @@ def _insets(outers: np.ndarray, inners: np.ndarray) -> np.ndarray:
     return np.where(usable, inset, outers)
 
 
-def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spacing: float,
-                depth: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray,
+                boundary: BoundaryIndex, spacing: float, depth: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Return (candidate points, first index per problem, count per problem).
 
     Two rings per problem: the outer boundary pulled in by :data:`INSET` (vertices of a
     convex turn lie there) and pulled in by ``depth`` (those of a reflex turn round a
     curved outer boundary lie inside the band), merged in the order of their projections
-    on the outer ring; points of the second that are not in the band are dropped.
+    on the outer ring; points of the second that are not in the band are dropped.  So
+    every candidate lies in the closed band (what the chord test needs of a chord's first
+    end): the inset ring in O and outside I's interior (it covers I), or O's own ring.
     """
     edge, edge_of = _ring_points(shapely.get_exterior_ring(_insets(outers, inners)), spacing)
     deep = shapely.buffer(outers, -depth, quad_segs=_QUAD_SEGS)
@@ -394,7 +395,7 @@ def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spaci
     # that order do not see (the pairs of the edge ring lie in the band by construction).
     # Only the chords into a dropped point change: those are tested again.
     first, count, after, wrap = _successors(problem, len(outers))
-    blind = ~_covered(bands, problem, points, after, np.arange(len(points)))
+    blind = ~_in_band(boundary, problem, points, after, np.arange(len(points)))
     while True:
         drop = deep & (blind | np.roll(blind, 1) & ~np.roll(wrap, 1))
         drop |= deep & np.isin(np.arange(len(points)), after[blind & wrap])
@@ -404,7 +405,7 @@ def _candidates(inners: np.ndarray, outers: np.ndarray, bands: np.ndarray, spaci
         points, problem, deep, blind = (a[~drop] for a in (points, problem, deep, blind))
         first, count, after, wrap = _successors(problem, len(outers))
         again = np.flatnonzero(stale)
-        blind[again] = ~_covered(bands, problem, points, after, again)
+        blind[again] = ~_in_band(boundary, problem, points, after, again)
 
 
 def _successors(problem: np.ndarray, problems: int
@@ -418,19 +419,28 @@ def _successors(problem: np.ndarray, problems: int
     return first, count, after, wrap
 
 
-def _covered(bands: np.ndarray, problem: np.ndarray, points: np.ndarray, after: np.ndarray,
-             which: np.ndarray) -> np.ndarray:
-    """Return whether its band covers the chord from each point ``which`` to its successor."""
-    chords = shapely.linestrings(np.stack([points[which], points[after[which]]], axis=1))
-    return shapely.covers(bands[problem[which]], chords)
+def _in_band(boundary: BoundaryIndex, problem: np.ndarray, points: np.ndarray,
+             after: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """Return whether the chord from each point ``which`` to its successor is in its band."""
+    return boundary.clear(problem[which], points[which], points[after[which]])
+
+
+def _boundary_index(bands: np.ndarray) -> BoundaryIndex:
+    """Return the index of every boundary segment of the bands (exteriors and holes)."""
+    parts, band_of = shapely.get_parts(bands, return_index=True)
+    rings, part_of = shapely.get_rings(parts, return_index=True)
+    corners, ring_of = shapely.get_coordinates(rings, return_index=True)
+    same = np.flatnonzero(ring_of[1:] == ring_of[:-1])  # closed rings: n corners, n - 1 sides
+    segments = np.concatenate([corners[same], corners[same + 1]], axis=1)
+    return BoundaryIndex(segments, band_of[part_of[ring_of[same]]], len(bands))
 
 
 class _Band:
-    """The candidates of several problems and the exact test of a chord between two."""
+    """The candidates of several problems and the test of a chord between two."""
 
-    def __init__(self, bands: np.ndarray, inners: np.ndarray, points: np.ndarray,
+    def __init__(self, boundary: BoundaryIndex, inners: np.ndarray, points: np.ndarray,
                  first: np.ndarray, count: np.ndarray) -> None:
-        self.bands, self.points, self.first, self.count = bands, points, first, count
+        self.boundary, self.points, self.first, self.count = boundary, points, first, count
         # Per piece of each inner region: the angle of each candidate of its problem round
         # a point of the piece, unwrapped along the ring, and the ring's whole turn (+-2 pi
         # or 0): how a chord winds round that piece.
@@ -438,7 +448,7 @@ class _Band:
         self.pieces = np.bincount(owner, minlength=len(count))
         self.piece_first = np.cumsum(self.pieces) - self.pieces
         self.centre = shapely.get_coordinates(shapely.point_on_surface(pieces))
-        piece, rank = _ragged(count[owner])
+        piece, rank = ragged(count[owner])
         offset = points[first[owner[piece]] + rank] - self.centre[piece]
         angle = np.arctan2(offset[:, 1], offset[:, 0])
         self.angle_first = np.cumsum(count[owner]) - count[owner]
@@ -455,13 +465,14 @@ class _Band:
         """
         Whether each chord from ring index ``frm`` to ``to`` (unwrapped) may be an edge.
 
-        It may when the band covers it and it keeps the inner region on the side the ring
-        does: the ring from ``frm`` to ``to`` and the chord back wind zero times round
-        every piece of it.
+        It may when it lies in the band (it starts on a candidate, in the closed band by
+        construction, and keeps clear of the boundary: :mod:`igwo_planner.band_chords`)
+        and keeps the inner region on the side the ring does: the ring from ``frm`` to
+        ``to`` and the chord back wind zero times round every piece of it.
         """
         size = self.count[problem]
         i, j = self.first[problem] + frm % size, self.first[problem] + to % size
-        row, rank = _ragged(self.pieces[problem])
+        row, rank = ragged(self.pieces[problem])
         piece = self.piece_first[problem[row]] + rank
         base = self.angle_first[piece]
         swept = self.angle[base + (frm % size)[row]] - self.angle[base + (to % size)[row]]
@@ -472,8 +483,7 @@ class _Band:
         out = np.logical_and.reduceat(np.abs(swept + chord) < math.pi,
                                       np.cumsum(self.pieces[problem]) - self.pieces[problem])
         sel = np.flatnonzero(out)
-        ends = np.stack([self.points[i[sel]], self.points[j[sel]]], axis=1)
-        out[sel] = shapely.covers(self.bands[problem[sel]], shapely.linestrings(ends))
+        out[sel] = self.boundary.clear(problem[sel], self.points[i[sel]], self.points[j[sel]])
         return out
 
     def farthest(self, problem: np.ndarray, current: np.ndarray, most: np.ndarray
@@ -489,17 +499,17 @@ class _Band:
         """
         low = np.zeros(problem.size, dtype=np.int64)
         probes = np.floor(np.log2(np.maximum(most, 1))).astype(np.int64) + 2
-        row, rank = _ragged(probes)
+        row, rank = ragged(probes)
         step = np.minimum(2 ** rank, most[row])
         seen = self.visible(problem[row], current[row], current[row] + step)
         np.maximum.at(low, row[seen], step[seen])
         reach = np.minimum(np.maximum(REACH * low, low + REACH), most)
         gap = np.maximum((reach - low) // SAMPLES, 1)
-        row, rank = _ragged(np.minimum(SAMPLES, reach - low))
+        row, rank = ragged(np.minimum(SAMPLES, reach - low))
         step = low[row] + gap[row] * (rank + 1)
         seen = self.visible(problem[row], current[row], current[row] + step)
         np.maximum.at(low, row[seen], step[seen])
-        row, rank = _ragged(np.maximum(np.minimum(gap, most - low) - 1, 0))
+        row, rank = ragged(np.maximum(np.minimum(gap, most - low) - 1, 0))
         step = low[row] + 1 + rank
         seen = self.visible(problem[row], current[row], current[row] + step)
         np.maximum.at(low, row[seen], step[seen])
@@ -581,7 +591,7 @@ class _Band:
                             for r, bad in zip(rings, failed, strict=True)])
         if not lengths.any():
             return None
-        walk, position = _ragged(lengths)
+        walk, position = ragged(lengths)
         flat = np.concatenate([r for r, n in zip(rings, lengths, strict=True) if n])
         size, offset = lengths[walk], (np.cumsum(lengths) - lengths)[walk]
         return lengths, walk, position, flat, size, offset, self.count[problem[walk]]
@@ -612,7 +622,7 @@ class _Band:
                 after = flat[base + (at + 2) % size[chosen]] + \
                     np.where(at + 2 == size[chosen], ring_size, 0)
                 tries = np.minimum(second - first + 1, MERGE_SAMPLES)
-                row, rank = _ragged(tries)
+                row, rank = ragged(tries)
                 middle = first[row] + rank * (second - first)[row] // np.maximum(
                     tries[row] - 1, 1)
                 pair_problem = problem[walk[chosen]][row]
@@ -696,11 +706,12 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
         return []
     bands = shapely.difference(outers, inners)
     shapely.prepare(bands)
-    points, first, count = _candidates(inners, outers, bands, spacing, depth)
-    band = _Band(bands, inners, points, first, count)
+    boundary = _boundary_index(bands)
+    points, first, count = _candidates(inners, outers, bands, boundary, spacing, depth)
+    band = _Band(boundary, inners, points, first, count)
     # Small rings (a post, a box) need few starts: one per CANDIDATES_PER_START candidates.
     per = np.clip(count // CANDIDATES_PER_START, 1, starts)
-    problem, rank = _ragged(per)
+    problem, rank = ragged(per)
     found = band.best(inners, outers, problem, rank * count[problem] // per[problem])
     # Again from the best walk's vertices: a vertex of a good polygon is a good start.
     again = [(p, ring[np.linspace(0, len(ring) - 1, min(AGAIN, len(ring))).astype(int)])
