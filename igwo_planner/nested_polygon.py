@@ -78,8 +78,10 @@ INSET = 1e-6
 #: The dense search after the probes reaches this many times the largest visible probe.
 REACH = 4
 
-#: Evenly spaced steps tested between the largest visible probe and REACH times it.
-SAMPLES = 16
+#: Evenly spaced steps tested between the largest visible probe and REACH times it: each
+#: start is walked once with each setting (the greedy is noisy: which one finds fewer
+#: vertices changes from problem to problem, and the fewest is kept).
+SAMPLES = (16, 48)
 
 #: Segments per quarter circle of the inner candidate ring's arcs.
 _QUAD_SEGS = 4
@@ -486,14 +488,14 @@ class _Band:
         out[sel] = self.boundary.clear(problem[sel], self.points[i[sel]], self.points[j[sel]])
         return out
 
-    def farthest(self, problem: np.ndarray, current: np.ndarray, most: np.ndarray
-                 ) -> np.ndarray:
+    def farthest(self, problem: np.ndarray, current: np.ndarray, most: np.ndarray,
+                 samples: np.ndarray) -> np.ndarray:
         """
         Return a far visible step d <= ``most`` from ``current`` (0: none found).
 
         Probes the steps 1, 2, 4, ... and ``most`` together and takes the largest visible
         one, p (not the first failure: a dent of the outer ring hides near candidates but
-        not far ones); then :data:`SAMPLES` steps spread up to :data:`REACH` p, and every
+        not far ones); then ``samples`` steps spread up to :data:`REACH` p, and every
         step from the largest visible one to the next sample, as the dents make
         visibility along the ring flicker at the scale of a cell.
         """
@@ -504,8 +506,8 @@ class _Band:
         seen = self.visible(problem[row], current[row], current[row] + step)
         np.maximum.at(low, row[seen], step[seen])
         reach = np.minimum(np.maximum(REACH * low, low + REACH), most)
-        gap = np.maximum((reach - low) // SAMPLES, 1)
-        row, rank = ragged(np.minimum(SAMPLES, reach - low))
+        gap = np.maximum((reach - low) // samples, 1)
+        row, rank = ragged(np.minimum(samples, reach - low))
         step = low[row] + gap[row] * (rank + 1)
         seen = self.visible(problem[row], current[row], current[row] + step)
         np.maximum.at(low, row[seen], step[seen])
@@ -515,9 +517,13 @@ class _Band:
         np.maximum.at(low, row[seen], step[seen])
         return low
 
-    def walk(self, problem: np.ndarray, start: np.ndarray
+    def walk(self, problem: np.ndarray, start: np.ndarray, samples: np.ndarray
              ) -> tuple[list[np.ndarray], np.ndarray]:
-        """Walk from each start until it sees it again: (ring indices per walk, failed)."""
+        """
+        Walk from each start until it sees it again: (ring indices per walk, failed).
+
+        ``samples`` per walk: its dense search's steps (see :meth:`farthest`).
+        """
         size = problem.size
         current = start.copy()
         count = self.count[problem]
@@ -529,7 +535,7 @@ class _Band:
             sel = np.flatnonzero(active)
             remaining = start[sel] + count[sel] - current[sel]
             most = np.where(length[sel] >= 3, remaining, remaining - 1)  # >= 3 vertices
-            step = self.farthest(problem[sel], current[sel], np.maximum(most, 1))
+            step = self.farthest(problem[sel], current[sel], np.maximum(most, 1), samples[sel])
             stuck = (step == 0) | (most < 1)
             failed[sel[stuck]] = True
             active[sel[stuck]] = False
@@ -662,10 +668,12 @@ class _Band:
         """
         Return per problem the ring indices of its fewest-vertex walk that checks out.
 
-        The best walk of each problem then has its neighbouring vertices merged (and is
-        checked again).
+        From each start one walk per :data:`SAMPLES` setting.  The best walk of each
+        problem then has its neighbouring vertices merged (and is checked again).
         """
-        rings, failed = self.walk(problem, start)
+        settings = np.asarray(SAMPLES, dtype=np.int64)
+        problem, start = np.repeat(problem, settings.size), np.repeat(start, settings.size)
+        rings, failed = self.walk(problem, start, np.tile(settings, start.size // settings.size))
         rings = self.prune(problem, rings, failed)
         ok = self.checked(inners, outers, problem, rings, failed)
         sizes = np.array([len(r) for r in rings])
