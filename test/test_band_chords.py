@@ -198,22 +198,18 @@ def test_a_wrong_dtype_is_a_type_error_and_a_bad_number_a_value_error() -> None:
     good = kernel_arguments(index, problem, chords)
     _band_chords.clear(*good)
     assert good[-1].tolist() == [True]
-    for position, wrong in ((7, problem.astype(np.int32)), (8, chords.astype(np.float32)),
-                            (0, index.segments.astype(np.float32)), (10, np.empty(1)),
-                            (6, index.items.astype(np.int32)), (8, chords.T.copy())):
-        arguments = list(good)
-        arguments[position] = wrong
-        with pytest.raises((TypeError, ValueError)):
-            _band_chords.clear(*arguments)
-    with pytest.raises(TypeError):
-        _band_chords.clear(*[problem.astype(np.int32) if i == 7 else a
-                             for i, a in enumerate(good)])
-    for position, wrong in ((7, np.array([1])), (7, np.array([-1])),
-                            (6, index.items + len(index.segments))):
-        arguments = list(good)
-        arguments[position] = wrong
-        with pytest.raises(ValueError):
-            _band_chords.clear(*arguments)
+    wrong_dtypes = ((0, index.segments.astype(np.float32)), (6, index.items.astype(np.int32)),
+                    (7, problem.astype(np.int32)), (8, chords.astype(np.float32)),
+                    (10, np.empty(1)), (8, chords.tolist()))
+    wrong_values = ((7, np.array([1])), (7, np.array([-1])), (8, chords.T.copy()),
+                    (6, index.items + len(index.segments)), (10, np.empty(2, dtype=bool)),
+                    (2, index.frame * [1.0, 1.0, 0.0]), (3, index.shape * 1000))
+    for error, cases in ((TypeError, wrong_dtypes), (ValueError, wrong_values)):
+        for position, wrong in cases:
+            arguments = list(good)
+            arguments[position] = wrong
+            with pytest.raises(error):
+                _band_chords.clear(*arguments)
     with pytest.raises(ValueError):
         index.clear(np.array([3]), chords[:, :2], chords[:, 2:])
 
