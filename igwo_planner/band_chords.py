@@ -15,36 +15,41 @@
 """
 Whether chords keep clear of a polygon's boundary: the conservative chord-in-band test.
 
-The walks of :mod:`igwo_planner.nested_polygon` ask, about a hundred thousand times per
-map, whether a chord between two candidate vertices lies in its band (a polygon, possibly
-with holes).  A chord whose first end lies in the closed band lies in the band when it
-keeps *clear* of the band's boundary: farther than ``eps`` from every boundary segment (every
-ring: exterior and holes).  Proof: the chord then meets no boundary point, so it lies in
-one connected piece of the plane minus the boundary, each of which is wholly inside the
-band or wholly outside it; its first end is within rounding (far below ``eps``) of the
-closed band, so a point of the chord is in the band, and all of it is.  The converse
-fails only for chords that touch the boundary or come within ``eps`` of it, which GEOS's
-exact ``covers`` may accept: the test is conservative (it may say "not clear" for a chord
-in the band, never "clear" for one that leaves it), so a walk built on it can only lose
-edges, never take one outside the band.
+The walks of :mod:`igwo_planner.nested_polygon` ask, some hundred thousand times per map,
+whether a chord between two candidate vertices lies in its band (a polygon, possibly with
+holes): GEOS's exact ``covers`` on a prepared polygon takes about 2.5 us a chord with the
+line string made for it, this test about 0.2 us.  A chord whose first end lies in the closed
+band lies in the band when it keeps *clear* of the band's boundary: farther than ``eps``
+from every boundary segment (every ring: exterior and holes).  Proof: the chord then meets
+no boundary point, so it lies in one connected piece of the plane minus the boundary, each
+of which is wholly inside the band or wholly outside it; its first end is within rounding
+(far below ``eps``) of the closed band, so a point of the chord is in the band, and all of
+it is.  The converse fails only for chords that touch the boundary or come within ``eps`` of
+it, which GEOS's exact ``covers`` may accept: the test is conservative (it may say "not
+clear" for a chord in the band, never "clear" for one that leaves it), so a walk built on it
+can only lose edges, never take one outside the band.
 
-The predicate, per (chord AB, boundary segment CD): *near* when an end point of either lies
-within ``eps`` of the other (squared distance to the closest point of the segment <=
-``eps**2``), or when they cross strictly (each one's ends on opposite sides of the other's
-line, by the signs of the four orientations).  Why the float orientations are safe: a sign
-can only be wrong for a point within rounding (~1e-16 of the coordinates) of the other's
-line; if that point is not within ``eps`` of the other segment, it lies on the line's
-extension, and two such segments that really meet have an end point of one within about
-that rounding of the other, which the distance test sees.  So a true crossing or touch is
-never missed as long as ``eps`` is far above the rounding: it is :data:`RELATIVE_EPS` times
-the largest coordinate magnitude (at least 1 m), 1e-11 x 50 m on the warehouse map, far
-below the walk's 1e-6 m inset of its candidates from the outer boundary.
+The predicate, per (chord AB, boundary segment CD), after a box pre-test (boxes more than
+``eps`` apart along x or y are not near): *near* when an end point of either lies within
+``eps`` of the other (squared distance to the closest point of the segment <= ``eps**2``),
+or when they cross strictly (each one's ends on opposite sides of the other's line, by the
+signs of the four orientations).  Why the float orientations are safe: a sign can only be
+wrong for a point within rounding (~1e-16 of the coordinates) of the other's line; if that
+point is not within ``eps`` of the other segment, it lies on the line's extension, and two
+such segments that really meet have an end point of one within about that rounding of the
+other, which the distance test sees.  So a true crossing or touch is never missed as long as
+``eps`` is far above the rounding: it is :data:`RELATIVE_EPS` times the largest coordinate
+magnitude (at least 1 m), 1e-11 x 50 m on the warehouse map, far below the walk's 1e-6 m
+inset of its candidates from the outer boundary.
 
 The index: per problem a uniform grid of about :data:`CELLS_PER_SEGMENT` cells per boundary
 segment over the boundary's bounding box, each segment listed in every cell its
-``eps``-thickened supercover touches (rows from its y-range, per row the x-range of its
-part in that row), so that a chord need only test the segments of the cells it crosses
-(walked the same way, thickened by ``eps`` too).  Two implementations: the compiled grid
+``eps``-thickened supercover touches (rows from its y-range, per row the x-range of its part
+in that row), so that a chord need only test the segments of the cells it crosses (walked
+the same way, thickened by ``eps`` too: either thickening alone reaches every segment within
+``eps``, both make the rounding of a point to a cell harmless).  A chord with an end outside
+the boundary's box is refused before any of that: it is not in the band, and the arithmetic
+then only sees coordinates of the boundary's size.  Two implementations: the compiled grid
 walk of :mod:`igwo_planner._band_chords` (``_band_chords.c``), which the walks use, and the
 numpy reference :func:`clear_numpy`, the same predicate over every (chord, segment of its
 problem) pair with no index: equal answers (tested) show the index misses no segment.
