@@ -68,12 +68,9 @@ from __future__ import annotations
 from typing import Any
 
 from igwo_planner import _collision
-from igwo_planner.grid import Grid
+from igwo_planner.grid import EPS, Grid
 from igwo_planner.per_grid import PerGrid
 import numpy as np
-
-#: Safe-side tolerance (cells) for a point lying on a grid line.
-EPS = 1e-9
 
 _BAND_EPS = np.array([[-EPS], [EPS]])
 

@@ -85,6 +85,11 @@ UNKNOWN_VALUE_MIN = 128
 BLOCKING_KINDS = ('unknown', 'occupied', 'inflation')
 
 
+#: Safe-side tolerance (cells) for a point lying on a grid line: a point within it of a
+#: line touches the cells on both sides (see :mod:`igwo_planner.collision`).
+EPS = 1e-9
+
+
 class InvalidMapError(ValueError):
     """The map cannot be used: malformed fields, unsupported geometry or bad options."""
 
@@ -510,7 +515,8 @@ class Grid:
         if point.shape != (2,) or not bool(self.contains(point)):
             return None
         scaled = (point - np.array([self.origin_x, self.origin_y])) / self.resolution
-        near = [sorted({math.floor(v), math.ceil(v) - 1} & set(range(size)))
+        # The cells [c, c + 1] within EPS of the point, as the collision test takes them.
+        near = [range(max(math.ceil(v - 1.0 - EPS), 0), min(math.floor(v + EPS), size - 1) + 1)
                 for v, size in zip(scaled, (self.width, self.height), strict=True)]
         cells = [(c, r) for r in near[1] for c in near[0] if self.blocked[r, c]]
         if not cells:

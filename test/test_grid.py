@@ -19,8 +19,8 @@ import math
 
 from conftest import MAPS
 from hypothesis import given, settings, strategies as st
-from igwo_planner import grid as grid_module
-from igwo_planner.grid import Grid, inflate, InvalidMapError
+from igwo_planner import collision, grid as grid_module
+from igwo_planner.grid import EPS, Grid, inflate, InvalidMapError
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -221,6 +221,11 @@ def test_blocking_cell_names_the_worst_cell_a_point_touches() -> None:
     bare = Grid.from_occupancy_grid(data.reshape(-1), 8, 6, 1.0, 0.0, 0.0)
     assert bare.blocking_cell((4.0, 1.5)) == ('unknown', 4, 1)   # on the edge, radius 0
     assert bare.blocking_cell((3.9, 1.5)) is None
+    # Within EPS of the edge is on it, as the collision test has it (both refuse the point).
+    near_edge = np.array([[4.0 - 0.5 * EPS, 1.5]])
+    assert bool(collision.points_collide(bare, near_edge)[0])
+    assert bare.blocking_cell(near_edge[0]) == ('unknown', 4, 1)
+    assert bare.blocking_cell((4.0 - 2.0 * EPS, 1.5)) is None
     free = Grid.from_occupancy_grid(data.reshape(-1), 8, 6, 1.0, 0.0, 0.0,
                                     unknown_is_occupied=False)
     assert free.unknown is None and free.blocking_cell((4.5, 1.5)) is None
