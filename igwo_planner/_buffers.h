@@ -13,7 +13,8 @@
 // limitations under the License.
 
 /*
- * The one argument check of the C extensions (_collision.c, planning/_grid_search.c):
+ * The one argument check of the C extensions (_collision.c, _path_cost.c,
+ * planning/_grid_search.c):
  * numpy arrays come in through the buffer protocol (no numpy headers at build time), and
  * a wrong dtype, shape or layout is a TypeError naming the argument, never a wrong read.
  */
@@ -49,6 +50,49 @@ static inline int get_buffer(PyObject * obj, Py_buffer * view, const char * name
       ndim, formats, itemsize, view->ndim, format);
     PyBuffer_Release(view);
     return 0;
+  }
+  return 1;
+}
+
+// One argument of an entry point: the object, where its buffer goes, and what get_buffer
+// checks.  A NULL ``obj`` is an optional argument not given: its view stays empty.
+typedef struct
+{
+  PyObject * obj;
+  Py_buffer * view;
+  const char * name;
+  const char * formats;
+  Py_ssize_t itemsize;
+  int ndim;
+  int writable;
+} BufferSpec;
+
+#define ARRAY_LEN(array) ((int)(sizeof(array) / sizeof((array)[0])))
+
+// Release the views of the first ``count`` specs, last first.
+static inline void release_buffers(const BufferSpec * specs, int count)
+{
+  for (int i = count - 1; i >= 0; --i) {
+    if (specs[i].obj != NULL) {
+      PyBuffer_Release(specs[i].view);
+    }
+  }
+}
+
+// Get every spec's buffer in order (get_buffer); on the first refusal release the ones
+// already held and return 0 (the TypeError set), so that an entry point needs one release
+// (release_buffers) on every way out after this succeeded.
+static inline int get_buffers(const BufferSpec * specs, int count)
+{
+  for (int i = 0; i < count; ++i) {
+    if (specs[i].obj == NULL) {
+      memset(specs[i].view, 0, sizeof(Py_buffer));
+    } else if (!get_buffer(specs[i].obj, specs[i].view, specs[i].name, specs[i].formats,
+      specs[i].itemsize, specs[i].ndim, specs[i].writable))
+    {
+      release_buffers(specs, i);
+      return 0;
+    }
   }
   return 1;
 }

@@ -425,23 +425,16 @@ static PyObject * world_segment_counts(PyObject * self, PyObject * args)
   }
   Py_buffer table, blocks, frame, p0, p1, out;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+  const BufferSpec specs[] = {
+    {table_obj, &table, "table", "h", 2, 1, 0},
+    {blocks_obj, &blocks, "blocks", "i", 4, 2, 0},
+    {frame_obj, &frame, "frame", "d", 8, 1, 0},
+    {p0_obj, &p0, "p0", "d", 8, 2, 0},
+    {p1_obj, &p1, "p1", "d", 8, 2, 0},
+    {out_obj, &out, "out", "ql", 8, 1, 1},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
-    goto release_table;
-  }
-  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
-    goto release_blocks;
-  }
-  if (!get_buffer(p0_obj, &p0, "p0", "d", 8, 2, 0)) {
-    goto release_frame;
-  }
-  if (!get_buffer(p1_obj, &p1, "p1", "d", 8, 2, 0)) {
-    goto release_p0;
-  }
-  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
-    goto release_p1;
   }
   Tables t;
   const Py_ssize_t n = p0.shape[0];
@@ -449,10 +442,10 @@ static PyObject * world_segment_counts(PyObject * self, PyObject * args)
     out.shape[0] != n)
   {
     PyErr_SetString(PyExc_ValueError, "frame must be (7,), p0 and p1 (S, 2), out (S,)");
-    goto release_out;
+    goto release;
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_out;
+    goto release;
   }
   t.width = width;
   t.height = height;
@@ -462,18 +455,8 @@ static PyObject * world_segment_counts(PyObject * self, PyObject * args)
   run_shared(segments_worker, &batch, sizeof batch, n, PARALLEL_MIN_SEGMENTS, &t);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
-release_out:
-  PyBuffer_Release(&out);
-release_p1:
-  PyBuffer_Release(&p1);
-release_p0:
-  PyBuffer_Release(&p0);
-release_frame:
-  PyBuffer_Release(&frame);
-release_blocks:
-  PyBuffer_Release(&blocks);
-release_table:
-  PyBuffer_Release(&table);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 
@@ -503,32 +486,19 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   Py_buffer table, blocks, interior, start, goal, limits, lengths, out, count_limits;
   const int limited = count_limits_obj != Py_None;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+  const BufferSpec specs[] = {
+    {table_obj, &table, "table", "h", 2, 1, 0},
+    {blocks_obj, &blocks, "blocks", "i", 4, 2, 0},
+    {interior_obj, &interior, "interior", "d", 8, 2, 0},
+    {start_obj, &start, "start", "d", 8, 1, 0},
+    {goal_obj, &goal, "goal", "d", 8, 1, 0},
+    {limits_obj, &limits, "limits", "d", 8, 1, 0},
+    {lengths_obj, &lengths, "lengths", "d", 8, 1, 1},
+    {out_obj, &out, "out", "ql", 8, 1, 1},
+    {limited ? count_limits_obj : NULL, &count_limits, "count_limits", "d", 8, 1, 0},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
-    goto release_table;
-  }
-  if (!get_buffer(interior_obj, &interior, "interior", "d", 8, 2, 0)) {
-    goto release_blocks;
-  }
-  if (!get_buffer(start_obj, &start, "start", "d", 8, 1, 0)) {
-    goto release_interior;
-  }
-  if (!get_buffer(goal_obj, &goal, "goal", "d", 8, 1, 0)) {
-    goto release_start;
-  }
-  if (!get_buffer(limits_obj, &limits, "limits", "d", 8, 1, 0)) {
-    goto release_goal;
-  }
-  if (!get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 1)) {
-    goto release_limits;
-  }
-  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
-    goto release_lengths;
-  }
-  if (limited && !get_buffer(count_limits_obj, &count_limits, "count_limits", "d", 8, 1, 0)) {
-    goto release_out;
   }
   Tables t;
   const Py_ssize_t n = interior.shape[0], dim = interior.shape[1];
@@ -537,21 +507,21 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   {
     PyErr_SetString(PyExc_ValueError, "interior must be (n, 2k), start, goal and limits "
       "(2,), lengths, out and count_limits (n,)");
-    goto release_count_limits;
+    goto release;
   }
   const double * caps = limited ? (const double *)count_limits.buf : NULL;
   for (Py_ssize_t i = 0; caps && i < n; ++i) {
     if (isnan(caps[i])) {
       PyErr_SetString(PyExc_ValueError, "count_limits must not be NaN");
-      goto release_count_limits;
+      goto release;
     }
   }
   if (isnan(limit_per_cell)) {
     PyErr_SetString(PyExc_ValueError, "limit_per_cell must not be NaN");
-    goto release_count_limits;
+    goto release;
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_count_limits;
+    goto release;
   }
   const double * q = (const double *)interior.buf;
   const double * s = (const double *)start.buf;
@@ -562,7 +532,7 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   t.height = height;
   if (!inside(s[0], s[1], width, height) || !inside(g[0], g[1], width, height)) {
     PyErr_SetString(PyExc_ValueError, "start or goal outside the map (or not finite)");
-    goto release_count_limits;
+    goto release;
   }
   PathBatch batch = {{0, 1, n}, &t, q, s, g, (double *)lengths.buf, (int64_t *)out.buf, caps,
     limit_per_cell, dim};
@@ -570,26 +540,8 @@ static PyObject * path_counts(PyObject * self, PyObject * args)
   run_shared(paths_worker, &batch, sizeof batch, n, 0, &t);
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
-release_count_limits:
-  if (limited) {
-    PyBuffer_Release(&count_limits);
-  }
-release_out:
-  PyBuffer_Release(&out);
-release_lengths:
-  PyBuffer_Release(&lengths);
-release_limits:
-  PyBuffer_Release(&limits);
-release_goal:
-  PyBuffer_Release(&goal);
-release_start:
-  PyBuffer_Release(&start);
-release_interior:
-  PyBuffer_Release(&interior);
-release_blocks:
-  PyBuffer_Release(&blocks);
-release_table:
-  PyBuffer_Release(&table);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 
@@ -617,29 +569,18 @@ static PyObject * first_free_detours(PyObject * self, PyObject * args)
   }
   Py_buffer table, blocks, frame, a, b, via, order, out;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+  const BufferSpec specs[] = {
+    {table_obj, &table, "table", "h", 2, 1, 0},
+    {blocks_obj, &blocks, "blocks", "i", 4, 2, 0},
+    {frame_obj, &frame, "frame", "d", 8, 1, 0},
+    {a_obj, &a, "a", "d", 8, 2, 0},
+    {b_obj, &b, "b", "d", 8, 2, 0},
+    {via_obj, &via, "via", "d", 8, 2, 0},
+    {order_obj, &order, "order", "ql", 8, 2, 0},
+    {out_obj, &out, "out", "ql", 8, 1, 1},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
-    goto release_table;
-  }
-  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
-    goto release_blocks;
-  }
-  if (!get_buffer(a_obj, &a, "a", "d", 8, 2, 0)) {
-    goto release_frame;
-  }
-  if (!get_buffer(b_obj, &b, "b", "d", 8, 2, 0)) {
-    goto release_a;
-  }
-  if (!get_buffer(via_obj, &via, "via", "d", 8, 2, 0)) {
-    goto release_b;
-  }
-  if (!get_buffer(order_obj, &order, "order", "ql", 8, 2, 0)) {
-    goto release_via;
-  }
-  if (!get_buffer(out_obj, &out, "out", "ql", 8, 1, 1)) {
-    goto release_order;
   }
   Tables t;
   const Py_ssize_t k = order.shape[0], c = order.shape[1];
@@ -648,10 +589,10 @@ static PyObject * first_free_detours(PyObject * self, PyObject * args)
   {
     PyErr_SetString(PyExc_ValueError,
       "frame must be (7,), a and b (k, 2), via (k * c, 2), order (k, c), out (k,)");
-    goto release_out;
+    goto release;
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_out;
+    goto release;
   }
   t.width = width;
   t.height = height;
@@ -659,7 +600,7 @@ static PyObject * first_free_detours(PyObject * self, PyObject * args)
   for (Py_ssize_t i = 0; i < k * c; ++i) {
     if (rank[i] < 0 || rank[i] >= c) {
       PyErr_SetString(PyExc_ValueError, "order holds a candidate number outside 0..c-1");
-      goto release_out;
+      goto release;
     }
   }
   const double * f = (const double *)frame.buf;
@@ -680,22 +621,8 @@ static PyObject * first_free_detours(PyObject * self, PyObject * args)
   }
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
-release_out:
-  PyBuffer_Release(&out);
-release_order:
-  PyBuffer_Release(&order);
-release_via:
-  PyBuffer_Release(&via);
-release_b:
-  PyBuffer_Release(&b);
-release_a:
-  PyBuffer_Release(&a);
-release_frame:
-  PyBuffer_Release(&frame);
-release_blocks:
-  PyBuffer_Release(&blocks);
-release_table:
-  PyBuffer_Release(&table);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 
@@ -717,28 +644,23 @@ static PyObject * last_free(PyObject * self, PyObject * args)
   }
   Py_buffer table, blocks, frame, origin, targets;
   PyObject * result = NULL;
-  if (!get_buffer(table_obj, &table, "table", "h", 2, 1, 0)) {
+  const BufferSpec specs[] = {
+    {table_obj, &table, "table", "h", 2, 1, 0},
+    {blocks_obj, &blocks, "blocks", "i", 4, 2, 0},
+    {frame_obj, &frame, "frame", "d", 8, 1, 0},
+    {origin_obj, &origin, "origin", "d", 8, 1, 0},
+    {targets_obj, &targets, "targets", "d", 8, 2, 0},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(blocks_obj, &blocks, "blocks", "i", 4, 2, 0)) {
-    goto release_table;
-  }
-  if (!get_buffer(frame_obj, &frame, "frame", "d", 8, 1, 0)) {
-    goto release_blocks;
-  }
-  if (!get_buffer(origin_obj, &origin, "origin", "d", 8, 1, 0)) {
-    goto release_frame;
-  }
-  if (!get_buffer(targets_obj, &targets, "targets", "d", 8, 2, 0)) {
-    goto release_origin;
   }
   Tables t;
   if (frame.shape[0] != 7 || origin.shape[0] != 2 || targets.shape[1] != 2) {
     PyErr_SetString(PyExc_ValueError, "frame must be (7,), origin (2,), targets (S, 2)");
-    goto release_targets;
+    goto release;
   }
   if (!tables_from(&t, &table, &blocks, stride, col_offset)) {
-    goto release_targets;
+    goto release;
   }
   t.width = width;
   t.height = height;
@@ -752,16 +674,8 @@ static PyObject * last_free(PyObject * self, PyObject * args)
   }
   Py_END_ALLOW_THREADS
   result = PyLong_FromSsize_t(last);
-release_targets:
-  PyBuffer_Release(&targets);
-release_origin:
-  PyBuffer_Release(&origin);
-release_frame:
-  PyBuffer_Release(&frame);
-release_blocks:
-  PyBuffer_Release(&blocks);
-release_table:
-  PyBuffer_Release(&table);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 

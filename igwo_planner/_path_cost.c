@@ -204,29 +204,24 @@ static PyObject * segment_integrals(PyObject * self, PyObject * args)
   }
   Py_buffer values, rate, p0, p1, out;
   PyObject * result = NULL;
-  if (!get_buffer(values_obj, &values, "values", "B", 1, 2, 0)) {
+  const BufferSpec specs[] = {
+    {values_obj, &values, "values", "B", 1, 2, 0},
+    {rate_obj, &rate, "rate", "d", 8, 1, 0},
+    {p0_obj, &p0, "p0", "d", 8, 2, 0},
+    {p1_obj, &p1, "p1", "d", 8, 2, 0},
+    {out_obj, &out, "out", "d", 8, 1, 1},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(rate_obj, &rate, "rate", "d", 8, 1, 0)) {
-    goto release_values;
-  }
-  if (!get_buffer(p0_obj, &p0, "p0", "d", 8, 2, 0)) {
-    goto release_rate;
-  }
-  if (!get_buffer(p1_obj, &p1, "p1", "d", 8, 2, 0)) {
-    goto release_p0;
-  }
-  if (!get_buffer(out_obj, &out, "out", "d", 8, 1, 1)) {
-    goto release_p1;
   }
   Field f;
   const Py_ssize_t n = p0.shape[0];
   if (p0.shape[1] != 2 || p1.shape[0] != n || p1.shape[1] != 2 || out.shape[0] != n) {
     PyErr_SetString(PyExc_ValueError, "p0 and p1 must be (n, 2) and out (n,)");
-    goto release_out;
+    goto release;
   }
   if (!field_from(&f, &values, &rate)) {
-    goto release_out;
+    goto release;
   }
   const double * a = (const double *)p0.buf;
   const double * b = (const double *)p1.buf;
@@ -237,16 +232,8 @@ static PyObject * segment_integrals(PyObject * self, PyObject * args)
   }
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
-release_out:
-  PyBuffer_Release(&out);
-release_p1:
-  PyBuffer_Release(&p1);
-release_p0:
-  PyBuffer_Release(&p0);
-release_rate:
-  PyBuffer_Release(&rate);
-release_values:
-  PyBuffer_Release(&values);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 
@@ -266,32 +253,25 @@ static PyObject * path_integrals(PyObject * self, PyObject * args)
   }
   Py_buffer values, rate, interior, start, goal, out;
   PyObject * result = NULL;
-  if (!get_buffer(values_obj, &values, "values", "B", 1, 2, 0)) {
+  const BufferSpec specs[] = {
+    {values_obj, &values, "values", "B", 1, 2, 0},
+    {rate_obj, &rate, "rate", "d", 8, 1, 0},
+    {interior_obj, &interior, "interior", "d", 8, 2, 0},
+    {start_obj, &start, "start", "d", 8, 1, 0},
+    {goal_obj, &goal, "goal", "d", 8, 1, 0},
+    {out_obj, &out, "out", "d", 8, 1, 1},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
     return NULL;
-  }
-  if (!get_buffer(rate_obj, &rate, "rate", "d", 8, 1, 0)) {
-    goto release_values;
-  }
-  if (!get_buffer(interior_obj, &interior, "interior", "d", 8, 2, 0)) {
-    goto release_rate;
-  }
-  if (!get_buffer(start_obj, &start, "start", "d", 8, 1, 0)) {
-    goto release_interior;
-  }
-  if (!get_buffer(goal_obj, &goal, "goal", "d", 8, 1, 0)) {
-    goto release_start;
-  }
-  if (!get_buffer(out_obj, &out, "out", "d", 8, 1, 1)) {
-    goto release_goal;
   }
   Field f;
   const Py_ssize_t n = interior.shape[0], dim = interior.shape[1];
   if (dim % 2 || start.shape[0] != 2 || goal.shape[0] != 2 || out.shape[0] != n) {
     PyErr_SetString(PyExc_ValueError, "interior must be (n, 2k), start and goal (2,), out (n,)");
-    goto release_out;
+    goto release;
   }
   if (!field_from(&f, &values, &rate)) {
-    goto release_out;
+    goto release;
   }
   const double * q = (const double *)interior.buf;
   const double * s = (const double *)start.buf;
@@ -310,18 +290,8 @@ static PyObject * path_integrals(PyObject * self, PyObject * args)
   }
   Py_END_ALLOW_THREADS
   result = Py_NewRef(Py_None);
-release_out:
-  PyBuffer_Release(&out);
-release_goal:
-  PyBuffer_Release(&goal);
-release_start:
-  PyBuffer_Release(&start);
-release_interior:
-  PyBuffer_Release(&interior);
-release_rate:
-  PyBuffer_Release(&rate);
-release_values:
-  PyBuffer_Release(&values);
+release:
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 

@@ -17,7 +17,9 @@
 from collections.abc import Iterator
 import contextlib
 from fractions import Fraction
+import gc
 import math
+import sys
 
 from hypothesis import given, settings, strategies as st
 from igwo_planner import collision
@@ -151,6 +153,8 @@ def test_the_compiled_loops_refuse_bad_arguments_with_a_clear_error() -> None:
     args = (tables.flat, tables.blocks, float(tables.stride), float(tables.col_offset), 6.0, 5.0)
     ends, out = np.zeros((2, 2)), np.zeros(2, dtype=np.int64)
     native = collision._collision
+    arrays = (tables.flat, tables.blocks, tables.frame, ends, out)
+    held = [sys.getrefcount(a) for a in arrays]
     with pytest.raises(TypeError, match='table'):
         native.world_segment_counts(tables.flat.astype(np.int32), *args[1:], tables.frame,
                                     ends, ends, out, False)
@@ -167,6 +171,9 @@ def test_the_compiled_loops_refuse_bad_arguments_with_a_clear_error() -> None:
     far = np.array([[1.0, 1.0], [7.0, 9.0]])
     native.world_segment_counts(*args, tables.frame, ends, far, out, False)
     assert out.tolist() == [0, 1]
+    # A refused call holds no buffer: the arrays it had taken are released again.
+    gc.collect()
+    assert [sys.getrefcount(a) for a in arrays] == held
 
 
 def test_batches_split_over_threads_on_a_large_map_match_numpy() -> None:

@@ -14,7 +14,9 @@
 
 """The exact line integral J: against an independent oracle, compiled against numpy."""
 
+import gc
 import math
+import sys
 
 from hypothesis import given, settings, strategies as st
 from igwo_planner import _path_cost, path_cost
@@ -141,6 +143,7 @@ def test_the_kernel_refuses_wrong_buffers_with_a_named_error() -> None:
     rate = rate_table(1.0, 0.0)
     p = np.zeros((3, 2))
     out = np.empty(3)
+    held = [sys.getrefcount(a) for a in (values, rate, p, out)]
     with pytest.raises(TypeError, match='values'):
         _path_cost.segment_integrals(values.astype(np.int16), rate, p, p, out)
     with pytest.raises(TypeError, match='rate'):
@@ -154,6 +157,9 @@ def test_the_kernel_refuses_wrong_buffers_with_a_named_error() -> None:
     with pytest.raises(TypeError, match='out'):
         _path_cost.path_integrals(values, rate, p.reshape(1, -1), p[0], p[0],
                                   np.empty(1).view(np.int64))
+    # A refused call holds no buffer: the arrays it had taken are released again.
+    gc.collect()
+    assert [sys.getrefcount(a) for a in (values, rate, p, out)] == held
 
 
 def test_grid_keeps_values_only_when_a_free_cell_has_one() -> None:

@@ -14,7 +14,9 @@
 
 """The seed's grid search (moves, costs, components), seed_neighbours and seed_tighten."""
 
+import gc
 import itertools
+import sys
 
 from igwo_planner import visibility
 from igwo_planner.collision import path_collides, segments_collide
@@ -233,6 +235,8 @@ def test_the_compiled_search_refuses_bad_arguments_with_a_clear_error() -> None:
     names = ('blocked', 'moves', 'first', 'cells', 'lengths', 'source', 'target', 'targets',
              'values', 'scale')
     good = (graph.blocked, t.moves, t.first, t.cells, t.lengths, 0, 3, None, None, 0.0)
+    arrays = good[:5]
+    held = [sys.getrefcount(a) for a in arrays]
 
     def call(**changes: object) -> object:
         args = dict(zip(names, good, strict=True))
@@ -255,6 +259,9 @@ def test_the_compiled_search_refuses_bad_arguments_with_a_clear_error() -> None:
         call(values=np.zeros((4, 5), dtype=np.uint8), scale=-1.0)
     with pytest.raises(TypeError, match='labels'):
         native.label4(np.zeros((4, 5), dtype=bool), np.zeros((4, 5), dtype=np.int64))
+    # A refused call holds no buffer: the arrays it had taken are released again.
+    gc.collect()
+    assert [sys.getrefcount(a) for a in arrays] == held
     assert graph.shortest(np.array([0, 0]), np.array([4, 3])).tolist()[-1] == [4, 3]
 
 

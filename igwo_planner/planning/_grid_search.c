@@ -210,36 +210,23 @@ static PyObject * shortest(PyObject * self, PyObject * args)
   }
   const int with_targets = targets_obj != Py_None, with_values = values_obj != Py_None;
   Py_buffer blocked_view, moves, first, cells, lengths, targets, values;
-  int held = 0, values_float = 0;  // how many of the views above are held, in order
+  int values_float = 0;
   PyObject * result = NULL;
-  if (!get_buffer(blocked_obj, &blocked_view, "blocked", "B?", 1, 2, 0)) {
-    goto release;
+  const BufferSpec specs[] = {
+    {blocked_obj, &blocked_view, "blocked", "B?", 1, 2, 0},
+    {moves_obj, &moves, "moves", "i", 4, 2, 0},
+    {first_obj, &first, "first", "i", 4, 1, 0},
+    {cells_obj, &cells, "cells", "i", 4, 2, 0},
+    {lengths_obj, &lengths, "lengths", "d", 8, 1, 0},
+    {with_targets ? targets_obj : NULL, &targets, "targets", "B?", 1, 2, 0},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
+    return NULL;
   }
-  held = 1;
-  if (!get_buffer(moves_obj, &moves, "moves", "i", 4, 2, 0)) {
-    goto release;
-  }
-  held = 2;
-  if (!get_buffer(first_obj, &first, "first", "i", 4, 1, 0)) {
-    goto release;
-  }
-  held = 3;
-  if (!get_buffer(cells_obj, &cells, "cells", "i", 4, 2, 0)) {
-    goto release;
-  }
-  held = 4;
-  if (!get_buffer(lengths_obj, &lengths, "lengths", "d", 8, 1, 0)) {
-    goto release;
-  }
-  held = 5;
-  if (with_targets && !get_buffer(targets_obj, &targets, "targets", "B?", 1, 2, 0)) {
-    goto release;
-  }
-  held = 6;
   if (with_values && !get_values(values_obj, &values, &values_float)) {
-    goto release;
+    release_buffers(specs, ARRAY_LEN(specs));
+    return NULL;
   }
-  held = 7;
   const Py_ssize_t height = blocked_view.shape[0], width = blocked_view.shape[1];
   const Py_ssize_t n = width * height;
   if (n > INT32_MAX || source < 0 || source >= n ||
@@ -382,35 +369,10 @@ static PyObject * shortest(PyObject * self, PyObject * args)
   free(state);
   free(g);
 release:
-  switch (held) {
-    case 7:
-      if (with_values) {
-        PyBuffer_Release(&values);
-      }
-    /* fall through */
-    case 6:
-      if (with_targets) {
-        PyBuffer_Release(&targets);
-      }
-    /* fall through */
-    case 5:
-      PyBuffer_Release(&lengths);
-    /* fall through */
-    case 4:
-      PyBuffer_Release(&cells);
-    /* fall through */
-    case 3:
-      PyBuffer_Release(&first);
-    /* fall through */
-    case 2:
-      PyBuffer_Release(&moves);
-    /* fall through */
-    case 1:
-      PyBuffer_Release(&blocked_view);
-    /* fall through */
-    default:
-      break;
+  if (with_values) {
+    PyBuffer_Release(&values);
   }
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 
