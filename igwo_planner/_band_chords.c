@@ -206,30 +206,28 @@ static PyObject * clear(PyObject * self, PyObject * args)
   {
     return NULL;
   }
-  enum {SEGMENTS, BOX, FRAME, SHAPE, CELL_FIRST, CELL_START, ITEMS, PROBLEM, CHORDS, OUT, N};
-  PyObject * objects[N] = {segments_obj, box_obj, frame_obj, shape_obj, cell_first_obj,
-    cell_start_obj, items_obj, problem_obj, chords_obj, out_obj};
-  static const char * names[N] = {"segments", "box", "frame", "shape", "cell_first",
-    "cell_start", "items", "problem", "chords", "out"};
-  static const char * formats[N] = {"d", "d", "d", "ql", "ql", "ql", "ql", "ql", "d", "?"};
-  static const Py_ssize_t sizes[N] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 1};
-  static const int dims[N] = {2, 2, 2, 2, 1, 1, 1, 1, 2, 1};
-  Py_buffer views[N];
-  int held = 0;
+  Py_buffer segments, box, frame, shape, cell_first, cell_start, items, problem, chords, out;
   PyObject * result = NULL;
-  for (; held < N; ++held) {
-    if (!get_buffer(objects[held], &views[held], names[held], formats[held], sizes[held],
-      dims[held], held == OUT))
-    {
-      goto release;
-    }
+  const BufferSpec specs[] = {
+    {segments_obj, &segments, "segments", "d", 8, 2, 0},
+    {box_obj, &box, "box", "d", 8, 2, 0},
+    {frame_obj, &frame, "frame", "d", 8, 2, 0},
+    {shape_obj, &shape, "shape", "ql", 8, 2, 0},
+    {cell_first_obj, &cell_first, "cell_first", "ql", 8, 1, 0},
+    {cell_start_obj, &cell_start, "cell_start", "ql", 8, 1, 0},
+    {items_obj, &items, "items", "ql", 8, 1, 0},
+    {problem_obj, &problem, "problem", "ql", 8, 1, 0},
+    {chords_obj, &chords, "chords", "d", 8, 2, 0},
+    {out_obj, &out, "out", "?", 1, 1, 1},
+  };
+  if (!get_buffers(specs, ARRAY_LEN(specs))) {
+    return NULL;
   }
-  const Py_ssize_t problems = views[BOX].shape[0], n = views[PROBLEM].shape[0];
-  if (views[SEGMENTS].shape[1] != 4 || views[BOX].shape[1] != 4 ||
-    views[FRAME].shape[0] != problems || views[FRAME].shape[1] != 3 ||
-    views[SHAPE].shape[0] != problems || views[SHAPE].shape[1] != 2 ||
-    views[CELL_FIRST].shape[0] != problems || views[CELL_START].shape[0] < 1 ||
-    views[CHORDS].shape[0] != n || views[CHORDS].shape[1] != 4 || views[OUT].shape[0] != n)
+  const Py_ssize_t problems = box.shape[0], n = problem.shape[0];
+  if (segments.shape[1] != 4 || box.shape[1] != 4 || frame.shape[0] != problems ||
+    frame.shape[1] != 3 || shape.shape[0] != problems || shape.shape[1] != 2 ||
+    cell_first.shape[0] != problems || cell_start.shape[0] < 1 || chords.shape[0] != n ||
+    chords.shape[1] != 4 || out.shape[0] != n)
   {
     PyErr_SetString(PyExc_ValueError, "segments must be (S, 4), box (P, 4), frame (P, 3), "
       "shape (P, 2), cell_first (P,), chords (N, 4), out and problem (N,)");
@@ -240,29 +238,28 @@ static PyObject * clear(PyObject * self, PyObject * args)
     goto release;
   }
   const Index ix = {
-    (const double *)views[SEGMENTS].buf, views[SEGMENTS].shape[0],
-    (const double *)views[BOX].buf, (const double *)views[FRAME].buf,
-    (const int64_t *)views[SHAPE].buf, (const int64_t *)views[CELL_FIRST].buf,
-    (const int64_t *)views[CELL_START].buf, views[CELL_START].shape[0] - 1,
-    (const int64_t *)views[ITEMS].buf, views[ITEMS].shape[0], eps,
+    (const double *)segments.buf, segments.shape[0], (const double *)box.buf,
+    (const double *)frame.buf, (const int64_t *)shape.buf, (const int64_t *)cell_first.buf,
+    (const int64_t *)cell_start.buf, cell_start.shape[0] - 1, (const int64_t *)items.buf,
+    items.shape[0], eps,
   };
   if (!grids_sound(&ix, problems)) {
     goto release;
   }
-  const int64_t * problem = (const int64_t *)views[PROBLEM].buf;
+  const int64_t * owner = (const int64_t *)problem.buf;
   for (Py_ssize_t k = 0; k < n; ++k) {
-    if (problem[k] < 0 || problem[k] >= problems) {
+    if (owner[k] < 0 || owner[k] >= problems) {
       PyErr_Format(PyExc_ValueError, "problem[%zd] = %lld is not in 0..%zd", k,
-        (long long)problem[k], problems - 1);
+        (long long)owner[k], problems - 1);
       goto release;
     }
   }
-  const double * chords = (const double *)views[CHORDS].buf;
-  char * out = (char *)views[OUT].buf;
+  const double * ends = (const double *)chords.buf;
+  char * answer = (char *)out.buf;
   int malformed = 0;
   Py_BEGIN_ALLOW_THREADS
   for (Py_ssize_t k = 0; k < n && !malformed; ++k) {
-    out[k] = (char)chord_clear(&ix, (Py_ssize_t)problem[k], chords + 4 * k, &malformed);
+    answer[k] = (char)chord_clear(&ix, (Py_ssize_t)owner[k], ends + 4 * k, &malformed);
   }
   Py_END_ALLOW_THREADS
   if (malformed) {
@@ -271,9 +268,7 @@ static PyObject * clear(PyObject * self, PyObject * args)
   }
   result = Py_NewRef(Py_None);
 release:
-  while (held > 0) {
-    PyBuffer_Release(&views[--held]);
-  }
+  release_buffers(specs, ARRAY_LEN(specs));
   return result;
 }
 

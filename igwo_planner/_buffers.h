@@ -13,7 +13,7 @@
 // limitations under the License.
 
 /*
- * The one argument check of the C extensions (_collision.c, _path_cost.c,
+ * The one argument check of the C extensions (_collision.c, _path_cost.c, _band_chords.c,
  * planning/_grid_search.c):
  * numpy arrays come in through the buffer protocol (no numpy headers at build time), and
  * a wrong dtype, shape or layout is a TypeError naming the argument, never a wrong read.

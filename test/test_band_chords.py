@@ -16,7 +16,9 @@
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
+import sys
 
 from igwo_planner import _band_chords, band_chords, fence, mapfile
 from igwo_planner.band_chords import BoundaryIndex
@@ -198,18 +200,30 @@ def test_a_wrong_dtype_is_a_type_error_and_a_bad_number_a_value_error() -> None:
     good = kernel_arguments(index, problem, chords)
     _band_chords.clear(*good)
     assert good[-1].tolist() == [True]
+    held = [sys.getrefcount(a) for a in good]
     wrong_dtypes = ((0, index.segments.astype(np.float32)), (6, index.items.astype(np.int32)),
                     (7, problem.astype(np.int32)), (8, chords.astype(np.float32)),
-                    (10, np.empty(1)), (8, chords.tolist()))
+                    (10, np.empty(1)), (8, chords.tolist()), (8, np.asfortranarray(
+                        np.repeat(chords, 2, axis=0))[:, ::2]))
+    names = ('segments', 'box', 'frame', 'shape', 'cell_first', 'cell_start', 'items',
+             'problem', 'chords', 'eps', 'out')
+    for position, wrong in wrong_dtypes:
+        arguments = list(good)
+        arguments[position] = wrong
+        with pytest.raises(TypeError, match=names[position]):
+            _band_chords.clear(*arguments)
     wrong_values = ((7, np.array([1])), (7, np.array([-1])), (8, chords.T.copy()),
                     (6, index.items + len(index.segments)), (10, np.empty(2, dtype=bool)),
                     (2, index.frame * [1.0, 1.0, 0.0]), (3, index.shape * 1000))
-    for error, cases in ((TypeError, wrong_dtypes), (ValueError, wrong_values)):
-        for position, wrong in cases:
-            arguments = list(good)
-            arguments[position] = wrong
-            with pytest.raises(error):
-                _band_chords.clear(*arguments)
+    for position, wrong in wrong_values:
+        arguments = list(good)
+        arguments[position] = wrong
+        with pytest.raises(ValueError):
+            _band_chords.clear(*arguments)
+    # A refused call holds no buffer: the arrays it had taken are released again.
+    del arguments
+    gc.collect()
+    assert [sys.getrefcount(a) for a in good] == held
     with pytest.raises(ValueError):
         index.clear(np.array([3]), chords[:, :2], chords[:, 2:])
 
