@@ -180,6 +180,15 @@ def test_touching_the_boundary_is_not_clear_and_a_little_room_is() -> None:
     assert covers[[2, 3, 4, 5]].all()  # GEOS accepts the touching ones: conservative
 
 
+def test_a_band_in_pieces_holds_chords_within_a_piece_only() -> None:
+    pieces = shapely.union(shapely.box(0.0, 0.0, 1.0, 1.0), shapely.box(2.0, 0.0, 3.0, 1.0))
+    band = shapely.difference(pieces, shapely.box(2.4, 0.4, 2.6, 0.6))
+    chords = np.array([[0.2, 0.2, 0.8, 0.8], [2.1, 0.1, 2.9, 0.2], [0.5, 0.5, 2.5, 0.9],
+                       [2.1, 0.1, 2.9, 0.9]])
+    clear = index_of([band]).clear(np.zeros(4, dtype=np.int64), chords[:, :2], chords[:, 2:])
+    assert clear.tolist() == [True, True, False, False]  # the last crosses the hole
+
+
 def test_an_empty_band_holds_no_chord() -> None:
     index = index_of([shapely.Polygon(), shapely.box(0.0, 0.0, 1.0, 1.0)])
     chords = np.array([[0.2, 0.2, 0.8, 0.8], [0.2, 0.2, 0.8, 0.8]])
