@@ -37,12 +37,16 @@ on the ring's side (an angle count round a point of I).  Visibility along the ri
 flickers (a dent of the outer boundary hides near candidates but not far ones), so the
 search probes far steps first (:meth:`_Band.farthest`).  The walk ends when it sees its
 start; then every vertex whose neighbours see each other is removed, and in the best walk
-two neighbours are replaced by one candidate between them where it sees both of theirs.  Walks from
-``starts`` points spread over the ring run in lockstep, every walk of every problem in one
-call of the chord test per search step, and as many again from the vertices of the best;
-the walk with the fewest vertices that passes the exact checks (GEOS: a valid polygon,
-covering I, covered by O) is kept.  The inset ring itself lies in the band by
-construction: it is the last resort.
+two neighbours are replaced by one candidate between them where it sees both of theirs.
+Walks from ``starts`` points spread over the ring run in lockstep, every walk of every
+problem in one call of the chord test per search step, and as many again from the vertices
+of the best; the walk with the fewest vertices that passes the exact checks (GEOS: a valid
+polygon, covering I, covered by O) is kept.  Last, in that polygon three neighbouring
+vertices are replaced by two that see each other and the triple's neighbours
+(:meth:`_Band.shorten`: the farthest steps of a greedy walk leave such triples on a jagged
+band, 60 vertices become 55 on the Nav2 warehouse's inclusion), alternately with the
+merges of two into one, until neither goes; the result is checked again.  The inset ring
+itself lies in the band by construction: it is the last resort.
 
 Three lower bounds, each proved in its docstring and never above a polygon that nests:
 :func:`vertex_lower_bound` (a disc within a reach: pi / arccos(a / b); a circle of radius
@@ -95,6 +99,12 @@ CANDIDATES_PER_START = 15
 #: Candidates tried in place of two neighbouring vertices (see _Band.merge).
 MERGE_SAMPLES = 12
 
+#: Candidates tried in place of three neighbouring vertices (see _Band.shorten), and how
+#: many of the first neighbour's farthest visible ones meet as many nearest that see the
+#: last.
+SHORTEN_SAMPLES = 128
+SHORTEN_PAIRS = 16
+
 #: Walks per problem from the vertices of the first round's best.
 AGAIN = 4
 
@@ -108,8 +118,9 @@ WALK_SAMPLES = 64
 #: Steps after which a tangent walk that has not closed stops (the bound is then this many).
 WALK_MOST = 64
 
-#: Cuts tried by :func:`annulus_lower_bound` (each gives a bound; the largest is kept).
-ANNULUS_CUTS = 8
+#: Cuts tried by :func:`annulus_lower_bound` (each gives a bound; the largest is kept; 4
+#: gave the same bounds as 8 on the Nav2, warehouse and TurtleBot3 maps, in 80 % of the time).
+ANNULUS_CUTS = 4
 
 #: Gates :func:`_reach` tests at most per line (evenly spaced over a longer run).
 REACH_GATES = 64
@@ -437,6 +448,26 @@ def _boundary_index(bands: np.ndarray) -> BoundaryIndex:
     return BoundaryIndex(segments, band_of[part_of[ring_of[same]]], len(bands))
 
 
+def _ends(row: np.ndarray, sample: np.ndarray, seen: np.ndarray, rows: int, last: bool
+          ) -> np.ndarray:
+    """
+    Return per row the :data:`SHORTEN_PAIRS` last (or first) seen samples, -1 padded.
+
+    ``row`` ascending, and the samples of a row ascending.
+    """
+    out = np.full((rows, SHORTEN_PAIRS), -1, dtype=np.int64)
+    hit = np.flatnonzero(seen)
+    if hit.size == 0:
+        return out
+    counts = np.bincount(row[hit], minlength=rows)
+    _, rank = ragged(counts)
+    if last:
+        rank = np.repeat(counts, counts) - 1 - rank
+    keep = rank < SHORTEN_PAIRS
+    out[row[hit][keep], rank[keep]] = sample[hit][keep]
+    return out
+
+
 class _Band:
     """The candidates of several problems and the test of a chord between two."""
 
@@ -651,6 +682,78 @@ class _Band:
                     rings[w] = pieces[w]
         return rings
 
+    def shorten(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray
+                ) -> list[np.ndarray]:
+        """
+        Replace three neighbouring vertices by two that see each other and the neighbours.
+
+        Until none is replaced, then once more with the rings turned half round (a triple
+        never spans a ring's last vertex).  Triples at positions 4k + phase, phase 0..3 in
+        turn, every walk at once: the neighbours of a triple are never in another triple
+        replaced with it.  :data:`SHORTEN_SAMPLES` candidates spread from the vertex before
+        the triple to the one after it are tried: of those the first neighbour sees, the
+        :data:`SHORTEN_PAIRS` farthest, against the as many nearest that see the last.  A
+        greedy walk takes the farthest step each time, and merge moves one vertex; neither
+        finds two vertices that together span what three did.
+        """
+        rings = list(rings)
+        for turn in (False, True):
+            if turn:
+                rings = [np.concatenate([r[len(r) // 2:], r[:len(r) // 2] + self.count[p]])
+                         if len(r) else r for r, p in zip(rings, problem, strict=True)]
+            changed = True
+            while changed:
+                changed = False
+                for phase in range(4):
+                    changed |= self._shorten_phase(problem, rings, failed, phase)
+        return rings
+
+    def _shorten_phase(self, problem: np.ndarray, rings: list[np.ndarray],
+                       failed: np.ndarray, phase: int) -> bool:
+        """Replace, in place, the triples at positions 4k + ``phase`` that can go (any?)."""
+        walks = self._flat_walks(problem, rings, failed, 5)
+        if walks is None:
+            return False
+        lengths, walk, position, flat, size, offset, count = walks
+        chosen = np.flatnonzero((position % 4 == phase) & (position + 3 < size))
+        if chosen.size == 0:
+            return False
+        at, base = position[chosen], offset[chosen]
+        before = flat[base + (at - 1) % size[chosen]] - np.where(at == 0, count[chosen], 0)
+        after = flat[base + at + 3]
+        tries = np.minimum(after - before - 1, SHORTEN_SAMPLES)
+        row, rank = ragged(tries)
+        sample = before[row] + 1 + rank * (after - before - 2)[row] // np.maximum(
+            tries[row] - 1, 1)
+        triple_problem = problem[walk[chosen]]
+        from_before = self.visible(triple_problem[row], before[row], sample)
+        to_after = self.visible(triple_problem[row], sample, after[row])
+        # Per triple the farthest samples the first neighbour sees and the nearest that see
+        # the last, SHORTEN_PAIRS each; every pair of them in order is tried.
+        firsts = _ends(row, sample, from_before, chosen.size, last=True)
+        lasts = _ends(row, sample, to_after, chosen.size, last=False)
+        pair_row = np.repeat(np.arange(chosen.size), SHORTEN_PAIRS * SHORTEN_PAIRS)
+        x = np.repeat(firsts, SHORTEN_PAIRS, axis=1).reshape(-1)
+        y = np.tile(lasts, (1, SHORTEN_PAIRS)).reshape(-1)
+        sel = np.flatnonzero((x >= 0) & (y > x))
+        seen = self.visible(triple_problem[pair_row[sel]], x[sel], y[sel])
+        sel = sel[seen]
+        if sel.size == 0:
+            return False
+        pick = np.full((chosen.size, 2), -1, dtype=np.int64)
+        pick[pair_row[sel[::-1]]] = np.stack([x[sel[::-1]], y[sel[::-1]]], axis=1)
+        done = np.flatnonzero(pick[:, 0] >= 0)
+        keep = np.ones(flat.size, dtype=bool)
+        flat = flat.copy()
+        flat[base[done] + at[done]] = pick[done, 0]
+        flat[base[done] + at[done] + 1] = pick[done, 1]
+        keep[base[done] + at[done] + 2] = False
+        left = lengths - np.bincount(walk[chosen[done]], minlength=lengths.size)
+        pieces = np.split(flat[keep], np.cumsum(left)[:-1])
+        for w in np.flatnonzero(lengths):
+            rings[w] = pieces[w]
+        return True
+
     def checked(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
                 rings: list[np.ndarray], failed: np.ndarray) -> np.ndarray:
         """Return whether each walk's polygon is valid, holds its inner, stays in its outer."""
@@ -693,6 +796,36 @@ class _Band:
             out[p] = ring % self.count[p]
         return out
 
+    def refined(self, inners: np.ndarray, outers: np.ndarray,
+                found: list[np.ndarray | None]) -> list[np.ndarray | None]:
+        """
+        Return the found rings with triples shortened and pairs merged until neither goes.
+
+        Each may open a move for the other.  A ring that then fails the exact checks is
+        kept as it was.
+        """
+        chosen = np.array([p for p, ring in enumerate(found)
+                           if ring is not None and len(ring) >= 5], dtype=np.int64)
+        if chosen.size == 0:
+            return found
+        # Unwrapped: from the ring's smallest index, increasing once round.
+        walks = [np.roll(found[p], -int(np.argmin(found[p]))) for p in chosen]
+        walks = [ring + np.concatenate([[0], np.cumsum(np.diff(ring) < 0)]) * self.count[p]
+                 for ring, p in zip(walks, chosen, strict=True)]
+        fine = np.zeros(chosen.size, dtype=bool)
+        rings = walks
+        while True:
+            shorter = self.merge(chosen, self.shorten(chosen, rings, fine), fine)
+            if sum(map(len, shorter)) == sum(map(len, rings)):
+                break
+            rings = shorter
+        better = self.checked(inners, outers, chosen, rings, fine)
+        out = list(found)
+        for index, p in enumerate(chosen):
+            if better[index]:
+                out[p] = rings[index] % self.count[p]
+        return out
+
 
 def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, depth: float,
                     starts: int = DEFAULT_STARTS) -> list[np.ndarray]:
@@ -706,7 +839,8 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
     the outer boundary the second ring of candidates lies (about half the band's width).
     Up to ``starts`` walks per problem spread over the ring (one per
     :data:`CANDIDATES_PER_START` candidates), then :data:`AGAIN` from the vertices of the
-    best one where it has more than 3.  See the module docstring.
+    best one where it has more than 3; the best is then shortened (:meth:`_Band.refined`).
+    See the module docstring.
     """
     inners = np.asarray(inners, dtype=object)
     outers = np.asarray(outers, dtype=object)
@@ -729,6 +863,7 @@ def nested_polygons(inners: np.ndarray, outers: np.ndarray, spacing: float, dept
         second = band.best(inners, outers, problem, np.concatenate([s for _, s in again]))
         found = [b if a is None or (b is not None and len(b) < len(a)) else a
                  for a, b in zip(found, second, strict=True)]
+    found = band.refined(inners, outers, found)
     fallback = _ring_points(shapely.get_exterior_ring(_insets(outers, inners)), math.inf)
     out = []
     for index, ring in enumerate(found):

@@ -21,7 +21,7 @@ import itertools
 import math
 
 from igwo_planner.nested_polygon import (
-    annulus_lower_bound, convex_lower_bound, nested_polygons, vertex_lower_bound)
+    _Band, annulus_lower_bound, convex_lower_bound, nested_polygons, vertex_lower_bound)
 import numpy as np
 import pytest
 import shapely
@@ -91,6 +91,20 @@ def test_a_long_thin_inner_keeps_the_ring_s_side() -> None:
     polygon = nest(wall, outer, depth=0.2)
     assert_nested(polygon, wall, outer)
     assert len(polygon) <= 4
+
+
+def test_shortening_removes_vertices_the_walks_and_merges_leave(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # A jagged blob: the greedy walks leave triples of vertices where two would do.
+    rng = np.random.default_rng(0)
+    angle = np.sort(rng.uniform(0.0, 2.0 * np.pi, 40))
+    radius = 1.0 + 0.3 * rng.random(40)
+    inner = shapely.Polygon(np.c_[radius * np.cos(angle), radius * np.sin(angle)]).buffer(0)
+    outer = inner.buffer(0.1)
+    refined = nest(inner, outer)
+    assert_nested(refined, inner, outer)
+    monkeypatch.setattr(_Band, 'refined', lambda self, inners, outers, found: found)
+    assert len(refined) < len(nest(inner, outer))
 
 
 def walk_bound(inner: shapely.Geometry, outer: shapely.Geometry) -> int:
