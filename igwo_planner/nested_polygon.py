@@ -118,9 +118,8 @@ WALK_SAMPLES = 64
 #: Steps after which a tangent walk that has not closed stops (the bound is then this many).
 WALK_MOST = 64
 
-#: Cuts tried by :func:`annulus_lower_bound` (each gives a bound; the largest is kept; 4
-#: gave the same bounds as 8 on the Nav2, warehouse and TurtleBot3 maps, in 80 % of the time).
-ANNULUS_CUTS = 4
+#: Cuts tried by :func:`annulus_lower_bound` (each gives a bound; the largest is kept).
+ANNULUS_CUTS = 8
 
 #: Gates :func:`_reach` tests at most per line (evenly spaced over a longer run).
 REACH_GATES = 64
