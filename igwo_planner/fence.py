@@ -625,15 +625,16 @@ def _allowed(grown: shapely.Geometry, inside: np.ndarray, obstacles: np.ndarray,
     return _part_covering(shapely.difference(grown, shapely.union_all(walls)), point)
 
 
-def _held_obstacles(obstacles: np.ndarray, by_paths: np.ndarray, by_margin: np.ndarray,
-                    owner: np.ndarray, apart: float) -> np.ndarray:
+def _held_obstacles(obstacles: np.ndarray, spots: np.ndarray, by_paths: np.ndarray,
+                    by_margin: np.ndarray, owner: np.ndarray, apart: float) -> np.ndarray:
     """
     Return which obstacles the inclusion holds (each then in an exclusion); others it avoids.
 
     It holds those U's outline encloses (``by_paths``), and of those that only V's outline
     encloses (``by_margin``: specks between the paths and a wall), each cluster (obstacles
     within 2 ``apart`` of each other) that one exclusion can hold: all in one hole of V
-    (``owner``: each obstacle's).  A cluster that needs two exclusions or more (3 vertices
+    (``owner``: each obstacle's; ``spots``: a point of each obstacle).  A cluster that
+    needs two exclusions or more (3 vertices
     each at least) is left outside the inclusion, which passes in front of it in a notch
     of about 4.
     """
@@ -642,7 +643,7 @@ def _held_obstacles(obstacles: np.ndarray, by_paths: np.ndarray, by_margin: np.n
     if between.size == 0:
         return inside
     clusters = _parts(shapely.union_all(shapely.buffer(obstacles[between], apart)))
-    cluster = _members(shapely.point_on_surface(obstacles[between]), clusters)
+    cluster = _members(spots[between], clusters)
     for label in np.unique(cluster):
         members = between[cluster == label]
         if np.unique(owner[members]).size == 1:
@@ -679,8 +680,8 @@ def _free_space_bands(obstacles: np.ndarray, closed: np.ndarray, depth: float,
     by_margin = shapely.contains(beyond, spots)
     holes = [shapely.Polygon(ring) for ring in beyond_margin.interiors]
     owner = _members(spots, holes)
-    inside = _held_obstacles(obstacles, shapely.contains(held, spots), by_margin, owner,
-                             depth + margin)
+    inside = _held_obstacles(obstacles, spots, shapely.contains(held, spots), by_margin,
+                             owner, depth + margin)
     allowed = _cut_open(_allowed(grown, inside, obstacles, guard, point), held, guard)
     # The lower bound's outer boundary: round the obstacles outside V's outline (a superset
     # of where any inclusion runs, as its proof needs).

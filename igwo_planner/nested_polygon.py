@@ -447,6 +447,19 @@ def _boundary_index(bands: np.ndarray) -> BoundaryIndex:
     return BoundaryIndex(segments, band_of[part_of[ring_of[same]]], len(bands))
 
 
+def _put_back(rings: list[np.ndarray], lengths: np.ndarray, walk: np.ndarray,
+              flat: np.ndarray, keep: np.ndarray) -> None:
+    """
+    Store the ``keep`` vertices of the flat walks (see _Band._flat_walks) in their rings.
+
+    In place; the rings left out of the flat array (length 0) stay as they are.
+    """
+    pieces = np.split(flat[keep], np.cumsum(np.bincount(walk[keep],
+                                                        minlength=lengths.size))[:-1])
+    for w in np.flatnonzero(lengths):
+        rings[w] = pieces[w]
+
+
 def _ends(row: np.ndarray, sample: np.ndarray, seen: np.ndarray, rows: int, last: bool
           ) -> np.ndarray:
     """
@@ -608,10 +621,7 @@ class _Band:
                 removed = True
                 keep = np.ones(flat.size, dtype=bool)
                 keep[drop] = False
-                left = lengths - np.bincount(walk[drop], minlength=lengths.size)
-                pieces = np.split(flat[keep], np.cumsum(left)[:-1])
-                for w in np.flatnonzero(lengths):
-                    rings[w] = pieces[w]
+                _put_back(rings, lengths, walk, flat, keep)
         return rings
 
     def _flat_walks(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray,
@@ -672,13 +682,9 @@ class _Band:
                 done = np.flatnonzero(pick >= 0)
                 merged = True
                 keep = np.ones(flat.size, dtype=bool)
-                flat = flat.copy()
                 flat[base[done] + at[done]] = pick[done]
                 keep[base[done] + at[done] + 1] = False
-                left = lengths - np.bincount(walk[chosen[done]], minlength=lengths.size)
-                pieces = np.split(flat[keep], np.cumsum(left)[:-1])
-                for w in np.flatnonzero(lengths):
-                    rings[w] = pieces[w]
+                _put_back(rings, lengths, walk, flat, keep)
         return rings
 
     def shorten(self, problem: np.ndarray, rings: list[np.ndarray], failed: np.ndarray
@@ -709,7 +715,7 @@ class _Band:
 
     def _shorten_phase(self, problem: np.ndarray, rings: list[np.ndarray],
                        failed: np.ndarray, phase: int) -> bool:
-        """Replace, in place, the triples at positions 4k + ``phase`` that can go (any?)."""
+        """Replace, in place, the triples at 4k + ``phase`` that can go; whether any did."""
         walks = self._flat_walks(problem, rings, failed, 5)
         if walks is None:
             return False
@@ -743,14 +749,10 @@ class _Band:
         pick[pair_row[sel[::-1]]] = np.stack([x[sel[::-1]], y[sel[::-1]]], axis=1)
         done = np.flatnonzero(pick[:, 0] >= 0)
         keep = np.ones(flat.size, dtype=bool)
-        flat = flat.copy()
         flat[base[done] + at[done]] = pick[done, 0]
         flat[base[done] + at[done] + 1] = pick[done, 1]
         keep[base[done] + at[done] + 2] = False
-        left = lengths - np.bincount(walk[chosen[done]], minlength=lengths.size)
-        pieces = np.split(flat[keep], np.cumsum(left)[:-1])
-        for w in np.flatnonzero(lengths):
-            rings[w] = pieces[w]
+        _put_back(rings, lengths, walk, flat, keep)
         return True
 
     def checked(self, inners: np.ndarray, outers: np.ndarray, problem: np.ndarray,
@@ -807,10 +809,9 @@ class _Band:
                            if ring is not None and len(ring) >= 5], dtype=np.int64)
         if chosen.size == 0:
             return found
-        # Unwrapped: from the ring's smallest index, increasing once round.
+        # Unwrapped: a found ring runs once round in index order, so from its smallest index
+        # it increases.
         walks = [np.roll(found[p], -int(np.argmin(found[p]))) for p in chosen]
-        walks = [ring + np.concatenate([[0], np.cumsum(np.diff(ring) < 0)]) * self.count[p]
-                 for ring, p in zip(walks, chosen, strict=True)]
         fine = np.zeros(chosen.size, dtype=bool)
         rings = walks
         while True:
